@@ -1,0 +1,78 @@
+"""Critical-centre servo valve in the three-way, gravity-assisted circuit of the SMSP.
+
+One land meters supply to cylinder (spool x_v > 0, the up stroke); the other meters
+cylinder to tank (x_v < 0, the down stroke, which takes no supply flow).  Both follow the
+orifice law of seeds/000 eq. 13, written with the valve's rating instead of C_d b:
+``Q = Q_rated * x_v * sqrt(dp / dp_rated)`` with x_v the normalised spool (-1..1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from design.smooth import signed_sqrt, step
+
+UP = "up"
+DOWN = "down"
+
+
+@dataclass(frozen=True)
+class ThreeWayServoValve:
+    """Parameters
+    ----------
+    rated_flow_m3_s : flow of one land at full spool and the rated drop [m^3/s]
+    rated_drop_pa : pressure drop across one land at which the rating holds [Pa]; servo
+        valves are rated at 70 bar total, 35 bar per land (REFERENCE.md).
+    time_constant_s : first-order spool time constant [s]
+    """
+
+    rated_flow_m3_s: float
+    rated_drop_pa: float = 3.5e6
+    time_constant_s: float = 1.0 / (2.0 * 3.141592653589793 * 30.0)
+
+    def land_flow(self, opening, drop_pa, laminar_width):
+        """Orifice law of one land: flow [m^3/s] for an opening 0..1 and a drop [Pa]."""
+        return self.rated_flow_m3_s * opening * signed_sqrt(drop_pa / self.rated_drop_pa, laminar_width)
+
+    def flows(self, spool, supply_pa, cylinder_pa, *, spool_width=0.0, laminar_width=0.0, branch=None):
+        """Supply-to-cylinder and cylinder-to-tank flows [m^3/s] for a spool position.
+
+        ``branch`` (1 = supply land, 0 = tank land) replaces the spool-sign switch; the
+        linearisation uses it to take the one-sided flow gains of each stroke direction.
+        Returns ``(q_from_supply, q_to_tank)``; the cylinder receives their difference.
+        """
+        up = step(spool, spool_width) if branch is None else branch
+        q_supply = up * self.land_flow(spool, supply_pa - cylinder_pa, laminar_width)
+        q_tank = -(1.0 - up) * self.land_flow(spool, cylinder_pa, laminar_width)
+        return q_supply, q_tank
+
+    def flow_gain(self, direction, supply_pa, cylinder_pa, laminar_width=0.0):
+        """K_q = dQ/dx_v [m^3/s per unit spool] on one side of centre (eq. 16).
+
+        It is the flow through the metering land at full opening.
+        """
+        if direction == UP:
+            return self.land_flow(1.0, supply_pa - cylinder_pa, laminar_width)
+        if direction == DOWN:
+            return self.land_flow(1.0, cylinder_pa, laminar_width)
+        raise ValueError(f"direction = {direction!r} is not allowed; choose one of: up, down")
+
+    def nominal_flow_gain(self, supply_pa):
+        """Flow gain at the balanced bias P = Ps/2, where both sides agree (eqs. 15-17)."""
+        return self.flow_gain(UP, supply_pa, supply_pa / 2.0)
+
+    def drop_needed(self, flow_m3_s, opening):
+        """Pressure drop [Pa] one land needs to pass ``flow_m3_s`` at ``opening`` (0..1).
+
+        The algebraic inverse of :meth:`land_flow`; the duty constraints use it.
+        """
+        return self.rated_drop_pa * (flow_m3_s / (opening * self.rated_flow_m3_s)) ** 2
+
+
+def peak_hydraulic_power_w(flow_m3_s, pressure_pa):
+    """Hydraulic power p Q [W]."""
+    return flow_m3_s * pressure_pa
+
+
+__all__ = ["ThreeWayServoValve", "UP", "DOWN", "peak_hydraulic_power_w", "ca"]

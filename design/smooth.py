@@ -1,0 +1,55 @@
+"""Operations shared by every model, written once for floats and CasADi symbols alike.
+
+The optimiser needs smooth expressions; the verification simulates the physics "as is".
+Each non-smooth operation therefore takes a ``width``: ``width > 0`` gives a smooth
+approximation whose transition has that width (in the argument's unit), ``width == 0``
+gives the exact, unsmoothed operation.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+
+def _exact(width) -> bool:
+    return isinstance(width, (int, float)) and width == 0
+
+
+def step(z, width):
+    """Heaviside step of ``z``: 1 for z > 0, 0 for z < 0 (smooth over ``width``)."""
+    if _exact(width):
+        return ca.if_else(z >= 0, 1.0, 0.0)
+    return 0.5 * (1.0 + ca.tanh(z / width))
+
+
+def positive_part(z, width):
+    """max(z, 0); smooth version is the softplus with the given transition width."""
+    if _exact(width):
+        return ca.fmax(z, 0.0)
+    return width * ca.log1p(ca.exp(-ca.fabs(z) / width)) + ca.fmax(z, 0.0)
+
+
+def clip01(z, width):
+    """min(max(z, 0), 1)."""
+    return positive_part(z, width) - positive_part(z - 1.0, width)
+
+
+def signed_sqrt(z, width):
+    """sign(z) sqrt(|z|), the turbulent-orifice law.
+
+    ``width`` is the laminar region: below it the flow becomes linear in the pressure drop,
+    which removes the infinite slope of sqrt at zero (physically: Reynolds number drops).
+    With ``width == 0`` the plain law is used.
+    """
+    if _exact(width):
+        return ca.sign(z) * ca.sqrt(ca.fabs(z))
+    return z / (z * z + width * width) ** 0.25
+
+
+def smooth_max(a, b, width):
+    """max(a, b)."""
+    return b + positive_part(a - b, width)
+
+
+def as_float(value) -> float:
+    """A CasADi scalar result (DM) or a float as a Python float."""
+    return float(value)

@@ -1,0 +1,58 @@
+"""Named constraint groups: each NLP row keeps an engineering name and unit."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass
+class ConstraintGroup:
+    """A vector of constraints ``lower <= expr <= upper`` sharing one meaning.
+
+    ``expr`` is scaled to order one by ``scale`` (the NLP sees expr / scale); ``labels``
+    name each row (e.g. the plant and frequency); ``unit`` is the unit of ``expr * 1``.
+    """
+
+    name: str
+    expr: ca.MX
+    lower: np.ndarray
+    upper: np.ndarray
+    unit: str
+    scale: float = 1.0
+    labels: list[str] = field(default_factory=list)
+    description: str = ""
+
+    @property
+    def size(self) -> int:
+        return int(self.expr.numel())
+
+
+class ConstraintSet:
+    def __init__(self):
+        self.groups: list[ConstraintGroup] = []
+
+    def add(self, name, expr, lower=-np.inf, upper=np.inf, unit="", scale=1.0, labels=None, description=""):
+        expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
+        n = int(expr.numel())
+        lower = np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy()
+        upper = np.broadcast_to(np.asarray(upper, dtype=float), (n,)).copy()
+        labels = list(labels) if labels is not None else [f"{i}" for i in range(n)]
+        if len(labels) != n:
+            raise ValueError(f"constraint {name}: {len(labels)} labels for {n} rows")
+        self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description))
+
+    def vector(self) -> ca.MX:
+        return ca.vertcat(*[g.expr / g.scale for g in self.groups])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.concatenate([g.lower / g.scale for g in self.groups])
+        hi = np.concatenate([g.upper / g.scale for g in self.groups])
+        return lo, hi
+
+    def slices(self):
+        start = 0
+        for g in self.groups:
+            yield g, slice(start, start + g.size)
+            start += g.size

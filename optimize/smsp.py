@@ -1,0 +1,367 @@
+"""The SMSP co-design problem: size the masts' hardware and tune the Cartesian controller.
+
+Two views of the one model make the NLP (see ``design.systems.smsp``):
+
+* the linear plant family (exact Jacobians of the nonlinear model at payload x mast position
+  x stroke direction) gives, per Cartesian axis, the loop L(j w) and the error E(j w): margins
+  on a frequency grid, the tracking bound over the design profile, eq. 1's damping;
+* the quasi-static duty over the design sea-state record (loads from eq. 2, flows A v, the
+  accumulator's gas law and the pump's compensator integrated sample by sample) gives the
+  pressure, flow and energy constraints.
+
+Both are CasADi expressions of the scaled decision vector, so Ipopt gets exact gradients.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from design.control.cartesian import AXIS_GAIN_FIELDS, FEEDBACK_ONLY, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
+from design.linear import cabs2
+from design.profiles.seastate import SeaStateProfile, sea_state_profile
+from design.systems import smsp as model
+from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
+from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
+from optimize.constraints import ConstraintSet
+from optimize.solve import SolveOutcome, SolverOptions, solve
+from optimize.variables import Variable, VariableSet
+
+
+@dataclass(frozen=True)
+class SMSPRequirements:
+    """What the heave/pitch masts must do (seeds/000 unless noted).
+
+    Parameters
+    ----------
+    heave_tolerance_m : peak heave tracking error [m]; 6.4 mm (sec. 2.1)
+    pitch_tolerance_rad : peak pitch tracking error [rad]; 0.1 deg (sec. 2.1)
+    gain_margin_db, phase_margin_deg : for every plant of the family (sec. 3.2)
+    damping : hydraulic-mode damping with acceleration feedback, by eq. 1 (sec. 3.2)
+    spool_headroom : fraction of full spool the duty may use, the rest is left to feedback
+    min_load_pressure_fraction : load pressure stays above this fraction of Ps (sec. 4: Ps/6)
+    heave_travel_m : usable heave travel (sec. 2.1)
+    max_supply_pressure_pa : upper bound on the supply setting (servo-valve rating)
+    max_accumulator_volume_m3 : upper bound on the accumulator (default: the paper's 114 L)
+    accumulator_weight_kw_per_l : objective weight on accumulator volume [kW per litre]
+    payloads_kg : payloads of the plant family; the first is the lightest
+    plant_offsets_m : table positions of the plant family, relative to mid stroke
+    """
+
+    heave_tolerance_m: float = 6.4e-3
+    pitch_tolerance_rad: float = math.radians(0.1)
+    gain_margin_db: float = 10.0
+    phase_margin_deg: float = 60.0
+    damping: float = 0.7
+    spool_headroom: float = 0.8
+    min_load_pressure_fraction: float = 1.0 / 6.0
+    heave_travel_m: float = 3.0
+    max_supply_pressure_pa: float = 21e6
+    max_accumulator_volume_m3: float = 0.114
+    accumulator_weight_kw_per_l: float = 0.0
+    payloads_kg: tuple = (0.0, 22.0e3 / GRAVITY_M_S2)
+    plant_offsets_m: tuple = (-1.2, 0.0, 1.2)
+
+    def plants(self) -> tuple[Plant, ...]:
+        return plant_family(self.payloads_kg, self.plant_offsets_m)
+
+
+@dataclass(frozen=True)
+class SMSPDuty:
+    """The sea-state duty: which motion, and which record the optimiser and the verification see.
+
+    Durations are in (time-scaled) simulation time; ``None`` picks 300 s and 120 s of ship
+    time times the time scale.  The verification uses a different seed from the design.
+    """
+
+    sea_state: int = 5
+    ship: str = "destroyer"
+    time_scale: float = 0.5
+    design_seed: int = 1
+    verify_seed: int = 2
+    design_duration_s: float | None = None
+    verify_duration_s: float | None = None
+    n_components: int = 40
+
+    def profile(self, which: str = "design") -> SeaStateProfile:
+        seed = self.design_seed if which == "design" else self.verify_seed
+        base = 300.0 if which == "design" else 120.0
+        duration = (self.design_duration_s if which == "design" else self.verify_duration_s) or base * self.time_scale
+        return sea_state_profile(self.sea_state, self.ship, self.time_scale, seed=seed, duration_s=duration,
+                                 n_components=self.n_components)
+
+    @property
+    def duty_dt_s(self) -> float:
+        """Sampling of the quasi-static duty: 60 samples per implied heave period or finer."""
+        return 0.1 * self.time_scale
+
+
+# --- decision variables -----------------------------------------------------------------
+HARDWARE_VARIABLES = ("bore_m", "supply_pressure_pa", "accumulator_volume_m3", "accumulator_precharge_pa",
+                      "pump_power_w", "valve_rated_flow_m3_s")
+
+
+def decision_variables(req: SMSPRequirements, structure: str = WITH_FEEDFORWARD) -> list[Variable]:
+    """Bounds, scales and units of every decision variable."""
+    if structure not in STRUCTURES:
+        raise ValueError(f"structure = {structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
+    out = [
+        Variable("bore_m", 0.05, 0.16, 0.08, "cylinder bore (rod = rod_to_bore x bore)", "mm", 1e3),
+        Variable("supply_pressure_pa", 4e6, req.max_supply_pressure_pa, 1e7, "pump compensator setting Ps", "MPa", 1e-6),
+        Variable("accumulator_volume_m3", 0.005, req.max_accumulator_volume_m3, 0.1, "accumulator nominal volume", "L", 1e3),
+        Variable("accumulator_precharge_pa", 1e6, 20e6, 1e7, "accumulator gas pre-charge", "MPa", 1e-6),
+        Variable("pump_power_w", 5e3, 300e3, 1e5, "installed hydraulic pump power", "kW", 1e-3),
+        Variable("valve_rated_flow_m3_s", 50 * LPM, 1000 * LPM, 400 * LPM, "valve rated flow per land at 35 bar", "L/min", 1 / LPM),
+    ]
+    for axis in AXES:
+        unit = "m" if axis == "heave" else "rad"
+        out += [
+            Variable(f"{axis}_velocity_gain_1_s", 0.5, 50.0, 5.0, f"{axis} velocity-loop gain K_v", "1/s"),
+            Variable(f"{axis}_lag_pole_rad_s", 1.0, 400.0, 20.0, f"{axis} lag pole w_p", "rad/s"),
+            Variable(f"{axis}_accel_feedback_s", 0.0, 0.3, 0.05, f"{axis} acceleration feedback tau_a", "s"),
+        ]
+        if structure == WITH_FEEDFORWARD:
+            out += [
+                Variable(f"{axis}_ff_velocity", 0.0, 2.0, 1.0, f"{axis} velocity feedforward k_v ({unit}/s per {unit}/s)", "-"),
+                Variable(f"{axis}_ff_accel_s", -0.2, 0.5, 0.05, f"{axis} acceleration feedforward k_a", "s"),
+            ]
+    return out
+
+
+def split_values(values: dict, params: SMSPParams, structure: str) -> tuple[SMSPParams, CartesianGains]:
+    """Physical design (params and gains) from a dict of decision values."""
+    p = params.with_values(**{k: values[k] for k in HARDWARE_VARIABLES})
+    axes = {}
+    for axis in AXES:
+        g = {f: values.get(f"{axis}_{f}", 0.0) for f in AXIS_GAIN_FIELDS}
+        g["accel_error_feedback"] = 1.0 if structure == WITH_FEEDFORWARD else 0.0
+        axes[axis] = AxisGains(**g)
+    return p, CartesianGains(**axes)
+
+
+def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]:
+    out = {k: float(getattr(params, k)) for k in HARDWARE_VARIABLES}
+    for axis in AXES:
+        g = getattr(gains, axis)
+        for f in AXIS_GAIN_FIELDS:
+            out[f"{axis}_{f}"] = float(getattr(g, f))
+    return out
+
+
+# --- frequency-domain constraints -------------------------------------------------------
+MARGIN_GRID_RAD_S = 2 * np.pi * np.logspace(np.log10(0.05), np.log10(80.0), 120)
+
+
+def margin_bounds(req: SMSPRequirements) -> tuple[float, float]:
+    """Peak sensitivity and peak complementary sensitivity that guarantee the margins.
+
+    |S| <= Ms gives GM >= Ms / (Ms - 1); |T| <= Mt gives PM >= 2 asin(1 / (2 Mt))
+    (REFERENCE.md, "Stability margins in an optimiser").
+    """
+    g = 10.0 ** (req.gain_margin_db / 20.0)
+    ms = g / (g - 1.0)
+    mt = 1.0 / (2.0 * math.sin(math.radians(req.phase_margin_deg) / 2.0))
+    return ms, mt
+
+
+def _gains_from_vector(v):
+    return AxisGains(*[v[i] for i in range(len(AXIS_GAIN_FIELDS))])
+
+
+def loop_function(req: SMSPRequirements, profile: SeaStateProfile, grid=MARGIN_GRID_RAD_S) -> ca.Function:
+    """One plant's frequency-domain constraints as a CasADi Function (built once, mapped).
+
+    Inputs: params, payload, offset, branch, heave gains, pitch gains.  Outputs per axis:
+    sensitivity and complementary-sensitivity rows on the grid (>= 0 is satisfied), the
+    tracking bound over the design record, and eq. 1's damping.
+    """
+    pv = ca.SX.sym("params", N_PARAMS)
+    payload, offset, branch = ca.SX.sym("payload"), ca.SX.sym("offset"), ca.SX.sym("branch")
+    gv = {a: ca.SX.sym(f"{a}_gains", len(AXIS_GAIN_FIELDS)) for a in AXES}
+    ms, mt = margin_bounds(req)
+    coeffs = axis_coefficients(SMSPParams.from_vector(pv), payload, offset, branch)
+    outputs, names = [], []
+    for axis in AXES:
+        num, den, w_h, zeta_h, ratio = coeffs[axis]
+        gains = _gains_from_vector(gv[axis])
+        omega = ca.DM(grid)
+        loop, _ = loop_at(num, den, gains, ratio, omega)
+        one_plus = cabs2((1.0 + loop[0], loop[1]))
+        mag = cabs2(loop)
+        sens = (ms * ms * one_plus - 1.0) / (1.0 + mag)
+        comp = (mt * mt * one_plus - mag) / (1.0 + mag)
+        comps = profile.components(axis)
+        _, err = loop_at(num, den, gains, ratio, ca.DM(comps.omega_rad_s))
+        bound = ca.dot(ca.sqrt(cabs2(err) + 1e-30), ca.DM(comps.amplitude))
+        damping = effective_damping(zeta_h, w_h, ratio, gains)
+        outputs += [sens, comp, bound, damping]
+        names += [f"{axis}_sensitivity", f"{axis}_complementary", f"{axis}_tracking_bound", f"{axis}_damping"]
+    return ca.Function("smsp_loops", [pv, payload, offset, branch, gv["heave"], gv["pitch"]], outputs,
+                       ["params", "payload", "offset", "branch", "heave_gains", "pitch_gains"], names)
+
+
+# --- the duty over the design record ----------------------------------------------------
+@dataclass(frozen=True)
+class DutySamples:
+    """Mast motions along the design record, in mast coordinates [SI]."""
+
+    t_s: np.ndarray
+    position: tuple[np.ndarray, np.ndarray]  # heave offset of each mast from mid stroke [m]
+    velocity: tuple[np.ndarray, np.ndarray]
+    acceleration: tuple[np.ndarray, np.ndarray]
+
+    @classmethod
+    def from_profile(cls, profile: SeaStateProfile, dt_s: float, mast_spacing_m: float) -> "DutySamples":
+        t = np.arange(0.0, profile.duration_s + 0.5 * dt_s, dt_s)
+        hx, hv, ha = profile.derivatives("heave", t)
+        px, pv, pa = profile.derivatives("pitch", t)
+        arm = mast_spacing_m / 2.0
+        return cls(t, (hx + arm * px, hx - arm * px), (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa))
+
+
+def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, dt_s: float, width: float):
+    """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
+
+    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area).
+    Starts full (at the compensator setting); explicit Euler on the duty grid, which is fine
+    because the accumulator's time constant is seconds and the grid is a tenth of that.
+    """
+    pv, v, q = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q")
+    ps_sym = SMSPParams.from_vector(pv)
+    step = ca.Function("accumulator_step", [v, q, pv], [v + dt_s * model.supply_oil_rate(ps_sym, v, q, width)])
+    n = len(supply_velocity_m_s)
+    oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
+    trajectory = step.mapaccum("accumulator_record", n - 1)
+    pvec = ca.vertcat(*p.to_list())
+    supply_flow = p.area_m2 * ca.DM(supply_velocity_m_s[:-1]).T
+    oil_rest = trajectory(oil0, supply_flow, ca.repmat(pvec, 1, n - 1))
+    oil = ca.horzcat(oil0, oil_rest).T
+    return p.accumulator().pressure_pa(oil)
+
+
+def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float):
+    light, heavy = min(req.payloads_kg), max(req.payloads_kg)
+    area, valve = p.area_m2, p.valve()
+    up = [np.maximum(v, 0.0) for v in duty.velocity]
+    down = [np.maximum(-v, 0.0) for v in duty.velocity]
+    supply_flow_per_area = up[0] + up[1]
+    ps = accumulator_trajectory(p, supply_flow_per_area, dt_s, SMOOTH.pump)
+    acc = [ca.DM(a) for a in duty.acceleration]
+    vel = [ca.DM(v) for v in duty.velocity]
+    p_heavy = load_pressures(p, acc, vel, heavy)
+    p_light = load_pressures(p, acc, vel, light)
+    labels = [f"t = {t:.2f} s" for t in duty.t_s]
+    h = req.spool_headroom
+    for i in range(2):
+        need = valve.drop_needed(area * ca.DM(up[i]), h)
+        cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, 0.0, np.inf, "Pa", 1e6, labels,
+                 "Ps - load pressure - valve drop needed at the spool headroom (heaviest payload)")
+        cons.add(f"tank-side pressure margin, mast {i + 1}", p_light[i] - valve.drop_needed(area * ca.DM(down[i]), h),
+                 0.0, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
+        cons.add(f"load pressure above Ps fraction, mast {i + 1}", p_light[i] - req.min_load_pressure_fraction * ps,
+                 0.0, np.inf, "Pa", 1e6, labels, "cavitation guard of sec. 4 (lightest payload)")
+    cons.add("pre-charge below working pressure", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf, "Pa", 1e6, labels,
+             "bladder must not bottom: p0 <= 0.9 p_min")
+    cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
+             ["setting"], "p_max <= 4 p0 for a bladder accumulator")
+    capacity = p.pump().capacity_m3_s(ps, SMOOTH.pump)
+    cons.add("pump capacity over the record", ca.sum1(capacity) / capacity.numel() - area * float(np.mean(supply_flow_per_area)),
+             0.0, np.inf, "m^3/s", 1e-3, ["mean"], "mean full-power pump flow >= mean supply demand (sustainable duty)")
+    return ps
+
+
+# --- problem ---------------------------------------------------------------------------
+class InfeasibleRequirements(ValueError):
+    """The requirements cannot be met whatever the design (e.g. the motion exceeds the travel)."""
+
+
+def check_travel(req: SMSPRequirements, duty: DutySamples):
+    worst = max(float(np.max(np.abs(x))) for x in duty.position)
+    if worst > req.heave_travel_m / 2.0:
+        raise InfeasibleRequirements(
+            f"heave travel: the profile moves a mast {worst:.3f} m from mid stroke, beyond the "
+            f"+-{req.heave_travel_m / 2:.3f} m of the {req.heave_travel_m:.2f} m travel")
+    return worst
+
+
+@dataclass
+class SMSPProblem:
+    params: SMSPParams
+    requirements: SMSPRequirements
+    duty: SMSPDuty
+    structure: str = WITH_FEEDFORWARD
+
+    @cached_property
+    def profile(self) -> SeaStateProfile:
+        return self.duty.profile("design")
+
+    @cached_property
+    def samples(self) -> DutySamples:
+        return DutySamples.from_profile(self.profile, self.duty.duty_dt_s, self.params.mast_spacing_m)
+
+    def build(self):
+        req = self.requirements
+        check_travel(req, self.samples)
+        variables = VariableSet(decision_variables(req, self.structure))
+        sym = variables.symbols()
+        values = {**design_values(self.params, CartesianGains(AxisGains(0, 1, 0), AxisGains(0, 1, 0))), **sym}
+        p, gains = split_values(values, self.params, self.structure)
+        cons = ConstraintSet()
+        self._add_loop_constraints(cons, p, gains)
+        add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s)
+        objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
+        return variables, objective / 10.0, cons
+
+    def _add_loop_constraints(self, cons, p, gains):
+        req, plants = self.requirements, self.requirements.plants()
+        fn = loop_function(req, self.profile).map(len(plants))
+        n = len(plants)
+        pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
+        gh = ca.repmat(ca.vertcat(*[getattr(gains.heave, f) for f in AXIS_GAIN_FIELDS]), 1, n)
+        gp = ca.repmat(ca.vertcat(*[getattr(gains.pitch, f) for f in AXIS_GAIN_FIELDS]), 1, n)
+        out = fn(pvec, ca.DM([pl.payload_kg for pl in plants]).T, ca.DM([pl.heave_offset_m for pl in plants]).T,
+                 ca.DM([pl.branch for pl in plants]).T, gh, gp)
+        grid_labels = [f"{pl.name} @ {w / 2 / np.pi:.3g} Hz" for pl in plants for w in MARGIN_GRID_RAD_S]
+        names = [pl.name for pl in plants]
+        ms, mt = margin_bounds(req)
+        tol = {"heave": (req.heave_tolerance_m, "m"), "pitch": (req.pitch_tolerance_rad, "rad")}
+        for k, axis in enumerate(AXES):
+            sens, comp, bound, damp = out[4 * k: 4 * k + 4]
+            cons.add(f"{axis} gain margin (|S| <= {ms:.3f})", sens, 0.0, np.inf, "-", 1.0, grid_labels,
+                     f"guarantees GM >= {req.gain_margin_db:g} dB")
+            cons.add(f"{axis} phase margin (|T| <= {mt:.3f})", comp, 0.0, np.inf, "-", 1.0, grid_labels,
+                     f"guarantees PM >= {req.phase_margin_deg:g} deg")
+            cons.add(f"{axis} tracking error bound", bound, -np.inf, tol[axis][0], tol[axis][1], tol[axis][0], names,
+                     "sum over the design record's components of |E(jw)| x amplitude (linear, per plant)")
+            cons.add(f"{axis} damping (eq. 1)", damp, req.damping, np.inf, "-", 1.0, names,
+                     "hydraulic-mode damping with acceleration feedback")
+
+    def initial_guess(self, params: SMSPParams | None = None, gains: CartesianGains | None = None) -> dict[str, float]:
+        p = params or self.params
+        g = gains or model.paper_style_gains(p)
+        if self.structure == WITH_FEEDFORWARD:
+            g = model.with_unit_feedforward(g, p)
+        return design_values(p, g)
+
+
+@dataclass
+class CodesignOutcome:
+    problem: SMSPProblem
+    solve: SolveOutcome
+    params: SMSPParams
+    gains: CartesianGains
+
+    @property
+    def success(self) -> bool:
+        return self.solve.success
+
+
+def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None) -> CodesignOutcome:
+    variables, objective, cons = problem.build()
+    outcome = solve(variables, objective, cons, initial or problem.initial_guess(), options)
+    outcome.objective *= 10.0
+    p, g = split_values(outcome.values, problem.params, problem.structure)
+    return CodesignOutcome(problem, outcome, p, g)
