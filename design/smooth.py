@@ -11,7 +11,11 @@ import casadi as ca
 
 
 def _exact(width) -> bool:
-    return isinstance(width, (int, float)) and width == 0
+    """True for a numeric zero width (float, int, numpy scalar); symbolic widths are smooth."""
+    try:
+        return float(width) == 0.0
+    except (TypeError, RuntimeError):
+        return False
 
 
 def step(z, width):

@@ -96,7 +96,23 @@ class SMSPDuty:
     @property
     def duty_dt_s(self) -> float:
         """Sampling of the quasi-static duty: 60 samples per implied heave period or finer."""
-        return 0.1 * self.time_scale
+        return 0.2 * self.time_scale
+
+
+@dataclass(frozen=True)
+class DesignMargins:
+    """Reserves the optimiser keeps beyond the requirements.
+
+    The optimum is found on one sea-state record with smooth, linear or quasi-static models,
+    and verified on another record with the full nonlinear physics; an optimum that only just
+    meets every constraint fails there.  These reserves are what the optimiser keeps back.
+    """
+
+    tracking_fraction: float = 0.8  # design to this fraction of each tracking tolerance
+    pressure_reserve_pa: float = 0.5e6  # on the supply, tank-side and Ps/6 pressure margins
+    damping_reserve: float = 0.01
+    gain_margin_reserve_db: float = 0.5
+    phase_margin_reserve_deg: float = 1.0
 
 
 # --- decision variables -----------------------------------------------------------------
@@ -152,7 +168,7 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 
 
 # --- frequency-domain constraints -------------------------------------------------------
-MARGIN_GRID_RAD_S = 2 * np.pi * np.logspace(np.log10(0.05), np.log10(80.0), 120)
+MARGIN_GRID_RAD_S = 2 * np.pi * np.logspace(np.log10(0.05), np.log10(80.0), 100)
 
 
 def margin_bounds(req: SMSPRequirements) -> tuple[float, float]:
@@ -171,12 +187,13 @@ def _gains_from_vector(v):
     return AxisGains(*[v[i] for i in range(len(AXIS_GAIN_FIELDS))])
 
 
-def loop_function(req: SMSPRequirements, profile: SeaStateProfile, grid=MARGIN_GRID_RAD_S) -> ca.Function:
+def loop_function(req: SMSPRequirements, profile: SeaStateProfile, scheduled: bool, grid=MARGIN_GRID_RAD_S) -> ca.Function:
     """One plant's frequency-domain constraints as a CasADi Function (built once, mapped).
 
     Inputs: params, payload, offset, branch, heave gains, pitch gains.  Outputs per axis:
     sensitivity and complementary-sensitivity rows on the grid (>= 0 is satisfied), the
-    tracking bound over the design record, and eq. 1's damping.
+    error response E(j w) at the design record's component frequencies, and eq. 1's damping.  ``scheduled``: the command
+    passes through the inverse of each mast's actual flow gain, so every plant sees K_q0.
     """
     pv = ca.SX.sym("params", N_PARAMS)
     payload, offset, branch = ca.SX.sym("payload"), ca.SX.sym("offset"), ca.SX.sym("branch")
@@ -186,6 +203,8 @@ def loop_function(req: SMSPRequirements, profile: SeaStateProfile, grid=MARGIN_G
     outputs, names = [], []
     for axis in AXES:
         num, den, w_h, zeta_h, ratio = coeffs[axis]
+        if scheduled:
+            num, ratio = [c / ratio for c in num], 1.0
         gains = _gains_from_vector(gv[axis])
         omega = ca.DM(grid)
         loop, _ = loop_at(num, den, gains, ratio, omega)
@@ -195,10 +214,9 @@ def loop_function(req: SMSPRequirements, profile: SeaStateProfile, grid=MARGIN_G
         comp = (mt * mt * one_plus - mag) / (1.0 + mag)
         comps = profile.components(axis)
         _, err = loop_at(num, den, gains, ratio, ca.DM(comps.omega_rad_s))
-        bound = ca.dot(ca.sqrt(cabs2(err) + 1e-30), ca.DM(comps.amplitude))
         damping = effective_damping(zeta_h, w_h, ratio, gains)
-        outputs += [sens, comp, bound, damping]
-        names += [f"{axis}_sensitivity", f"{axis}_complementary", f"{axis}_tracking_bound", f"{axis}_damping"]
+        outputs += [sens, comp, err[0], err[1], damping]
+        names += [f"{axis}_sensitivity", f"{axis}_complementary", f"{axis}_error_re", f"{axis}_error_im", f"{axis}_damping"]
     return ca.Function("smsp_loops", [pv, payload, offset, branch, gv["heave"], gv["pitch"]], outputs,
                        ["params", "payload", "offset", "branch", "heave_gains", "pitch_gains"], names)
 
@@ -222,53 +240,61 @@ class DutySamples:
         return cls(t, (hx + arm * px, hx - arm * px), (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa))
 
 
-def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, dt_s: float, width: float):
+def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float):
     """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
 
-    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area).
-    Starts full (at the compensator setting); explicit Euler on the duty grid, which is fine
-    because the accumulator's time constant is seconds and the grid is a tenth of that.
+    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area), and
+    ``load_pressure_sum`` the sum of the two cylinder pressures, which sets the valves' land
+    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting);
+    explicit Euler on the duty grid, fine because the accumulator's time constant is seconds
+    and the grid a tenth of one.
     """
-    pv, v, q = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q")
+    pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
     ps_sym = SMSPParams.from_vector(pv)
-    step = ca.Function("accumulator_step", [v, q, pv], [v + dt_s * model.supply_oil_rate(ps_sym, v, q, width)])
+    leak = ps_sym.valve_leakage_m3_s_pa * (2.0 * ps_sym.accumulator().pressure_pa(v) - loads)
+    step = ca.Function("accumulator_step", [v, q, loads, pv],
+                       [v + dt_s * model.supply_oil_rate(ps_sym, v, q + leak, width)])
     n = len(supply_velocity_m_s)
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     trajectory = step.mapaccum("accumulator_record", n - 1)
     pvec = ca.vertcat(*p.to_list())
     supply_flow = p.area_m2 * ca.DM(supply_velocity_m_s[:-1]).T
-    oil_rest = trajectory(oil0, supply_flow, ca.repmat(pvec, 1, n - 1))
+    oil_rest = trajectory(oil0, supply_flow, load_pressure_sum[:-1].T, ca.repmat(pvec, 1, n - 1))
     oil = ca.horzcat(oil0, oil_rest).T
     return p.accumulator().pressure_pa(oil)
 
 
-def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float):
+def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
+                         reserve_pa: float = 0.0):
     light, heavy = min(req.payloads_kg), max(req.payloads_kg)
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
     down = [np.maximum(-v, 0.0) for v in duty.velocity]
     supply_flow_per_area = up[0] + up[1]
-    ps = accumulator_trajectory(p, supply_flow_per_area, dt_s, SMOOTH.pump)
     acc = [ca.DM(a) for a in duty.acceleration]
     vel = [ca.DM(v) for v in duty.velocity]
     p_heavy = load_pressures(p, acc, vel, heavy)
     p_light = load_pressures(p, acc, vel, light)
+    # the lightest payload leaks most (largest drop across the supply land)
+    ps = accumulator_trajectory(p, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
     labels = [f"t = {t:.2f} s" for t in duty.t_s]
     h = req.spool_headroom
     for i in range(2):
         need = valve.drop_needed(area * ca.DM(up[i]), h)
-        cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, 0.0, np.inf, "Pa", 1e6, labels,
+        cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, reserve_pa, np.inf, "Pa", 1e6, labels,
                  "Ps - load pressure - valve drop needed at the spool headroom (heaviest payload)")
         cons.add(f"tank-side pressure margin, mast {i + 1}", p_light[i] - valve.drop_needed(area * ca.DM(down[i]), h),
-                 0.0, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
+                 reserve_pa, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
         cons.add(f"load pressure above Ps fraction, mast {i + 1}", p_light[i] - req.min_load_pressure_fraction * ps,
-                 0.0, np.inf, "Pa", 1e6, labels, "cavitation guard of sec. 4 (lightest payload)")
+                 reserve_pa, np.inf, "Pa", 1e6, labels, "cavitation guard of sec. 4 (lightest payload)")
     cons.add("pre-charge below working pressure", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf, "Pa", 1e6, labels,
              "bladder must not bottom: p0 <= 0.9 p_min")
     cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
              ["setting"], "p_max <= 4 p0 for a bladder accumulator")
     capacity = p.pump().capacity_m3_s(ps, SMOOTH.pump)
-    cons.add("pump capacity over the record", ca.sum1(capacity) / capacity.numel() - area * float(np.mean(supply_flow_per_area)),
+    leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - p_light[0] - p_light[1])
+    cons.add("pump capacity over the record",
+             ca.sum1(capacity - leakage) / capacity.numel() - area * float(np.mean(supply_flow_per_area)),
              0.0, np.inf, "m^3/s", 1e-3, ["mean"], "mean full-power pump flow >= mean supply demand (sustainable duty)")
     return ps
 
@@ -293,6 +319,7 @@ class SMSPProblem:
     requirements: SMSPRequirements
     duty: SMSPDuty
     structure: str = WITH_FEEDFORWARD
+    margins: DesignMargins = field(default_factory=DesignMargins)
 
     @cached_property
     def profile(self) -> SeaStateProfile:
@@ -311,13 +338,15 @@ class SMSPProblem:
         p, gains = split_values(values, self.params, self.structure)
         cons = ConstraintSet()
         self._add_loop_constraints(cons, p, gains)
-        add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s)
+        add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa)
         objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
         return variables, objective / 10.0, cons
 
     def _add_loop_constraints(self, cons, p, gains):
         req, plants = self.requirements, self.requirements.plants()
-        fn = loop_function(req, self.profile).map(len(plants))
+        design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db,
+                             phase_margin_deg=req.phase_margin_deg + self.margins.phase_margin_reserve_deg)
+        fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD).map(len(plants))
         n = len(plants)
         pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
         gh = ca.repmat(ca.vertcat(*[getattr(gains.heave, f) for f in AXIS_GAIN_FIELDS]), 1, n)
@@ -326,25 +355,78 @@ class SMSPProblem:
                  ca.DM([pl.branch for pl in plants]).T, gh, gp)
         grid_labels = [f"{pl.name} @ {w / 2 / np.pi:.3g} Hz" for pl in plants for w in MARGIN_GRID_RAD_S]
         names = [pl.name for pl in plants]
-        ms, mt = margin_bounds(req)
-        tol = {"heave": (req.heave_tolerance_m, "m"), "pitch": (req.pitch_tolerance_rad, "rad")}
+        dm = self.margins
+        ms, mt = margin_bounds(design_req)
+        frac = dm.tracking_fraction
+        tol = {"heave": (frac * req.heave_tolerance_m, "m"), "pitch": (frac * req.pitch_tolerance_rad, "rad")}
         for k, axis in enumerate(AXES):
-            sens, comp, bound, damp = out[4 * k: 4 * k + 4]
+            sens, comp, err_re, err_im, damp = out[5 * k: 5 * k + 5]
+            bound = self._peak_error(axis, err_re, err_im, tol[axis][0]) * tol[axis][0]
             cons.add(f"{axis} gain margin (|S| <= {ms:.3f})", sens, 0.0, np.inf, "-", 1.0, grid_labels,
-                     f"guarantees GM >= {req.gain_margin_db:g} dB")
+                     f"guarantees GM >= {design_req.gain_margin_db:g} dB")
             cons.add(f"{axis} phase margin (|T| <= {mt:.3f})", comp, 0.0, np.inf, "-", 1.0, grid_labels,
-                     f"guarantees PM >= {req.phase_margin_deg:g} deg")
-            cons.add(f"{axis} tracking error bound", bound, -np.inf, tol[axis][0], tol[axis][1], tol[axis][0], names,
-                     "sum over the design record's components of |E(jw)| x amplitude (linear, per plant)")
-            cons.add(f"{axis} damping (eq. 1)", damp, req.damping, np.inf, "-", 1.0, names,
+                     f"guarantees PM >= {design_req.phase_margin_deg:g} deg")
+            cons.add(f"{axis} tracking error on the design record", bound, -np.inf, tol[axis][0], tol[axis][1], tol[axis][0],
+                     names, "peak |e(t)| of the linear loop over the design record (smooth max, per plant)")
+            cons.add(f"{axis} damping (eq. 1)", damp, req.damping + dm.damping_reserve, np.inf, "-", 1.0, names,
                      "hydraulic-mode damping with acceleration feedback")
 
+    TRACKING_SHARPNESS = 100.0
+
+    def _peak_error(self, axis, err_re, err_im, tolerance):
+        """Smooth max over the record of |e(t)| / tolerance for each plant (columns).
+
+        e(t_k) = sum_i a_i [Re E_i cos(w_i t_k + phi_i) - Im E_i sin(w_i t_k + phi_i)] is the
+        linear loop's exact error on the design record; the Kreisselmeier-Steinhauser max
+        over the samples overestimates the true max by at most log(2 N) / sharpness.
+        """
+        comps = self.profile.components(axis)
+        t = np.arange(0.0, self.profile.duration_s, self.duty.duty_dt_s)
+        phase = np.outer(t, comps.omega_rad_s) + comps.phase_rad
+        c_cos = ca.DM(np.cos(phase) * comps.amplitude / tolerance)
+        c_sin = ca.DM(np.sin(phase) * comps.amplitude / tolerance)
+        e = ca.mtimes(c_cos, err_re) - ca.mtimes(c_sin, err_im)  # samples x plants
+        both = ca.vertcat(e, -e)
+        rho = self.TRACKING_SHARPNESS
+        top = ca.mmax(both)
+        return top + ca.log(ca.sum1(ca.exp(rho * (both - top)))) / rho
+
     def initial_guess(self, params: SMSPParams | None = None, gains: CartesianGains | None = None) -> dict[str, float]:
+        """A starting point near feasibility: the given (default: the paper's) hardware with the
+        valve resized for the duty's down stroke, acceleration feedback set by eq. 1 for the
+        softest plant, and the textbook feedforward."""
         p = params or self.params
-        g = gains or model.paper_style_gains(p)
-        if self.structure == WITH_FEEDFORWARD:
+        if gains is None:
+            p = p.with_values(valve_rated_flow_m3_s=min(max(p.valve_rated_flow_m3_s, self._valve_for_duty(p)), 1000 * LPM))
+            g = self._gains_for_family(p)
+        else:
+            g = gains
+        if self.structure == WITH_FEEDFORWARD and gains is None:
             g = model.with_unit_feedforward(g, p)
         return design_values(p, g)
+
+    def _valve_for_duty(self, p: SMSPParams) -> float:
+        """Smallest rating whose tank land lowers the lightest load at the spool headroom."""
+        light = min(self.requirements.payloads_kg)
+        s = self.samples
+        need = 0.0
+        for i in range(2):
+            pr = np.asarray(load_pressures(p, s.acceleration, s.velocity, light)[i], dtype=float)
+            q = p.area_m2 * np.maximum(-s.velocity[i], 0.0)
+            drop = np.maximum(pr - self.margins.pressure_reserve_pa, 0.05 * pr)
+            need = max(need, float(np.max(q / (self.requirements.spool_headroom * np.sqrt(drop / p.valve_rated_drop_pa)))))
+        return 1.2 * need
+
+    def _gains_for_family(self, p: SMSPParams) -> CartesianGains:
+        from design.systems.smsp_loops import numeric_coefficients
+
+        target = self.requirements.damping + self.margins.damping_reserve + 0.05
+        tau = {a: 0.0 for a in AXES}
+        for plant in self.requirements.plants():
+            for axis, (_, _, w_h, zeta_h, ratio) in numeric_coefficients(p, plant).items():
+                ratio = 1.0 if self.structure == WITH_FEEDFORWARD else ratio
+                tau[axis] = max(tau[axis], 2.0 * (target - zeta_h) / (w_h * ratio))
+        return CartesianGains(**{a: AxisGains(4.0, 100.0, tau[a]) for a in AXES})
 
 
 @dataclass

@@ -87,6 +87,8 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     wall = time.perf_counter() - start
     stats = solver.stats()
+    if options.verbose:
+        print({k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
     y = np.asarray(sol["x"]).ravel()
     g_val = np.asarray(sol["g"]).ravel()

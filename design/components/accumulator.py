@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
+
 
 @dataclass(frozen=True)
 class GasAccumulator:
@@ -39,8 +41,6 @@ class GasAccumulator:
         n = self.polytropic_index
         v_high = self.volume_m3 - self.oil_volume_m3(high_pa)
         v_low = self.volume_m3 - self.oil_volume_m3(low_pa)
-        if abs(n - 1.0) < 1e-9:
-            import math
-
-            return high_pa * v_high * math.log(v_low / v_high)
+        if isinstance(n, (int, float)) and abs(n - 1.0) < 1e-9:
+            return high_pa * v_high * ca.log(v_low / v_high)
         return (high_pa * v_high - low_pa * v_low) / (n - 1.0)

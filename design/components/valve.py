@@ -25,11 +25,15 @@ class ThreeWayServoValve:
     rated_drop_pa : pressure drop across one land at which the rating holds [Pa]; servo
         valves are rated at 70 bar total, 35 bar per land (REFERENCE.md).
     time_constant_s : first-order spool time constant [s]
+    leakage_m3_s_pa : laminar leakage past each land at centre [m^3/(s Pa)]; a real critical-
+        centre valve leaks a little across both lands, which gives the flow-pressure
+        coefficient K_c = 2 C_l that damps the actuator at rest.
     """
 
     rated_flow_m3_s: float
     rated_drop_pa: float = 3.5e6
     time_constant_s: float = 1.0 / (2.0 * 3.141592653589793 * 30.0)
+    leakage_m3_s_pa: float = 0.0
 
     def land_flow(self, opening, drop_pa, laminar_width):
         """Orifice law of one land: flow [m^3/s] for an opening 0..1 and a drop [Pa]."""
@@ -45,6 +49,8 @@ class ThreeWayServoValve:
         up = step(spool, spool_width) if branch is None else branch
         q_supply = up * self.land_flow(spool, supply_pa - cylinder_pa, laminar_width)
         q_tank = -(1.0 - up) * self.land_flow(spool, cylinder_pa, laminar_width)
+        q_supply = q_supply + self.leakage_m3_s_pa * (supply_pa - cylinder_pa)
+        q_tank = q_tank + self.leakage_m3_s_pa * cylinder_pa
         return q_supply, q_tank
 
     def flow_gain(self, direction, supply_pa, cylinder_pa, laminar_width=0.0):

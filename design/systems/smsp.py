@@ -64,14 +64,18 @@ class SMSPParams:
     """Pitch inertia J = m r_g^2.  Chosen so that the torsional (pitch) mode sits about 2.5
     times above the heave mode, as the paper measured (5-8 Hz heave, ~16 Hz pitch, sec. 3.1):
     omega_theta / omega_x = (L/2) / r_g."""
-    viscous_friction_ns_m: float = 10.0e3
-    """Seal and guide friction per mast; gives heave damping 0.09-0.13 over the payload
-    range, inside the 0.08-0.20 the paper measured (sec. 3.1)."""
+    viscous_friction_ns_m: float = 2.0e3
+    """Seal and guide friction per mast: 3.8 kN at the 1.9 m/s peak, about 9 % of the 44 kN
+    rod load (REFERENCE.md: seal friction is about 10 % of the maximum force)."""
     bulk_modulus_pa: float = 690e6
     density_kg_m3: float = 870.0
     valve_rated_flow_m3_s: float = 379.0 * LPM
     """Rating of each land at 35 bar; the paper's 379 L/min per mast taken as the rating."""
     valve_rated_drop_pa: float = 3.5e6
+    valve_leakage_m3_s_pa: float = 1.6e-11
+    """Laminar leakage past each land at centre: 6.7 L/min at 7 MPa, typical of a two-stage
+    servo valve of this size.  With the friction it gives the heave mode a damping of
+    0.07-0.13 over the family, near the 0.08-0.20 the paper measured (sec. 3.1)."""
     valve_bandwidth_hz: float = 30.0
     """First-order spool bandwidth of a valve of ``valve_reference_flow_m3_s``; larger valves
     are slower: the time constant grows with the square root of the rated flow."""
@@ -93,7 +97,7 @@ class SMSPParams:
 
     def valve(self) -> ThreeWayServoValve:
         tau = (self.valve_rated_flow_m3_s / self.valve_reference_flow_m3_s) ** 0.5 / (2 * math.pi * self.valve_bandwidth_hz)
-        return ThreeWayServoValve(self.valve_rated_flow_m3_s, self.valve_rated_drop_pa, tau)
+        return ThreeWayServoValve(self.valve_rated_flow_m3_s, self.valve_rated_drop_pa, tau, self.valve_leakage_m3_s_pa)
 
     def accumulator(self) -> GasAccumulator:
         return GasAccumulator(self.accumulator_volume_m3, self.accumulator_precharge_pa, self.polytropic_index)
@@ -214,12 +218,26 @@ def supply_pressure(p: SMSPParams, z):
     return p.accumulator().pressure_pa(z[8])
 
 
+def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
+    """Spool opening that holds the masts still: it balances the land leakage at the static
+    load through the land that has to open (tank side when the load is below Ps/2)."""
+    m, _ = p.masses(payload_kg)
+    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    net_leak_in = p.valve_leakage_m3_s_pa * (p.supply_pressure_pa - 2.0 * p_static)
+    valve = p.valve()
+    drop_up = p.supply_pressure_pa - p_static
+    gain_tank = valve.land_flow(1.0, p_static, smoothing.laminar)
+    gain_supply = valve.land_flow(1.0, drop_up, smoothing.laminar)
+    return ca.if_else(net_leak_in > 0, -net_leak_in / gain_tank, -net_leak_in / gain_supply)
+
+
 def static_state(p: SMSPParams, payload_kg, position_m):
     """Equilibrium at rest with both masts at ``position_m`` and the accumulator full."""
     m, _ = p.masses(payload_kg)
     p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    spool = rest_spool(p, payload_kg)
     oil = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
-    return ca.vertcat(position_m, position_m, 0.0, 0.0, p_static, p_static, 0.0, 0.0, oil)
+    return ca.vertcat(position_m, position_m, 0.0, 0.0, p_static, p_static, spool, spool, oil)
 
 
 # --- CasADi functions built once -----------------------------------------------------------
@@ -239,17 +257,25 @@ def dynamics_function(smoothing: Smoothing = EXACT) -> ca.Function:
 def linearization_function() -> ca.Function:
     """(params, payload_kg, position_m, branch) -> (A, B), the exact Jacobian at rest.
 
-    ``branch`` 1 takes the up-stroke (supply land) flow gain, 0 the down-stroke one: a
-    critical-centre three-way valve has a different small-signal gain on each side.
+    A critical-centre three-way valve has a different small-signal gain on each side of
+    centre: ``branch`` 1 takes the up-stroke (supply land) flow gain, 0 the down-stroke one.
+    Everything else is the Jacobian of the model as it is at rest (``static_state``).
     """
     z, u = ca.SX.sym("z", N_STATES), ca.SX.sym("u", 2)
     pv, payload = ca.SX.sym("params", N_PARAMS), ca.SX.sym("payload_kg")
     position, branch = ca.SX.sym("position_m"), ca.SX.sym("branch")
     p = SMSPParams.from_vector(pv)
-    rhs = dynamics(p, z, u, payload, SMOOTH, branch=branch)
-    jac = ca.Function("smsp_jacobian", [z, u, pv, payload, branch], [ca.jacobian(rhs, z), ca.jacobian(rhs, u)])
-    a, b = jac(static_state(p, payload, position), ca.DM.zeros(2), pv, payload, branch)
-    return ca.Function("smsp_linearization", [pv, payload, position, branch], [a, b],
+    # at rest the open land is known (rest_spool), so the land switch needs no smoothing
+    at_rest = dynamics(p, z, u, payload, replace(SMOOTH, spool=0.0))
+    directional = dynamics(p, z, u, payload, SMOOTH, branch=branch)
+    spool_columns = [6, 7]
+    jac_rest = ca.jacobian(at_rest, z)
+    jac_dir = ca.jacobian(directional, z)
+    a = ca.horzcat(jac_rest[:, 0:6], jac_dir[:, spool_columns], jac_rest[:, 8:])
+    jac = ca.Function("smsp_jacobian", [z, u, pv, payload, branch], [a, ca.jacobian(directional, u)])
+    z0 = static_state(p, payload, position)
+    a0, b0 = jac(z0, z0[6:8], pv, payload, branch)
+    return ca.Function("smsp_linearization", [pv, payload, position, branch], [a0, b0],
                        ["params", "payload_kg", "position_m", "branch"], ["A", "B"])
 
 
@@ -267,7 +293,8 @@ def cartesian_plant(a, b, mast_spacing_m):
 
     Returns (A_cart, B_cart) over the eight mechanical/hydraulic states ordered
     [x, theta, v_x, omega, p_mean, p_diff, spool_x, spool_theta]; the accumulator state is left
-    out (at rest the valves draw no supply flow, so it does not couple).  For identical masts
+    out: at rest it couples only through the supply land's leakage, a fraction of a percent
+    of the response (tests/design/test_smsp_paper.py measures it).  For identical masts
     at equal positions the result is block diagonal: heave = rows 0, 2, 4, 6, pitch = 1, 3, 5, 7.
     """
     pair, pair_inv = cartesian_transform(mast_spacing_m)
@@ -347,10 +374,10 @@ def nominal_plant() -> Plant:
 
 
 def paper_style_gains(p: SMSPParams) -> CartesianGains:
-    """Feedback gains in the paper's structure and by the paper's procedure (sec. 3.2):
+    """Feedback gains in the paper's structure and by the paper's procedure:
     acceleration feedback for damping 0.7 by eq. 1 on one plant (full payload, mid stroke),
     then the DC gain and lag pole chosen by hand for gain margin >= 10 dB and phase margin
-    >= 60 deg on that plant.  The plant family is not used: how far a single-point tuning
+    >= 60 deg on that plant (sec. 3, after eq. 11).  The plant family is not used: how far a single-point tuning
     carries over it is what the verification reports."""
     a, b = linearization_function()(p.to_list(), nominal_plant().payload_kg, p.mid_position_m, nominal_plant().branch)
     ratio = flow_gain_at(p, nominal_plant().payload_kg, nominal_plant().branch) / p.valve().nominal_flow_gain(p.supply_pressure_pa)

@@ -1,0 +1,124 @@
+"""Closed-loop nonlinear simulation of the SMSP masts: the physics unsmoothed, variable step.
+
+The plant is :func:`design.systems.smsp.dynamics` with ``EXACT`` smoothing (orifice law,
+valve-land switch, spool saturation, gas law, compensator), the controller is
+:mod:`design.control.cartesian`, the references are the sea-state record's own CasADi
+expressions, differentiated exactly for the feedforward.  CVODES (BDF, variable step)
+integrates the whole record in one call.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from design.components.valve import UP
+from design.control.cartesian import (
+    WITH_FEEDFORWARD, CartesianGains, feedback_velocity_command, feedforward_velocity_command, lag_state_derivative,
+)
+from design.profiles.seastate import SeaStateProfile
+from design.smooth import smooth_max, step
+from design.systems.smsp import EXACT, N_STATES, SMSPParams, dynamics, static_state, supply_pressure
+
+
+@dataclass
+class Trace:
+    """Sampled closed-loop response (SI units)."""
+
+    t_s: np.ndarray
+    heave_ref_m: np.ndarray
+    heave_m: np.ndarray
+    pitch_ref_rad: np.ndarray
+    pitch_rad: np.ndarray
+    mast_offset_m: np.ndarray  # (2, n) mast positions from mid stroke
+    load_pressure_pa: np.ndarray  # (2, n)
+    supply_pressure_pa: np.ndarray
+    spool_command: np.ndarray  # (2, n) before saturation
+    pump_flow_m3_s: np.ndarray
+
+    @property
+    def heave_error_m(self):
+        return self.heave_m - self.heave_ref_m
+
+    @property
+    def pitch_error_rad(self):
+        return self.pitch_rad - self.pitch_ref_rad
+
+
+def _references(profile: SeaStateProfile, t):
+    out = {}
+    for axis in ("heave", "pitch"):
+        x = profile.position(axis, t)
+        v = ca.jacobian(x, t)
+        out[axis] = (x, v, ca.jacobian(v, t))
+    return out
+
+
+def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float):
+    """(t, state, rhs, outputs) of the closed loop as CasADi SX expressions."""
+    t = ca.SX.sym("t")
+    z = ca.SX.sym("z", N_STATES)
+    lag = ca.SX.sym("lag", 2)
+    refs = _references(profile, t)
+    L, area, mid = p.mast_spacing_m, p.area_m2, p.mid_position_m
+    valve = p.valve()
+    ps = supply_pressure(p, z)
+
+    # the accelerometers read the table's acceleration, i.e. the model's own dv/dt
+    zdot_open = dynamics(p, z, ca.DM.zeros(2), payload_kg, EXACT)
+    accel_mast = (zdot_open[2], zdot_open[3])
+    measured = {
+        "heave": ((z[0] + z[1]) / 2.0 - mid, (accel_mast[0] + accel_mast[1]) / 2.0),
+        "pitch": ((z[0] - z[1]) / L, (accel_mast[0] - accel_mast[1]) / L),
+    }
+    command, dlag = {}, []
+    for k, axis in enumerate(("heave", "pitch")):
+        g = getattr(gains, axis)
+        x_d, v_d, a_d = refs[axis]
+        position, accel = measured[axis]
+        dlag.append(lag_state_derivative(lag[k], x_d - position, g))
+        command[axis] = feedback_velocity_command(lag[k], accel, a_d, g) + feedforward_velocity_command(v_d, a_d, g)
+    mast_velocity_cmd = (command["heave"] + L / 2.0 * command["pitch"], command["heave"] - L / 2.0 * command["pitch"])
+    u = []
+    for i in range(2):
+        if structure == WITH_FEEDFORWARD:
+            # scheduled on the measured pressures: invert the flow gain of the land that meters
+            pr = z[4 + i]
+            floor = 0.01 * ps  # keeps the inverse finite when a land has (almost) no drop left
+            kq_up = valve.land_flow(1.0, smooth_max(ps - pr, floor, 0.0), 0.0)
+            kq_down = valve.land_flow(1.0, smooth_max(pr, floor, 0.0), 0.0)
+            up = step(mast_velocity_cmd[i], 0.0)
+            kq = up * kq_up + (1.0 - up) * kq_down
+        else:
+            kq = valve.nominal_flow_gain(p.supply_pressure_pa)
+        u.append(area * mast_velocity_cmd[i] / kq)
+    u = ca.vertcat(*u)
+    zdot = dynamics(p, z, u, payload_kg, EXACT)
+    state = ca.vertcat(z, lag)
+    rhs = ca.vertcat(zdot, ca.vertcat(*dlag))
+    pump = p.pump().flow_m3_s(ps, 0.0)
+    outputs = ca.vertcat(refs["heave"][0], measured["heave"][0], refs["pitch"][0], measured["pitch"][0],
+                         z[0] - mid, z[1] - mid, z[4], z[5], ps, u, pump)
+    return t, state, rhs, outputs
+
+
+def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float,
+             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8) -> Trace:
+    """Integrate the closed loop over the profile's record, starting at rest at mid stroke."""
+    t, state, rhs, outputs = closed_loop(p, gains, structure, profile, payload_kg)
+    grid = np.arange(0.0, profile.duration_s + 0.5 * dt_out_s, dt_out_s)
+    # scale the states so that CVODES's absolute tolerance means the same thing for each
+    scale = ca.DM([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])
+    xs = ca.SX.sym("xs", state.numel())
+    sub = lambda e: ca.substitute(e, state, xs * scale)
+    dae = {"x": xs, "t": t, "ode": sub(rhs) / scale}
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 2_000_000}
+    integrator = ca.integrator("smsp_closed_loop", "cvodes", dae, 0.0, grid[1:], opts)
+    z0 = static_state(p, payload_kg, p.mid_position_m)
+    x0 = ca.vertcat(z0, 0.0, 0.0) / scale
+    res = integrator(x0=x0)
+    xs_traj = np.hstack([np.asarray(x0), np.asarray(res["xf"])])
+    out_fn = ca.Function("smsp_outputs", [t, xs], [sub(outputs)])
+    out = np.asarray(out_fn.map(len(grid))(grid.reshape(1, -1), xs_traj))
+    return Trace(grid, out[0], out[1], out[2], out[3], out[4:6], out[6:8], out[8], out[9:11], out[11])

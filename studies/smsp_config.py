@@ -1,0 +1,88 @@
+"""The SMSP's configuration schema: what ``--config FILE.toml`` may override, with ranges."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+from design.profiles.seastate import SEA_STATES, SHIPS
+from design.systems.smsp import GRAVITY_M_S2, SMSPParams
+from optimize.smsp import SMSPDuty, SMSPRequirements
+from studies.config import Field, Schema, load_config
+
+_PARAMS = {
+    "bore_m": ("m", 0.02, 0.3, "cylinder bore"),
+    "rod_to_bore": ("", 0.2, 0.9, "rod diameter / bore"),
+    "stroke_m": ("m", 0.5, 10.0, "cylinder stroke"),
+    "dead_volume_m3": ("m^3", 0.0, 0.05, "oil between valve and piston per mast"),
+    "mast_spacing_m": ("m", 0.5, 10.0, "distance between the two masts"),
+    "table_mass_kg": ("kg", 10.0, 1e5, "table mass"),
+    "radius_of_gyration_m": ("m", 0.05, 5.0, "pitch radius of gyration of table and payload"),
+    "viscous_friction_ns_m": ("N s/m", 0.0, 1e6, "viscous friction per mast"),
+    "bulk_modulus_pa": ("Pa", 1e8, 2.5e9, "effective bulk modulus"),
+    "density_kg_m3": ("kg/m^3", 700.0, 1100.0, "oil density"),
+    "valve_rated_flow_m3_s": ("m^3/s", 1e-5, 0.1, "valve flow per land at the rated drop"),
+    "valve_rated_drop_pa": ("Pa", 1e5, 2e7, "valve rated drop per land"),
+    "valve_leakage_m3_s_pa": ("m^3/(s Pa)", 0.0, 1e-8, "land leakage at centre"),
+    "valve_bandwidth_hz": ("Hz", 1.0, 1000.0, "spool bandwidth at the reference flow"),
+    "valve_reference_flow_m3_s": ("m^3/s", 1e-5, 0.1, "flow at which the bandwidth holds"),
+    "supply_pressure_pa": ("Pa", 1e6, 4.2e7, "compensator setting"),
+    "accumulator_volume_m3": ("m^3", 1e-4, 2.0, "accumulator nominal volume"),
+    "accumulator_precharge_pa": ("Pa", 1e5, 4e7, "accumulator pre-charge"),
+    "polytropic_index": ("", 1.0, 1.67, "gas polytropic index"),
+    "pump_power_w": ("W", 1e3, 2e6, "installed hydraulic pump power"),
+    "compensator_band_pa": ("Pa", 1e4, 5e6, "compensator pressure band"),
+}
+_REQUIREMENTS = {
+    "heave_tolerance_m": ("m", 1e-5, 0.5, "peak heave tracking error"),
+    "pitch_tolerance_rad": ("rad", 1e-6, 0.1, "peak pitch tracking error"),
+    "gain_margin_db": ("dB", 1.0, 30.0, "gain margin, every plant"),
+    "phase_margin_deg": ("deg", 10.0, 89.0, "phase margin, every plant"),
+    "damping": ("", 0.05, 2.0, "damping with acceleration feedback (eq. 1)"),
+    "spool_headroom": ("", 0.3, 1.0, "spool fraction the duty may use"),
+    "min_load_pressure_fraction": ("", 0.0, 0.5, "load pressure above this fraction of Ps"),
+    "heave_travel_m": ("m", 0.1, 10.0, "usable heave travel"),
+    "max_supply_pressure_pa": ("Pa", 4e6, 4.2e7, "upper bound on the supply setting"),
+    "max_accumulator_volume_m3": ("m^3", 0.005, 2.0, "upper bound on the accumulator"),
+    "accumulator_weight_kw_per_l": ("kW/L", 0.0, 10.0, "objective weight on accumulator volume"),
+    "payload_kg": ("kg", 0.0, 1e5, "largest payload of the plant family (the smallest is 0)"),
+}
+_DUTY = {
+    "time_scale": ("", 0.1, 2.0, "time scaling of the sea-state motion (0.5 doubles every frequency)"),
+    "design_duration_s": ("s", 10.0, 7200.0, "design record length (time-scaled)"),
+    "verify_duration_s": ("s", 5.0, 7200.0, "verification record length (time-scaled)"),
+}
+
+
+def _fields(table) -> dict[str, Field]:
+    return {k: Field(k, unit, float, lo, hi, description=d) for k, (unit, lo, hi, d) in table.items()}
+
+
+SCHEMA: Schema = {
+    "params": _fields(_PARAMS),
+    "requirements": _fields(_REQUIREMENTS),
+    "duty": {
+        **_fields(_DUTY),
+        "sea_state": Field("sea_state", "", int, choices=tuple(SEA_STATES), description="sea state of Table 1"),
+        "ship": Field("ship", "", str, choices=tuple(sorted(SHIPS)), description="ship preset"),
+        "design_seed": Field("design_seed", "", int, 0, 2**31 - 1, description="seed of the design record"),
+        "verify_seed": Field("verify_seed", "", int, 0, 2**31 - 1, description="seed of the verification record"),
+        "n_components": Field("n_components", "", int, 4, 400, description="components per axis of the record"),
+    },
+}
+
+
+def apply_config(values: dict, params=None, req=None, duty=None):
+    """Defaults overridden by validated config values: (params, requirements, duty)."""
+    params = replace(params or SMSPParams(), **values.get("params", {}))
+    r = dict(values.get("requirements", {}))
+    if "payload_kg" in r:
+        r["payloads_kg"] = (0.0, r.pop("payload_kg"))
+    req = replace(req or SMSPRequirements(), **r)
+    duty = replace(duty or SMSPDuty(), **values.get("duty", {}))
+    return params, req, duty
+
+
+def load_smsp_config(path):
+    return apply_config(load_config(path, SCHEMA))
+
+
+__all__ = ["SCHEMA", "apply_config", "load_smsp_config", "GRAVITY_M_S2"]
