@@ -13,13 +13,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from design.components.valve import UP
 from design.control.cartesian import (
     WITH_FEEDFORWARD, CartesianGains, feedback_velocity_command, feedforward_velocity_command, lag_state_derivative,
 )
 from design.profiles.seastate import SeaStateProfile
-from design.smooth import smooth_max, step
-from design.systems.smsp import EXACT, N_STATES, SMSPParams, dynamics, static_state, supply_pressure
+from design.systems.smsp import EXACT, N_STATES, SMSPParams, dynamics, scheduled_commands, static_state, supply_pressure
 
 
 @dataclass
@@ -61,8 +59,7 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     z = ca.SX.sym("z", N_STATES)
     lag = ca.SX.sym("lag", 2)
     refs = _references(profile, t)
-    L, area, mid = p.mast_spacing_m, p.area_m2, p.mid_position_m
-    valve = p.valve()
+    L, mid = p.mast_spacing_m, p.mid_position_m
     ps = supply_pressure(p, z)
 
     # the accelerometers read the table's acceleration, i.e. the model's own dv/dt
@@ -80,20 +77,11 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
         dlag.append(lag_state_derivative(lag[k], x_d - position, g))
         command[axis] = feedback_velocity_command(lag[k], accel, a_d, g) + feedforward_velocity_command(v_d, a_d, g)
     mast_velocity_cmd = (command["heave"] + L / 2.0 * command["pitch"], command["heave"] - L / 2.0 * command["pitch"])
-    u = []
-    for i in range(2):
-        if structure == WITH_FEEDFORWARD:
-            # scheduled on the measured pressures: invert the flow gain of the land that meters
-            pr = z[4 + i]
-            floor = 0.01 * ps  # keeps the inverse finite when a land has (almost) no drop left
-            kq_up = valve.land_flow(1.0, smooth_max(ps - pr, floor, 0.0), 0.0)
-            kq_down = valve.land_flow(1.0, smooth_max(pr, floor, 0.0), 0.0)
-            up = step(mast_velocity_cmd[i], 0.0)
-            kq = up * kq_up + (1.0 - up) * kq_down
-        else:
-            kq = valve.nominal_flow_gain(p.supply_pressure_pa)
-        u.append(area * mast_velocity_cmd[i] / kq)
-    u = ca.vertcat(*u)
+    w = ca.vertcat(*mast_velocity_cmd)
+    if structure == WITH_FEEDFORWARD:
+        u = scheduled_commands(p, z, w)
+    else:
+        u = p.area_m2 * w / p.valve().nominal_flow_gain(p.supply_pressure_pa)
     zdot = dynamics(p, z, u, payload_kg, EXACT)
     state = ca.vertcat(z, lag)
     rhs = ca.vertcat(zdot, ca.vertcat(*dlag))

@@ -22,6 +22,7 @@ import numpy as np
 
 from design.control.cartesian import AXIS_GAIN_FIELDS, FEEDBACK_ONLY, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
+from design.smooth import positive_part
 from design.profiles.seastate import SeaStateProfile, sea_state_profile
 from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
@@ -95,7 +96,8 @@ class SMSPDuty:
 
     @property
     def duty_dt_s(self) -> float:
-        """Sampling of the quasi-static duty: 60 samples per implied heave period or finer."""
+        """Sampling of the duty and of the tracking error: 0.2 s of ship time, about 30 samples
+        per heave period, so a sampled peak is within 1 - cos(pi / 30) = 0.5 % of the true one."""
         return 0.2 * self.time_scale
 
 
@@ -112,7 +114,6 @@ class DesignMargins:
     pressure_reserve_pa: float = 0.5e6  # on the supply, tank-side and Ps/6 pressure margins
     damping_reserve: float = 0.01
     gain_margin_reserve_db: float = 0.5
-    phase_margin_reserve_deg: float = 1.0
 
 
 # --- decision variables -----------------------------------------------------------------
@@ -168,15 +169,22 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 
 
 # --- frequency-domain constraints -------------------------------------------------------
-MARGIN_GRID_RAD_S = 2 * np.pi * np.logspace(np.log10(0.05), np.log10(80.0), 100)
+# denser where the crossovers and the hydraulic modes are (0.3-30 Hz: 2.6 % steps)
+MARGIN_GRID_RAD_S = 2 * np.pi * np.unique(np.concatenate([
+    np.logspace(np.log10(0.05), np.log10(0.3), 8), np.logspace(np.log10(0.3), np.log10(30.0), 90),
+    np.logspace(np.log10(30.0), np.log10(100.0), 10)]))
 
 
 def margin_bounds(req: SMSPRequirements) -> tuple[float, float]:
     """Peak sensitivity and peak complementary sensitivity that guarantee the margins.
 
     |S| <= Ms gives GM >= Ms / (Ms - 1); |T| <= Mt gives PM >= 2 asin(1 / (2 Mt))
-    (REFERENCE.md, "Stability margins in an optimiser").
+    (REFERENCE.md, "Stability margins in an optimiser").  An integrating loop has |T| -> 1
+    at low frequency, so Mt < 1 (PM above 60 deg) cannot be asked this way.
     """
+    if req.phase_margin_deg > 60.0 + 1e-9:
+        raise ValueError(f"phase_margin_deg = {req.phase_margin_deg:g} cannot be guaranteed by a |T| bound for an "
+                         "integrating loop; allowed 10 to 60")
     g = 10.0 ** (req.gain_margin_db / 20.0)
     ms = g / (g - 1.0)
     mt = 1.0 / (2.0 * math.sin(math.radians(req.phase_margin_deg) / 2.0))
@@ -199,12 +207,10 @@ def loop_function(req: SMSPRequirements, profile: SeaStateProfile, scheduled: bo
     payload, offset, branch = ca.SX.sym("payload"), ca.SX.sym("offset"), ca.SX.sym("branch")
     gv = {a: ca.SX.sym(f"{a}_gains", len(AXIS_GAIN_FIELDS)) for a in AXES}
     ms, mt = margin_bounds(req)
-    coeffs = axis_coefficients(SMSPParams.from_vector(pv), payload, offset, branch)
+    coeffs = axis_coefficients(SMSPParams.from_vector(pv), payload, offset, branch, scheduled)
     outputs, names = [], []
     for axis in AXES:
         num, den, w_h, zeta_h, ratio = coeffs[axis]
-        if scheduled:
-            num, ratio = [c / ratio for c in num], 1.0
         gains = _gains_from_vector(gv[axis])
         omega = ca.DM(grid)
         loop, _ = loop_at(num, den, gains, ratio, omega)
@@ -252,8 +258,11 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
     ps_sym = SMSPParams.from_vector(pv)
     leak = ps_sym.valve_leakage_m3_s_pa * (2.0 * ps_sym.accumulator().pressure_pa(v) - loads)
-    step = ca.Function("accumulator_step", [v, q, loads, pv],
-                       [v + dt_s * model.supply_oil_rate(ps_sym, v, q + leak, width)])
+    full = ps_sym.accumulator().oil_volume_m3(ps_sym.supply_pressure_pa + ps_sym.compensator_band_pa)
+    # the compensator caps the charge within a step (a small accumulator would otherwise
+    # overshoot it on this coarse grid); the cap is the compensator's own end point
+    euler = v + dt_s * model.supply_oil_rate(ps_sym, v, q + leak, width)
+    step = ca.Function("accumulator_step", [v, q, loads, pv], [euler - positive_part(euler - full, 1e-3 * full if width else 0.0)])
     n = len(supply_velocity_m_s)
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     trajectory = step.mapaccum("accumulator_record", n - 1)
@@ -344,8 +353,7 @@ class SMSPProblem:
 
     def _add_loop_constraints(self, cons, p, gains):
         req, plants = self.requirements, self.requirements.plants()
-        design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db,
-                             phase_margin_deg=req.phase_margin_deg + self.margins.phase_margin_reserve_deg)
+        design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db)
         fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD).map(len(plants))
         n = len(plants)
         pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
@@ -423,8 +431,7 @@ class SMSPProblem:
         target = self.requirements.damping + self.margins.damping_reserve + 0.05
         tau = {a: 0.0 for a in AXES}
         for plant in self.requirements.plants():
-            for axis, (_, _, w_h, zeta_h, ratio) in numeric_coefficients(p, plant).items():
-                ratio = 1.0 if self.structure == WITH_FEEDFORWARD else ratio
+            for axis, (_, _, w_h, zeta_h, ratio) in numeric_coefficients(p, plant, self.structure == WITH_FEEDFORWARD).items():
                 tau[axis] = max(tau[axis], 2.0 * (target - zeta_h) / (w_h * ratio))
         return CartesianGains(**{a: AxisGains(4.0, 100.0, tau[a]) for a in AXES})
 

@@ -31,6 +31,7 @@ class SolverOptions:
     exact_hessian: bool = False
     tolerance: float = 1e-6
     verbose: bool = False
+    ipopt_options: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -79,6 +80,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     }
     if not options.exact_hessian:
         ipopt["hessian_approximation"] = "limited-memory"
+    ipopt.update(options.ipopt_options)
     solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, {"ipopt": ipopt, "print_time": False})
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()

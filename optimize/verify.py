@@ -50,9 +50,8 @@ class Verification:
 def plant_loops(p: SMSPParams, gains: CartesianGains, structure: str, plant: Plant):
     """{axis: (loop numerator, loop denominator, gains, kq_ratio, w_h, zeta_h)} of one plant, numbers."""
     out = {}
-    for axis, (num, den, w_h, zeta_h, ratio) in numeric_coefficients(p, plant).items():
-        if structure == WITH_FEEDFORWARD:  # flow-gain scheduling: every plant sees K_q0
-            num, ratio = [c / ratio for c in num], 1.0
+    scheduled = structure == WITH_FEEDFORWARD  # the valve inversion is part of the loop
+    for axis, (num, den, w_h, zeta_h, ratio) in numeric_coefficients(p, plant, scheduled).items():
         g = getattr(gains, axis)
         l_num, l_den = loop_polynomials(num, den, g)
         out[axis] = {"num": num, "den": den, "gains": g, "kq_ratio": ratio, "w_h": w_h, "zeta_h": zeta_h,

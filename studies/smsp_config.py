@@ -35,7 +35,7 @@ _REQUIREMENTS = {
     "heave_tolerance_m": ("m", 1e-5, 0.5, "peak heave tracking error"),
     "pitch_tolerance_rad": ("rad", 1e-6, 0.1, "peak pitch tracking error"),
     "gain_margin_db": ("dB", 1.0, 30.0, "gain margin, every plant"),
-    "phase_margin_deg": ("deg", 10.0, 89.0, "phase margin, every plant"),
+    "phase_margin_deg": ("deg", 10.0, 60.0, "phase margin, every plant"),
     "damping": ("", 0.05, 2.0, "damping with acceleration feedback (eq. 1)"),
     "spool_headroom": ("", 0.3, 1.0, "spool fraction the duty may use"),
     "min_load_pressure_fraction": ("", 0.0, 0.5, "load pressure above this fraction of Ps"),

@@ -49,9 +49,12 @@ class ThreeWayServoValve:
         up = step(spool, spool_width) if branch is None else branch
         q_supply = up * self.land_flow(spool, supply_pa - cylinder_pa, laminar_width)
         q_tank = -(1.0 - up) * self.land_flow(spool, cylinder_pa, laminar_width)
-        q_supply = q_supply + self.leakage_m3_s_pa * (supply_pa - cylinder_pa)
-        q_tank = q_tank + self.leakage_m3_s_pa * cylinder_pa
-        return q_supply, q_tank
+        leak_in, leak_out = self.leakage_flows(supply_pa, cylinder_pa)
+        return q_supply + leak_in, q_tank + leak_out
+
+    def leakage_flows(self, supply_pa, cylinder_pa):
+        """Land leakage at centre: supply to cylinder and cylinder to tank [m^3/s]."""
+        return self.leakage_m3_s_pa * (supply_pa - cylinder_pa), self.leakage_m3_s_pa * cylinder_pa
 
     def flow_gain(self, direction, supply_pa, cylinder_pa, laminar_width=0.0):
         """K_q = dQ/dx_v [m^3/s per unit spool] on one side of centre (eq. 16).

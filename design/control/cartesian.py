@@ -16,7 +16,9 @@ acceleration through the inverse of that mast's actual flow gain:
 
     u_ff,i = (A / K_q,i) [k_v v_d,i + k_a a_d,i]
 
-so that the valve is asked for the flow the motion needs, whatever the pressures, and
+so that the valve is asked for the flow the motion needs, whatever the pressures (the
+feedforward structure inverts the whole valve flow law at the measured pressures, land
+leakage included, for the feedback command too), and
 (``accel_error_feedback = 1``) lets the acceleration feedback act on the acceleration error
 a_d - a instead of on -a, so that it damps the resonance without resisting the commanded
 motion.  With ``k_v = k_a = 0`` and ``accel_error_feedback = 0`` the controller is exactly

@@ -28,7 +28,7 @@ from design.components.fluid import Fluid
 from design.components.pump import CompensatedPump
 from design.components.valve import DOWN, UP, ThreeWayServoValve
 from design.control.cartesian import AxisGains, CartesianGains
-from design.smooth import clip01
+from design.smooth import clip01, smooth_max, step
 
 GRAVITY_M_S2 = 9.80665
 LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
@@ -76,9 +76,11 @@ class SMSPParams:
     """Laminar leakage past each land at centre: 6.7 L/min at 7 MPa, typical of a two-stage
     servo valve of this size.  With the friction it gives the heave mode a damping of
     0.07-0.13 over the family, near the 0.08-0.20 the paper measured (sec. 3.1)."""
-    valve_bandwidth_hz: float = 30.0
-    """First-order spool bandwidth of a valve of ``valve_reference_flow_m3_s``; larger valves
-    are slower: the time constant grows with the square root of the rated flow."""
+    valve_bandwidth_hz: float = 50.0
+    """First-order spool bandwidth of a valve of ``valve_reference_flow_m3_s``, a three-stage
+    servo valve of this size (its -90 deg frequency, about 3x the highest pitch mode, follows
+    the sizing habit in REFERENCE.md).  Larger valves are slower: the time constant grows
+    with the square root of the rated flow."""
     valve_reference_flow_m3_s: float = 379.0 * LPM
     supply_pressure_pa: float = 13.8e6
     accumulator_volume_m3: float = 0.114
@@ -145,7 +147,10 @@ class Smoothing:
     pump: float = 0.0
 
 
-EXACT = Smoothing()
+# The verification's physics: exact but for a land switch over 1e-5 of the spool stroke
+# (a few tenths of a micron on a real spool, far below its lap tolerance), which spares the
+# variable-step integrator a discontinuity at every zero crossing of the spool.
+EXACT = Smoothing(spool=1e-5)
 SMOOTH = Smoothing(spool=2e-3, laminar=1e-3, saturation=1e-2, pump=5e-3)
 
 
@@ -214,6 +219,31 @@ def dynamics(p: SMSPParams, z, u, payload_kg, smoothing: Smoothing = EXACT, bran
     return ca.vertcat(v[0], v[1], accel[0], accel[1], dp[0], dp[1], dspool[0], dspool[1], d_oil)
 
 
+def scheduled_commands(p: SMSPParams, z, velocity_command, branch=None, land_width=1e-5):
+    """Spool commands that make each valve pass A w_i at the measured pressures.
+
+    This is the feedforward structure's valve inversion: the flow law of
+    :class:`ThreeWayServoValve` solved for the opening, its land leakage included, so that
+    the masts see a valve whose flow is the velocity command times the annulus, whatever
+    the supply and load pressures.  The metering land is the one that passes the flow asked
+    for (``branch`` overrides it for the one-sided linearisations); a drop below 1 % of Ps is
+    floored so the inverse stays finite.
+    """
+    valve, area = p.valve(), p.area_m2
+    ps = supply_pressure(p, z)
+    floor = 0.01 * ps
+    out = []
+    for i in range(2):
+        pr = z[4 + i]
+        leak_in, leak_out = valve.leakage_flows(ps, pr)
+        wanted = area * velocity_command[i] - (leak_in - leak_out)
+        up = step(wanted, land_width * valve.rated_flow_m3_s) if branch is None else branch
+        kq_up = valve.land_flow(1.0, smooth_max(ps - pr, floor, 0.0), 0.0)
+        kq_down = valve.land_flow(1.0, smooth_max(pr, floor, 0.0), 0.0)
+        out.append(wanted / (up * kq_up + (1.0 - up) * kq_down))
+    return ca.vertcat(*out)
+
+
 def supply_pressure(p: SMSPParams, z):
     return p.accumulator().pressure_pa(z[8])
 
@@ -254,28 +284,39 @@ def dynamics_function(smoothing: Smoothing = EXACT) -> ca.Function:
 
 
 @lru_cache(maxsize=None)
-def linearization_function() -> ca.Function:
+def linearization_function(scheduled: bool = False) -> ca.Function:
     """(params, payload_kg, position_m, branch) -> (A, B), the exact Jacobian at rest.
 
     A critical-centre three-way valve has a different small-signal gain on each side of
     centre: ``branch`` 1 takes the up-stroke (supply land) flow gain, 0 the down-stroke one.
-    Everything else is the Jacobian of the model as it is at rest (``static_state``).
+    Without scheduling the input is the spool command and everything but the flow gain is
+    the Jacobian of the model as it is at rest (``static_state``).  With ``scheduled`` the
+    input is the masts' velocity command w passed through :func:`scheduled_commands`, the
+    valve inversion of the feedforward structure, linearised together with the plant.
     """
     z, u = ca.SX.sym("z", N_STATES), ca.SX.sym("u", 2)
     pv, payload = ca.SX.sym("params", N_PARAMS), ca.SX.sym("payload_kg")
     position, branch = ca.SX.sym("position_m"), ca.SX.sym("branch")
     p = SMSPParams.from_vector(pv)
-    # at rest the open land is known (rest_spool), so the land switch needs no smoothing
-    at_rest = dynamics(p, z, u, payload, replace(SMOOTH, spool=0.0))
-    directional = dynamics(p, z, u, payload, SMOOTH, branch=branch)
-    spool_columns = [6, 7]
-    jac_rest = ca.jacobian(at_rest, z)
-    jac_dir = ca.jacobian(directional, z)
-    a = ca.horzcat(jac_rest[:, 0:6], jac_dir[:, spool_columns], jac_rest[:, 8:])
-    jac = ca.Function("smsp_jacobian", [z, u, pv, payload, branch], [a, ca.jacobian(directional, u)])
-    z0 = static_state(p, payload, position)
-    a0, b0 = jac(z0, z0[6:8], pv, payload, branch)
-    return ca.Function("smsp_linearization", [pv, payload, position, branch], [a0, b0],
+    if scheduled:
+        rhs = dynamics(p, z, scheduled_commands(p, z, u, branch), payload, SMOOTH, branch=branch)
+        a, b = ca.jacobian(rhs, z), ca.jacobian(rhs, u)
+        rest = static_state(p, payload, position)
+        rest_spool_value = scheduled_commands(p, rest, ca.DM.zeros(2), branch)[0]
+        z0 = ca.vertcat(rest[0:6], rest_spool_value, rest_spool_value, rest[8])
+    else:
+        # at rest the open land is known (rest_spool), so the land switch needs no smoothing
+        at_rest = dynamics(p, z, u, payload, replace(SMOOTH, spool=0.0))
+        directional = dynamics(p, z, u, payload, SMOOTH, branch=branch)
+        jac_rest, jac_dir = ca.jacobian(at_rest, z), ca.jacobian(directional, z)
+        a = ca.horzcat(jac_rest[:, 0:6], jac_dir[:, 6:8], jac_rest[:, 8:])
+        b = ca.jacobian(directional, u)
+        z0 = static_state(p, payload, position)
+    jac = ca.Function("smsp_jacobian", [z, u, pv, payload, branch], [a, b])
+    u0 = ca.DM.zeros(2) if scheduled else z0[6:8]
+    a0, b0 = jac(z0, u0, pv, payload, branch)
+    name = "smsp_scheduled_linearization" if scheduled else "smsp_linearization"
+    return ca.Function(name, [pv, payload, position, branch], [a0, b0],
                        ["params", "payload_kg", "position_m", "branch"], ["A", "B"])
 
 
@@ -392,8 +433,9 @@ def paper_style_gains(p: SMSPParams) -> CartesianGains:
 def with_unit_feedforward(gains: CartesianGains, p: SMSPParams) -> CartesianGains:
     """Add textbook feedforward to feedback gains: exact flow inversion (k_v = 1), the
     commanded acceleration through the acceleration feedback, and k_a = 2 zeta_h / w_h + tau_valve
-    on the nominal plant, which cancels the first-order tracking error there."""
-    a, b = linearization_function()(p.to_list(), nominal_plant().payload_kg, p.mid_position_m, nominal_plant().branch)
+    on the nominal plant (with the valve inversion), which cancels the first-order tracking
+    error there."""
+    a, b = linearization_function(True)(p.to_list(), nominal_plant().payload_kg, p.mid_position_m, nominal_plant().branch)
     out = {}
     for axis, (a4, _) in axis_plants(a, b, p.mast_spacing_m).items():
         w, zeta = (float(v) for v in hydraulic_mode(a4))

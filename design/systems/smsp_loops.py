@@ -21,16 +21,22 @@ AXES = ("heave", "pitch")
 _AXIS_SCALE = [1.0, 1.0, 1e7, 1.0]
 
 
-def axis_coefficients(p: SMSPParams, payload_kg, heave_offset_m, branch):
+def axis_coefficients(p: SMSPParams, payload_kg, heave_offset_m, branch, scheduled: bool = False):
     """{axis: (num, den, w_h, zeta_h, kq_ratio)} for one plant of the family.
 
-    ``kq_ratio`` is K_q / K_q0 of the plant (its directional flow gain over the nominal).
+    Without ``scheduled`` the input is the spool (normalised by A / K_q0) and ``kq_ratio`` is
+    K_q / K_q0 of the plant (its directional flow gain over the nominal); with it the input is
+    the velocity command through the valve inversion, and ``kq_ratio`` is 1.
     Works on numbers and on CasADi symbols.
     """
-    a, b = linearization_function()(ca.vertcat(*p.to_list()), payload_kg, p.mid_position_m + heave_offset_m, branch)
-    k_q0 = p.valve().nominal_flow_gain(p.supply_pressure_pa)
-    norm = p.area_m2 / k_q0
-    kq_ratio = flow_gain_at(p, payload_kg, branch) / k_q0
+    a, b = linearization_function(scheduled)(ca.vertcat(*p.to_list()), payload_kg,
+                                             p.mid_position_m + heave_offset_m, branch)
+    if scheduled:
+        norm, kq_ratio = 1.0, 1.0
+    else:
+        k_q0 = p.valve().nominal_flow_gain(p.supply_pressure_pa)
+        norm = p.area_m2 / k_q0
+        kq_ratio = flow_gain_at(p, payload_kg, branch) / k_q0
     out = {}
     for axis, (a4, b4) in axis_plants(a, b, p.mast_spacing_m).items():
         num, den = siso_coefficients(a4, b4, ca.DM([[1.0, 0.0, 0.0, 0.0]]), scale=_AXIS_SCALE)
@@ -52,9 +58,10 @@ def loop_at(num, den, gains: AxisGains, kq_ratio, omega):
 
 
 # --- numeric analysis (verification, reports) ----------------------------------------------
-def numeric_coefficients(p: SMSPParams, plant: Plant):
+def numeric_coefficients(p: SMSPParams, plant: Plant, scheduled: bool = False):
     out = {}
-    for axis, (num, den, w, z, r) in axis_coefficients(p, plant.payload_kg, plant.heave_offset_m, plant.branch).items():
+    for axis, (num, den, w, z, r) in axis_coefficients(p, plant.payload_kg, plant.heave_offset_m, plant.branch,
+                                                       scheduled).items():
         out[axis] = ([float(c) for c in num], [float(c) for c in den], float(w), float(z), float(r))
     return out
 
