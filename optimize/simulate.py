@@ -8,6 +8,7 @@ integrates the whole record in one call.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -91,22 +92,54 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     return t, state, rhs, outputs
 
 
+class SimulationError(RuntimeError):
+    """The integrator could not finish the record (stiffness it cannot resolve, or the time limit)."""
+
+    def __init__(self, message: str, t_reached_s: float):
+        super().__init__(message)
+        self.t_reached_s = t_reached_s
+
+
 def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float,
-             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8) -> Trace:
-    """Integrate the closed loop over the profile's record, starting at rest at mid stroke."""
+             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8, max_wall_time_s: float = 120.0,
+             chunk_s: float = 1.0) -> Trace:
+    """Integrate the closed loop over the profile's record, starting at rest at mid stroke.
+
+    The record is integrated in chunks of ``chunk_s`` so that a design the integrator cannot
+    get through stops with :class:`SimulationError` after ``max_wall_time_s`` instead of hanging.
+    """
     t, state, rhs, outputs = closed_loop(p, gains, structure, profile, payload_kg)
     grid = np.arange(0.0, profile.duration_s + 0.5 * dt_out_s, dt_out_s)
     # scale the states so that CVODES's absolute tolerance means the same thing for each
     scale = ca.DM([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])
     xs = ca.SX.sym("xs", state.numel())
     sub = lambda e: ca.substitute(e, state, xs * scale)
-    dae = {"x": xs, "t": t, "ode": sub(rhs) / scale}
-    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 2_000_000}
-    integrator = ca.integrator("smsp_closed_loop", "cvodes", dae, 0.0, grid[1:], opts)
+    t0 = ca.SX.sym("t0")
+    tau = ca.SX.sym("tau")  # time since the chunk's start, so one integrator serves every chunk
+    ode = ca.substitute(sub(rhs) / scale, t, t0 + tau)
+    per_chunk = max(1, int(round(chunk_s / dt_out_s)))
+    local = dt_out_s * np.arange(1, per_chunk + 1)
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 20000}
+    integrator = ca.integrator("smsp_closed_loop", "cvodes", {"x": xs, "p": t0, "t": tau, "ode": ode}, 0.0, local, opts)
     z0 = static_state(p, payload_kg, p.mid_position_m)
-    x0 = ca.vertcat(z0, 0.0, 0.0) / scale
-    res = integrator(x0=x0)
-    xs_traj = np.hstack([np.asarray(x0), np.asarray(res["xf"])])
+    x = ca.vertcat(z0, 0.0, 0.0) / scale
+    columns = [np.asarray(x)]
+    started = time.perf_counter()
+    k = 0
+    while k < len(grid) - 1:
+        n = min(per_chunk, len(grid) - 1 - k)
+        try:
+            xf = np.asarray(integrator(x0=x, p=grid[k])["xf"])[:, :n]
+        except RuntimeError as exc:
+            raise SimulationError(f"integrator failed at t = {grid[k]:.2f} s: {str(exc).splitlines()[0][:200]}", grid[k]) from None
+        if not np.all(np.isfinite(xf)):
+            raise SimulationError(f"state became non-finite after t = {grid[k]:.2f} s", grid[k])
+        columns.append(xf)
+        x = ca.DM(xf[:, -1])
+        k += n
+        if time.perf_counter() - started > max_wall_time_s:
+            raise SimulationError(f"time limit {max_wall_time_s:g} s reached at t = {grid[k]:.2f} s", grid[k])
+    xs_traj = np.hstack(columns)
     out_fn = ca.Function("smsp_outputs", [t, xs], [sub(outputs)])
     out = np.asarray(out_fn.map(len(grid))(grid.reshape(1, -1), xs_traj))
     return Trace(grid, out[0], out[1], out[2], out[3], out[4:6], out[6:8], out[8], out[9:11], out[11])

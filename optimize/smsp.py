@@ -262,7 +262,8 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
     # the compensator caps the charge within a step (a small accumulator would otherwise
     # overshoot it on this coarse grid); the cap is the compensator's own end point
     euler = v + dt_s * model.supply_oil_rate(ps_sym, v, q + leak, width)
-    step = ca.Function("accumulator_step", [v, q, loads, pv], [euler - positive_part(euler - full, 1e-3 * full if width else 0.0)])
+    cap_width = 1e-3 * ps_sym.accumulator_volume_m3 if width else 0.0  # > 0 whatever the pre-charge
+    step = ca.Function("accumulator_step", [v, q, loads, pv], [euler - positive_part(euler - full, cap_width)])
     n = len(supply_velocity_m_s)
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     trajectory = step.mapaccum("accumulator_record", n - 1)
@@ -396,8 +397,12 @@ class SMSPProblem:
         e = ca.mtimes(c_cos, err_re) - ca.mtimes(c_sin, err_im)  # samples x plants
         both = ca.vertcat(e, -e)
         rho = self.TRACKING_SHARPNESS
-        top = ca.mmax(both)
-        return top + ca.log(ca.sum1(ca.exp(rho * (both - top)))) / rho
+        peaks = []
+        for j in range(both.shape[1]):  # per plant; the shift by the column's max keeps exp finite
+            col = both[:, j]
+            top = ca.mmax(col)
+            peaks.append(top + ca.log(ca.sum1(ca.exp(rho * (col - top)))) / rho)
+        return ca.horzcat(*peaks)
 
     def initial_guess(self, params: SMSPParams | None = None, gains: CartesianGains | None = None) -> dict[str, float]:
         """A starting point near feasibility: the given (default: the paper's) hardware with the

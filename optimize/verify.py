@@ -13,7 +13,7 @@ from design.systems.smsp_loops import (
     ANALYSIS_GRID, AXES, closed_loop_poles, effective_damping, loop_polynomials, loop_response, margins,
     numeric_coefficients,
 )
-from optimize.simulate import Trace, simulate
+from optimize.simulate import SimulationError, Trace, simulate
 
 
 @dataclass
@@ -111,7 +111,12 @@ def verify(p: SMSPParams, gains: CartesianGains, structure: str, req, duty, payl
     traces = {}
     for payload in payloads_kg or (min(req.payloads_kg), max(req.payloads_kg)):
         label = f"payload {payload * 9.80665 / 1e3:.0f} kN"
-        trace = simulate(p, gains, structure, profile, payload)
+        try:
+            trace = simulate(p, gains, structure, profile, payload)
+        except SimulationError as exc:
+            checks.append(Check(f"closed-loop simulation completes ({label})", exc.t_reached_s, profile.duration_s, "s",
+                                False, str(exc)))
+            continue
         traces[label] = trace
         checks += simulation_checks(p, trace, req, label)
     return Verification(checks, traces)

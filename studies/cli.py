@@ -73,9 +73,11 @@ def run_optimize(args) -> int:
     print_verification(v, "    ")
     data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty, v, "co-designed optimum")
     write_json_atomic(out / "result.json", data)
-    tracking_figure({"optimum": v.traces[max(v.traces)]}, req.heave_tolerance_m, req.pitch_tolerance_rad,
-                    out / "tracking.png", f"SMSP optimum, verification record ({max(v.traces)})")
-    say(f"  wrote {out / 'result.json'} and {out / 'tracking.png'}")
+    if v.traces:
+        worst = max(v.traces)
+        tracking_figure({"optimum": v.traces[worst]}, req.heave_tolerance_m, req.pitch_tolerance_rad,
+                        out / "tracking.png", f"SMSP optimum, verification record ({worst})")
+    say(f"  wrote {out / 'result.json'}" + (f" and {out / 'tracking.png'}" if v.traces else ""))
     return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
 
 

@@ -58,7 +58,8 @@ def main(out: Path, max_time_s: float = 120.0) -> int:
     for name, p, gains, structure, oc in designs:
         v = verify(p, gains, structure, req, duty)
         say(_row(name, p, v))
-        traces[name] = v.traces[max(v.traces)]
+        if v.traces:
+            traces[name] = v.traces[max(v.traces)]
         data = result_dict(oc, p, gains, structure, req, duty, v, name)
         slug = name.split(",")[0].replace(" ", "_") + ("_" + structure)
         write_json_atomic(out / f"{slug}.json", data)

@@ -365,7 +365,9 @@ def hydraulic_mode(a_axis):
     """
     blk = a_axis[1:3, 1:3]
     w2 = blk[0, 0] * blk[1, 1] - blk[0, 1] * blk[1, 0]
-    w = w2**0.5
+    # w^2 > 0 for any physical rest state; the floor only keeps an optimiser's trial point
+    # with the load above the supply (no rest state) from producing NaN
+    w = ca.fmax(w2, 1e-6) ** 0.5
     return w, -(blk[0, 0] + blk[1, 1]) / (2.0 * w)
 
 
