@@ -54,29 +54,29 @@ def main(out: Path, max_time_s: float = 120.0) -> int:
     say("")
     say(f"{'design':34s} {'pump':>7s} {'accum':>7s} {'supply':>7s} {'bore':>6s} {'valve':>7s} {'heave':>9s} {'pitch':>8s}  verified")
     say(f"{'':34s} {'kW':>7s} {'L':>7s} {'MPa':>7s} {'mm':>6s} {'L/min':>7s} {'err mm':>9s} {'err deg':>8s}")
-    traces, summary = {}, []
+    traces, summary, verified = {}, [], {}
     for name, p, gains, structure, oc in designs:
         v = verify(p, gains, structure, req, duty)
+        verified[name] = v
         say(_row(name, p, v))
         if v.traces:
             traces[name] = v.traces[max(v.traces)]
-        data = result_dict(oc, p, gains, structure, req, duty, v, name)
-        slug = name.split(",")[0].replace(" ", "_") + ("_" + structure)
-        write_json_atomic(out / f"{slug}.json", data)
+        slug = name.split(",")[0].replace(" ", "_") + "_" + structure
+        write_json_atomic(out / f"{slug}.json", result_dict(oc, p, gains, structure, req, duty, v, name))
         summary.append({"design": name, "structure": structure, "pump_power_kw": p.pump_power_w / 1e3,
                         "accumulator_volume_l": p.accumulator_volume_m3 * 1e3, "verified": v.passed,
                         "failed": [c.requirement for c in v.failed], "result_file": f"{slug}.json"})
     say("")
-    for name, *_ in designs:
-        pass
-    last_v = verify(outcome.params, outcome.gains, WITH_FEEDFORWARD, req, duty)
-    failed = [c for c in last_v.checks if not c.passed]
-    if failed:
-        say("co-designed optimum fails:")
-        for c in failed:
-            say("  " + c.line())
+    for name, v in verified.items():
+        if v.failed:
+            say(f"{name} fails:")
+            for c in v.failed:
+                say("  " + c.line())
     fig = tracking_figure(traces, req.heave_tolerance_m, req.pitch_tolerance_rad, out / "tracking.png",
                           "SMSP, sea state 5, destroyer, time scale 0.5: verification record, 22 kN payload")
     write_json_atomic(out / "summary.json", {"designs": summary, "wall_time_s": time.perf_counter() - started})
     say(f"wrote {fig}, {out / 'summary.json'} and one result file per design in {out}/")
-    return 0 if last_v.passed else 1
+    optimum = verified["co-designed optimum"]
+    say(f"co-designed optimum: {'verified' if optimum.passed else 'NOT verified'}, "
+        f"{outcome.params.pump_power_w / 1e3:.1f} kW against the paper's 90 kW")
+    return 0 if (optimum.passed and s.success) else 1

@@ -1,0 +1,50 @@
+"""The SMSP co-design end to end: Ipopt's optimum verified in the nonlinear closed loop.
+
+Issue 2's target: a design that meets the paper's tracking specification (6.4 mm, 0.1 deg,
+seeds/000 sec. 2.1) with clearly less installed pump power than the paper's 90 kW
+(sec. 2.4), at sea state 5, destroyer, time scaling 0.5, on a record the optimiser never saw.
+"""
+from dataclasses import replace
+
+import pytest
+
+from design.control.cartesian import WITH_FEEDFORWARD
+from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
+from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize
+from optimize.solve import SolverOptions
+from optimize.verify import linear_checks, verify
+
+
+@pytest.fixture(scope="module")
+def outcome():
+    return optimize(SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty()), SolverOptions(max_wall_time_s=200.0))
+
+
+def test_ipopt_converges(outcome):
+    assert outcome.solve.success, outcome.solve.status
+    assert not outcome.solve.violated
+
+
+def test_optimum_uses_clearly_less_pump_than_the_paper(outcome):
+    # "clearly less": at most two thirds of the paper's 90 kW, and no larger accumulator
+    assert outcome.params.pump_power_w <= 60e3
+    assert outcome.params.accumulator_volume_m3 <= 0.114 + 1e-9
+
+
+def test_optimum_passes_verification(outcome):
+    v = verify(outcome.params, outcome.gains, WITH_FEEDFORWARD, SMSPRequirements(), SMSPDuty())
+    assert v.passed, "\n".join(c.line() for c in v.failed)
+
+
+def test_binding_constraints_are_named(outcome):
+    names = [c.name for c in outcome.solve.constraints if c.binding]
+    assert names and all(isinstance(n, str) and n for n in names)
+
+
+def test_spoiled_gain_fails_the_margin_checks():
+    """A heave velocity gain five times too high must fail verification on the margins."""
+    p = SMSPParams()
+    gains = with_unit_feedforward(paper_style_gains(p), p)
+    spoiled = replace(gains, heave=replace(gains.heave, velocity_gain_1_s=50 * gains.heave.velocity_gain_1_s))
+    failed = [c.requirement for c in linear_checks(p, spoiled, WITH_FEEDFORWARD, SMSPRequirements()) if not c.passed]
+    assert any(r.startswith("heave") and "margin" in r for r in failed), failed
