@@ -60,7 +60,8 @@ class SolveOutcome:
 
     @property
     def violated(self) -> list[ConstraintReport]:
-        return [c for c in self.constraints if c.worst_margin < 0]
+        """Constraints violated beyond the solver's feasibility tolerance."""
+        return [c for c in self.constraints if c.violated]
 
 
 def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, initial: dict[str, float],

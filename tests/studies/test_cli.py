@@ -63,3 +63,19 @@ def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
     assert code == 1
     assert "FAIL  heave tracking error (payload 22 kN)" in out
     assert "verification: FAILED" in out
+
+
+def test_optimize_then_verify_round_trip(capsys, tmp_path):
+    """Issue 2's command: hyde optimize smsp --sea-state 5 --ship destroyer --time-scale 0.5,
+    then hyde verify on the result it wrote; both exit 0 and the result names its units."""
+    import json
+
+    code, out, err = _run(capsys, "optimize", "smsp", "--sea-state", "5", "--ship", "destroyer", "--time-scale", "0.5",
+                          "--out", str(tmp_path), "--max-time", "200")
+    assert code == 0, out + err
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert data["solver"]["success"] and data["verification"]["passed"]
+    assert data["design"]["pump_power_w"]["display_unit"] == "kW"
+    assert (tmp_path / "tracking.png").exists()
+    code, out, _ = _run(capsys, "verify", str(tmp_path / "result.json"))
+    assert code == 0 and "verification: PASSED" in out
