@@ -50,6 +50,8 @@ def main():
     rows = []
     wall, state = run_hyde(1e-6, 1e-8)
     rows.append(("hyde (CasADi CVODES, BDF)", wall, state))
+    wall, state = run_hyde(1e-8, 1e-10)
+    rows.append(("hyde, rtol 1e-8 / atol 1e-10", wall, state))
     for method in ("Radau", "LSODA"):
         start = time.perf_counter()
         sol = solve_ivp(lambda tt, y: np.asarray(f(tt, y)).ravel(), (0.0, args.duration), x0, method=method,
