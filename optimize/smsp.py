@@ -20,7 +20,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from design.control.cartesian import AXIS_GAIN_FIELDS, FEEDBACK_ONLY, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
+from design.control.cartesian import AXIS_GAIN_FIELDS, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
 from design.smooth import positive_part
 from design.profiles.seastate import SeaStateProfile, sea_state_profile

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
-
 from design.smooth import signed_sqrt, step
 
 UP = "up"
@@ -83,5 +81,3 @@ def peak_hydraulic_power_w(flow_m3_s, pressure_pa):
     """Hydraulic power p Q [W]."""
     return flow_m3_s * pressure_pa
 
-
-__all__ = ["ThreeWayServoValve", "UP", "DOWN", "peak_hydraulic_power_w", "ca"]

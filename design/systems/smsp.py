@@ -17,7 +17,7 @@ friction, valve rating, bandwidth and rated drop, accumulator pre-charge.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -35,8 +35,6 @@ LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
 
 STATE_NAMES = ("x1", "x2", "v1", "v2", "p1", "p2", "spool1", "spool2", "oil_volume")
 N_STATES = len(STATE_NAMES)
-HEAVE_STATES = ("heave", "heave_velocity", "mean_pressure", "heave_spool")
-PITCH_STATES = ("pitch", "pitch_rate", "pressure_difference", "pitch_spool")
 
 
 @dataclass(frozen=True)
@@ -446,8 +444,3 @@ def with_unit_feedforward(gains: CartesianGains, p: SMSPParams) -> CartesianGain
     return CartesianGains(**out)
 
 
-def params_asdict(p: SMSPParams) -> dict:
-    return asdict(p)
-
-
-__all__ = [n for n in dir() if not n.startswith("_")] + ["field"]

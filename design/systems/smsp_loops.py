@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from design.control.cartesian import AxisGains, tracking_error_response
-from design.linear import cabs2, siso_coefficients, tf_at_jw
+from design.linear import siso_coefficients, tf_at_jw
 from design.systems.smsp import (
     Plant, SMSPParams, axis_plants, flow_gain_at, hydraulic_mode, linearization_function,
 )
