@@ -97,12 +97,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     y = np.asarray(sol["x"]).ravel()
     g_val = np.asarray(sol["g"]).ravel()
     lam = np.asarray(sol["lam_g"]).ravel()
-    monitors = [grp.monitor for grp in constraints.groups if getattr(grp, "monitor", None) is not None]
-    monitor_values = []
-    if monitors:
-        monitor_fn = ca.Function("hyde_monitors", [variables.scaled], monitors)
-        monitor_values = [np.asarray(m).ravel() for m in monitor_fn.call([y])]
-    reports = _constraint_reports(constraints, g_val, lam, feasibility_tolerance, monitor_values)
+    reports = _constraint_reports(constraints, g_val, lam, feasibility_tolerance)
     at_bounds = [v.name for v, yi, lo, hi in zip(variables.variables, y, lbx, ubx)
                  if min(abs(yi - lo), abs(hi - yi)) <= 1e-6 * max(1.0, abs(yi))]
     success = status in SUCCESS_STATUSES and not any(r.violated for r in reports)
@@ -110,9 +105,8 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
                         float(sol["f"]), reports, at_bounds)
 
 
-def _constraint_reports(constraints: ConstraintSet, g_val, lam, tol, monitor_values=()) -> list[ConstraintReport]:
+def _constraint_reports(constraints: ConstraintSet, g_val, lam, tol) -> list[ConstraintReport]:
     out = []
-    monitors = iter(monitor_values)
     for group, sl in constraints.slices():
         g = g_val[sl] * group.scale
         lo, hi = group.lower, group.upper
@@ -121,18 +115,7 @@ def _constraint_reports(constraints: ConstraintSet, g_val, lam, tol, monitor_val
         mult = lam[sl] / group.scale
         scaled_margin = margin[k] / group.scale
         binding = bool(scaled_margin <= 1e-4 and np.max(np.abs(mult)) > 1e-9)
-        label = group.labels[k]
-        if getattr(group, "monitor", None) is not None:  # report the worst underlying row, not the aggregate
-            rows = next(monitors, None)
-            if rows is None:
-                out.append(ConstraintReport(group.name, group.unit, float(margin[k]), label, binding,
-                                            float(mult[int(np.argmax(np.abs(mult)))]), bool(scaled_margin < -tol * 10),
-                                            group.description))
-                continue
-            rows = rows - group.monitor_lower
-            j = int(np.argmin(rows))
-            margin, k, label = rows, j, group.monitor_labels[j]
-        out.append(ConstraintReport(group.name, group.unit, float(margin[k]), label, binding,
+        out.append(ConstraintReport(group.name, group.unit, float(margin[k]), group.labels[k], binding,
                                     float(mult[int(np.argmax(np.abs(mult)))]), bool(scaled_margin < -tol * 10),
                                     group.description))
     return out
