@@ -52,8 +52,3 @@ def signed_sqrt(z, width):
 def smooth_max(a, b, width):
     """max(a, b)."""
     return b + positive_part(a - b, width)
-
-
-def as_float(value) -> float:
-    """A CasADi scalar result (DM) or a float as a Python float."""
-    return float(value)

@@ -32,7 +32,6 @@ class SolverOptions:
     tolerance: float = 1e-6
     verbose: bool = False
     ipopt_options: dict = field(default_factory=dict)
-    expand: bool = False
 
 
 @dataclass
@@ -83,7 +82,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     if not options.exact_hessian:
         ipopt["hessian_approximation"] = "limited-memory"
     ipopt.update(options.ipopt_options)
-    solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": options.expand})
+    solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, {"ipopt": ipopt, "print_time": False})
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()
     x0 = variables.scale(initial)

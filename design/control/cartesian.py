@@ -63,11 +63,6 @@ class CartesianGains:
     heave: AxisGains
     pitch: AxisGains
 
-    def feedback_only(self) -> "CartesianGains":
-        """The same feedback with the feedforward removed (eq. 11 as published)."""
-        strip = lambda g: AxisGains(g.velocity_gain_1_s, g.lag_pole_rad_s, g.accel_feedback_s)
-        return CartesianGains(strip(self.heave), strip(self.pitch))
-
 
 AXIS_GAIN_FIELDS = tuple(f.name for f in fields(AxisGains))
 
