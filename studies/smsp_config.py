@@ -44,6 +44,10 @@ _REQUIREMENTS = {
     "max_accumulator_volume_m3": ("m^3", 0.005, 2.0, "upper bound on the accumulator"),
     "accumulator_weight_kw_per_l": ("kW/L", 0.0, 10.0, "objective weight on accumulator volume"),
     "payload_kg": ("kg", 0.0, 1e5, "largest payload of the plant family (the smallest is 0)"),
+    "bulk_modulus_low_pa": ("Pa", 1e8, 2.5e9, "softest oil the plant family must hold for"),
+    "bulk_modulus_high_pa": ("Pa", 1e8, 2.5e9, "stiffest oil the plant family must hold for"),
+    "friction_factor_low": ("", 0.0, 10.0, "lowest multiple of the viscous friction the family must hold for"),
+    "friction_factor_high": ("", 0.0, 10.0, "highest multiple of the viscous friction the family must hold for"),
 }
 _DUTY = {
     "time_scale": ("", 0.1, 2.0, "time scaling of the sea-state motion (0.5 doubles every frequency)"),
@@ -76,6 +80,12 @@ def apply_config(values: dict, params=None, req=None, duty=None):
     r = dict(values.get("requirements", {}))
     if "payload_kg" in r:
         r["payloads_kg"] = (0.0, r.pop("payload_kg"))
+    beta = (r.pop("bulk_modulus_low_pa", None), r.pop("bulk_modulus_high_pa", None))
+    if any(b is not None for b in beta):
+        r["bulk_moduli_pa"] = tuple(b if b is not None else params.bulk_modulus_pa for b in beta)
+    friction = (r.pop("friction_factor_low", None), r.pop("friction_factor_high", None))
+    if any(f is not None for f in friction):
+        r["friction_factors"] = tuple(f if f is not None else 1.0 for f in friction)
     req = replace(req or SMSPRequirements(), **r)
     duty = replace(duty or SMSPDuty(), **values.get("duty", {}))
     return params, req, duty

@@ -372,25 +372,48 @@ def hydraulic_mode(a_axis):
 # --- the plant family and its operating conditions ------------------------------------------
 @dataclass(frozen=True)
 class Plant:
-    """One linearisation point of the plant family."""
+    """One linearisation point of the plant family.
+
+    ``bulk_modulus_pa`` (None: the design's own) and ``friction_factor`` (times the design's
+    viscous friction) make the family robust to the oil and the seals, not only to the load.
+    """
 
     payload_kg: float
     heave_offset_m: float  # table position relative to mid-stroke
     direction: str  # "up" or "down": which valve land meters
+    bulk_modulus_pa: float | None = None
+    friction_factor: float = 1.0
 
     @property
     def name(self) -> str:
         where = {True: "mid"}.get(abs(self.heave_offset_m) < 1e-9, "high" if self.heave_offset_m > 0 else "low")
-        return f"payload {self.payload_kg * GRAVITY_M_S2 / 1e3:.0f} kN, {where} ({self.heave_offset_m:+.2f} m), {self.direction}"
+        out = f"payload {self.payload_kg * GRAVITY_M_S2 / 1e3:.0f} kN, {where} ({self.heave_offset_m:+.2f} m), {self.direction}"
+        if self.bulk_modulus_pa is not None:
+            out += f", beta {self.bulk_modulus_pa / 1e6:.0f} MPa"
+        if self.friction_factor != 1.0:
+            out += f", friction x{self.friction_factor:g}"
+        return out
 
     @property
     def branch(self) -> float:
         return 1.0 if self.direction == UP else 0.0
 
+    def plant_params(self, p: SMSPParams) -> SMSPParams:
+        """The design's parameters as this plant sees them (works on CasADi symbols too)."""
+        changes = {}
+        if self.bulk_modulus_pa is not None:
+            changes["bulk_modulus_pa"] = self.bulk_modulus_pa
+        if self.friction_factor != 1.0:
+            changes["viscous_friction_ns_m"] = p.viscous_friction_ns_m * self.friction_factor
+        return p.with_values(**changes) if changes else p
 
-def plant_family(payloads_kg=(0.0, 22.0e3 / GRAVITY_M_S2), offsets_m=(-1.2, 0.0, 1.2), directions=(UP, DOWN)):
-    """Payload x mast position x stroke direction (12 plants by default)."""
-    return tuple(Plant(m, o, d) for m in payloads_kg for o in offsets_m for d in directions)
+
+def plant_family(payloads_kg=(0.0, 22.0e3 / GRAVITY_M_S2), offsets_m=(-1.2, 0.0, 1.2), directions=(UP, DOWN),
+                 bulk_moduli_pa=(None,), friction_factors=(1.0,)):
+    """Payload x mast position x stroke direction (12 plants by default), times the optional
+    bulk-modulus and friction spreads."""
+    return tuple(Plant(m, o, d, b, f) for b in bulk_moduli_pa for f in friction_factors
+                 for m in payloads_kg for o in offsets_m for d in directions)
 
 
 def flow_gain_at(p: SMSPParams, payload_kg, branch):

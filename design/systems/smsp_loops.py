@@ -60,8 +60,8 @@ def loop_at(num, den, gains: AxisGains, kq_ratio, omega):
 # --- numeric analysis (verification, reports) ----------------------------------------------
 def numeric_coefficients(p: SMSPParams, plant: Plant, scheduled: bool = False):
     out = {}
-    for axis, (num, den, w, z, r) in axis_coefficients(p, plant.payload_kg, plant.heave_offset_m, plant.branch,
-                                                       scheduled).items():
+    for axis, (num, den, w, z, r) in axis_coefficients(plant.plant_params(p), plant.payload_kg, plant.heave_offset_m,
+                                                       plant.branch, scheduled).items():
         out[axis] = ([float(c) for c in num], [float(c) for c in den], float(w), float(z), float(r))
     return out
 
