@@ -50,6 +50,8 @@ class SMSPRequirements:
     accumulator_weight_kw_per_l : objective weight on accumulator volume [kW per litre]
     payloads_kg : payloads of the plant family; the first is the lightest
     plant_offsets_m : table positions of the plant family, relative to mid stroke
+    bulk_moduli_pa : bulk moduli the family must also hold for (empty: the design's own only)
+    friction_factors : multiples of the design's viscous friction the family must hold for
     """
 
     heave_tolerance_m: float = 6.4e-3
@@ -65,9 +67,12 @@ class SMSPRequirements:
     accumulator_weight_kw_per_l: float = 0.0
     payloads_kg: tuple = (0.0, 22.0e3 / GRAVITY_M_S2)
     plant_offsets_m: tuple = (-1.2, 0.0, 1.2)
+    bulk_moduli_pa: tuple = ()
+    friction_factors: tuple = (1.0,)
 
     def plants(self) -> tuple[Plant, ...]:
-        return plant_family(self.payloads_kg, self.plant_offsets_m)
+        return plant_family(self.payloads_kg, self.plant_offsets_m, bulk_moduli_pa=tuple(self.bulk_moduli_pa) or (None,),
+                            friction_factors=tuple(self.friction_factors) or (1.0,))
 
 
 @dataclass(frozen=True)
@@ -309,6 +314,19 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     return ps
 
 
+def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySamples, ps):
+    """Hydraulic energy the valves draw from the supply per hour of the duty [kWh].
+
+    Mean over the record of Ps(t) (q_up,1 + q_up,2 + land leakage); over a long record the
+    pump delivers this (the accumulator only shifts it in time).  Before pump efficiency.
+    """
+    light = min(req.payloads_kg)
+    p_light = load_pressures(p, [ca.DM(a) for a in duty.acceleration], [ca.DM(v) for v in duty.velocity], light)
+    up = p.area_m2 * ca.DM(np.maximum(duty.velocity[0], 0.0) + np.maximum(duty.velocity[1], 0.0))
+    leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - p_light[0] - p_light[1])
+    return ca.sum1(ps * (up + leakage)) / ps.numel() * 3600.0 / 3.6e6
+
+
 # --- problem ---------------------------------------------------------------------------
 class InfeasibleRequirements(ValueError):
     """The requirements cannot be met whatever the design (e.g. the motion exceeds the travel)."""
@@ -323,13 +341,74 @@ def check_travel(req: SMSPRequirements, duty: DutySamples):
     return worst
 
 
+PLANT_END_MARGIN_FRACTION = 0.02
+"""Plants of the family stay this fraction of the stroke away from either end of it: at the
+retracted end the oil column is only the dead volume, and beyond it the linearisation's
+volume goes negative (finite, so nothing downstream notices)."""
+
+
+def check_plant_family(params: SMSPParams, req: SMSPRequirements):
+    """Refuse a plant family or heave travel that does not fit the cylinder's stroke.
+
+    Every plant offset must lie within +-(stroke/2 - PLANT_END_MARGIN_FRACTION * stroke) of
+    mid stroke, and the heave travel must be at most the stroke.  Raises
+    :class:`InfeasibleRequirements` with one line per problem; returns the allowed offset.
+    """
+    stroke = params.stroke_m
+    limit = stroke / 2.0 - PLANT_END_MARGIN_FRACTION * stroke
+    problems = []
+    outside = [float(o) for o in req.plant_offsets_m if not abs(float(o)) <= limit]
+    if outside:
+        worst = max(outside, key=abs)
+        problems.append(
+            f"plant_offsets_m = {worst:g} m puts a plant outside the cylinder (stroke_m = {stroke:g} m); allowed "
+            f"-{limit:g} to {limit:g} m from mid stroke (+-stroke/2 less a {PLANT_END_MARGIN_FRACTION * stroke:g} m "
+            f"end margin)")
+    if not req.heave_travel_m <= stroke:
+        problems.append(f"heave_travel_m = {req.heave_travel_m:g} m does not fit the stroke; allowed at most "
+                        f"stroke_m = {stroke:g} m")
+    if problems:
+        raise InfeasibleRequirements("\n".join(problems))
+    return limit
+
+
+OBJECTIVES = ("pump_power", "energy")
+ENERGY_TIE_BREAK_KWH_PER_KW = 0.01
+
+
 @dataclass
 class SMSPProblem:
+    """The co-design NLP.
+
+    ``objective``: "pump_power" minimises installed pump power [kW] plus
+    ``accumulator_weight_kw_per_l`` per litre; "energy" minimises the hydraulic energy drawn
+    per hour of the duty [kWh], with ``ENERGY_TIE_BREAK_KWH_PER_KW`` per kW of installed pump
+    so that the pump, which the energy does not see, is not left anywhere in its range.
+    ``bounds`` narrows decision variables, {name: (lower, upper)} in SI; equal bounds fix one.
+    """
+
     params: SMSPParams
     requirements: SMSPRequirements
     duty: SMSPDuty
     structure: str = WITH_FEEDFORWARD
     margins: DesignMargins = field(default_factory=DesignMargins)
+    objective: str = "pump_power"
+    bounds: dict = field(default_factory=dict)
+
+    def variables(self) -> list[Variable]:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective = {self.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
+        out = decision_variables(self.requirements, self.structure)
+        by_name = {v.name: v for v in out}
+        for name, (lo, hi) in self.bounds.items():
+            if name not in by_name:
+                raise ValueError(f"bounds: {name!r} is not a decision variable; choose one of: {', '.join(by_name)}")
+            v = by_name[name]
+            if not (v.lower <= lo <= hi <= v.upper):
+                raise ValueError(f"bounds: {name} = ({lo:g}, {hi:g}) is out of range; allowed {v.lower:g} <= lower "
+                                 f"<= upper <= {v.upper:g}")
+        return [replace(v, lower=self.bounds[v.name][0], upper=self.bounds[v.name][1]) if v.name in self.bounds else v
+                for v in out]
 
     @cached_property
     def profile(self) -> SeaStateProfile:
@@ -341,23 +420,32 @@ class SMSPProblem:
 
     def build(self):
         req = self.requirements
+        check_plant_family(self.params, req)
         check_travel(req, self.samples)
-        variables = VariableSet(decision_variables(req, self.structure))
+        variables = VariableSet(self.variables())
         sym = variables.symbols()
         values = {**design_values(self.params, CartesianGains(AxisGains(0, 1, 0), AxisGains(0, 1, 0))), **sym}
         p, gains = split_values(values, self.params, self.structure)
         cons = ConstraintSet()
         self._add_loop_constraints(cons, p, gains)
-        add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa)
-        objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
-        return variables, objective / 10.0, cons
+        ps = add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa)
+        self.outputs = {"energy_kwh_per_h": duty_energy_kwh_per_h(p, req, self.samples, ps),
+                        "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
+        if self.objective == "energy":
+            objective = self.outputs["energy_kwh_per_h"] + ENERGY_TIE_BREAK_KWH_PER_KW * p.pump_power_w / 1e3
+        else:
+            objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
+        return variables, objective, cons
 
     def _add_loop_constraints(self, cons, p, gains):
         req, plants = self.requirements, self.requirements.plants()
         design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db)
         fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD).map(len(plants))
         n = len(plants)
-        pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
+        if all(pl.plant_params(p) is p for pl in plants):
+            pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
+        else:
+            pvec = ca.horzcat(*[ca.vertcat(*pl.plant_params(p).to_list()) for pl in plants])
         gh = ca.repmat(ca.vertcat(*[getattr(gains.heave, f) for f in AXIS_GAIN_FIELDS]), 1, n)
         gp = ca.repmat(ca.vertcat(*[getattr(gains.pitch, f) for f in AXIS_GAIN_FIELDS]), 1, n)
         out = fn(pvec, ca.DM([pl.payload_kg for pl in plants]).T, ca.DM([pl.heave_offset_m for pl in plants]).T,
@@ -447,15 +535,31 @@ class CodesignOutcome:
     solve: SolveOutcome
     params: SMSPParams
     gains: CartesianGains
+    outputs: dict = field(default_factory=dict)  # energy_kwh_per_h, pump_power_kw, accumulator_volume_l at the optimum
+    attempts: list = field(default_factory=list)  # one line per Ipopt run
 
     @property
     def success(self) -> bool:
         return self.solve.success
 
 
-def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None) -> CodesignOutcome:
+def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
+             fallback_exact: bool = True) -> CodesignOutcome:
+    """Solve the co-design NLP.  With the limited-memory Hessian (the default: about three times
+    faster per solve here) a failed run is retried from the same start with exact second
+    derivatives when ``fallback_exact``; ``attempts`` records what was tried."""
     variables, objective, cons = problem.build()
-    outcome = solve(variables, objective, cons, initial or problem.initial_guess(), options)
-    outcome.objective *= 10.0
+    start = initial or problem.initial_guess()
+    outcome = solve(variables, objective, cons, start, options, objective_scale=10.0)
+    attempts = [f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian: {outcome.status}, {outcome.iterations} it"]
+    if not outcome.success and not options.exact_hessian and fallback_exact:
+        retry = solve(variables, objective, cons, start, replace(options, exact_hessian=True), objective_scale=10.0)
+        attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")
+        retry.iterations += outcome.iterations
+        retry.wall_time_s += outcome.wall_time_s
+        outcome = retry
     p, g = split_values(outcome.values, problem.params, problem.structure)
-    return CodesignOutcome(problem, outcome, p, g)
+    at = ca.Function("outputs", [variables.scaled], list(problem.outputs.values()))(variables.scale(outcome.values))
+    at = [at] if isinstance(at, ca.DM) else at
+    outputs = {k: float(v) for k, v in zip(problem.outputs, at)}
+    return CodesignOutcome(problem, outcome, p, g, outputs, attempts)
