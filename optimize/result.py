@@ -1,6 +1,7 @@
 """The result file: everything needed to recheck a design, written atomically, read with checks."""
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import os
@@ -12,7 +13,9 @@ import numpy as np
 
 from design.control.cartesian import STRUCTURES
 from design.systems.smsp import SMSPParams
-from optimize.smsp import CodesignOutcome, SMSPDuty, SMSPRequirements, decision_variables, split_values
+from optimize.smsp import (
+    CodesignOutcome, SMSPDuty, SMSPRequirements, check_plant_family, decision_variables, split_values,
+)
 from optimize.verify import Verification, plant_loops
 
 FORMAT = "hyde-result/1"
@@ -94,7 +97,8 @@ def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure
     if outcome is not None:
         s = outcome.solve
         data["solver"] = {"status": s.status, "success": s.success, "iterations": s.iterations,
-                          "wall_time_s": s.wall_time_s, "objective": s.objective, "variables_at_bounds": s.at_bounds}
+                          "wall_time_s": s.wall_time_s, "objective": s.objective, "variables_at_bounds": s.at_bounds,
+                          "diagnosis": getattr(s, "diagnosis", "")}
         data["constraints"] = [asdict(c) for c in s.constraints]
     if verification is not None:
         data["verification"] = verification.as_dict()
@@ -109,41 +113,136 @@ def _require(data, key, kind, where):
     return data[key]
 
 
+# requirements held as tuples, and the schema field (studies/smsp_config.py) whose range
+# each element must satisfy (None: any finite number); empty allowed or not
+_TUPLE_FIELDS = {
+    "payloads_kg": ("payload_kg", False),
+    "plant_offsets_m": (None, False),
+    "bulk_moduli_pa": ("bulk_modulus_low_pa", True),
+    "friction_factors": ("friction_factor_low", True),
+}
+
+
+def _check_table(raw: dict, section: str, cls, where: str) -> dict:
+    """The values of one of the tables 'params', 'requirements', 'duty', checked.
+
+    Every key must be a field of ``cls``; scalars are checked against the TOML schema's
+    field (type, finiteness, range, choices: :data:`studies.smsp_config.SCHEMA`), the
+    requirements' tuples as lists of finite numbers, each element in the range of the
+    schema field it comes from.  A ``None`` is accepted where the dataclass's default is
+    ``None`` (the duty's durations).  Missing keys take the dataclass's default.
+    """
+    from dataclasses import fields
+
+    # imported here: studies.smsp_config imports optimize.smsp, and the schema lives with
+    # the command line's configuration; the result file reuses its ranges
+    from studies.config import Field, check_value
+    from studies.smsp_config import SCHEMA
+
+    schema = SCHEMA[section]
+    defaults = {f.name: f.default for f in fields(cls)}
+    out = {}
+    for key, value in raw.items():
+        name = f"{section}.{key}"
+        if key not in defaults:
+            close = difflib.get_close_matches(str(key), list(defaults), n=1)
+            tail = f"did you mean '{section}.{close[0]}'?" if close else f"valid fields: {', '.join(defaults)}"
+            raise ResultFileError(f"{where}: unknown field {name!r}; {tail}")
+        if value is None and defaults[key] is None:
+            out[key] = None
+            continue
+        if key in _TUPLE_FIELDS:
+            out[key] = _check_tuple(value, name, key, schema, where)
+            continue
+        field = schema.get(key) or Field(key, "", float)  # a field the TOML cannot set: finite, any value
+        converted, problem = check_value(value, field)
+        if problem is not None:
+            raise ResultFileError(f"{where}: field '{name}' = {_json_value(value)} {problem}")
+        out[key] = converted
+    return out
+
+
+def _json_value(value) -> str:
+    """A value as the message shows it: JSON's null, true and false; numbers %g-style; repr otherwise."""
+    from studies.config import format_value
+
+    text = "null" if value is None else format_value(value)
+    return text if len(text) <= 60 else text[:50] + "... (abbreviated)"
+
+
+def _check_tuple(value, name: str, key: str, schema: dict, where: str) -> tuple:
+    from studies.config import Field, check_value
+
+    schema_key, may_be_empty = _TUPLE_FIELDS[key]
+    if not isinstance(value, list):
+        raise ResultFileError(f"{where}: field '{name}' = {_json_value(value)} must be a list of numbers")
+    if not value and not may_be_empty:
+        raise ResultFileError(f"{where}: field '{name}' must not be empty")
+    element = schema[schema_key] if schema_key else Field(key, "m", float)
+    element = Field(key, element.unit, float, element.low, element.high)
+    out = []
+    for i, item in enumerate(value):
+        converted, problem = check_value(item, element)
+        if problem is not None:
+            raise ResultFileError(f"{where}: field '{name}[{i}]' = {_json_value(item)} {problem}")
+        out.append(converted)
+    return tuple(out)
+
+
 def load_result(path) -> tuple[SMSPParams, object, str, SMSPRequirements, SMSPDuty, dict]:
-    """Read and check a result file; returns (params, gains, structure, requirements, duty, raw)."""
+    """Read and check a result file; returns (params, gains, structure, requirements, duty, raw).
+
+    Every failure is a :class:`ResultFileError` whose one-line message names the file and
+    the field: the values in 'params', 'requirements' and 'duty' are held to the ranges of
+    the TOML configuration (:data:`studies.smsp_config.SCHEMA`), the design values to the
+    decision variables' bounds, and the plant family to the cylinder's stroke.
+    """
     path = Path(path)
     where = str(path)
+    if path.is_dir():
+        guess = path / "result.json"
+        hint = (f"did you mean {guess}?" if guess.is_file()
+                else f"expected a result file, e.g. {guess} as written by hyde optimize smsp --out {path}")
+        raise ResultFileError(f"{where}: is a directory, not a result file; {hint}")
     if not path.is_file():
         raise ResultFileError(f"{where}: no such file")
     try:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ResultFileError(f"{where}: not valid JSON ({exc})") from None
+        raise ResultFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise ResultFileError(f"{where}: not valid JSON (nested too deeply)") from None
+    except ValueError as exc:  # an integer past Python's str-conversion digit limit
+        raise ResultFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())[:200]})") from None
+    except OSError as exc:
+        raise ResultFileError(f"{where}: cannot read: {exc.strerror or exc}") from None
     if not isinstance(data, dict):
         raise ResultFileError(f"{where}: must hold a JSON object")
     if data.get("format") != FORMAT:
-        raise ResultFileError(f"{where}: field 'format' = {data.get('format')!r}; expected {FORMAT!r}")
+        raise ResultFileError(f"{where}: field 'format' = {_json_value(data.get('format'))}; expected {FORMAT!r}")
     structure = _require(data, "structure", str, where)
     if structure not in STRUCTURES:
         raise ResultFileError(f"{where}: structure = {structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
     raw_params = _require(data, "params", dict, where)
-    try:
-        params = SMSPParams(**{k: float(v) for k, v in raw_params.items()})
-    except (TypeError, ValueError) as exc:
-        raise ResultFileError(f"{where}: field 'params' is not a valid parameter set ({exc})") from None
     req_raw = _require(data, "requirements", dict, where)
     duty_raw = _require(data, "duty", dict, where)
+    params = SMSPParams(**_check_table(raw_params, "params", SMSPParams, where))
+    req = SMSPRequirements(**_check_table(req_raw, "requirements", SMSPRequirements, where))
+    duty = SMSPDuty(**_check_table(duty_raw, "duty", SMSPDuty, where))
     try:
-        req = SMSPRequirements(**{k: tuple(v) if isinstance(v, list) else v for k, v in req_raw.items()})
-        duty = SMSPDuty(**duty_raw)
-    except TypeError as exc:
-        raise ResultFileError(f"{where}: field 'requirements' or 'duty' has unknown keys ({exc})") from None
+        check_plant_family(params, req)
+    except ValueError as exc:
+        raise ResultFileError(f"{where}: " + "; ".join(str(exc).splitlines())) from None
     design = _require(data, "design", dict, where)
     values = {}
     for name, entry in design.items():
+        shown = name if name.isidentifier() else repr(name)  # a key with a newline stays on one line
         if not isinstance(entry, dict) or not isinstance(entry.get("value"), (int, float)) or isinstance(entry.get("value"), bool):
-            raise ResultFileError(f"{where}: design.{name}.value must be a number")
-        values[name] = float(entry["value"])
+            raise ResultFileError(f"{where}: design.{shown}.value must be a number")
+        try:
+            values[name] = float(entry["value"])
+        except OverflowError:  # an integer beyond the float range
+            raise ResultFileError(f"{where}: design.{shown}.value must be a finite number") from None
     for v in decision_variables(req, structure):
         if v.name not in values:
             raise ResultFileError(f"{where}: design.{v.name} is missing")

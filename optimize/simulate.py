@@ -18,7 +18,9 @@ from design.control.cartesian import (
     WITH_FEEDFORWARD, CartesianGains, feedback_velocity_command, feedforward_velocity_command, lag_state_derivative,
 )
 from design.profiles.seastate import SeaStateProfile
-from design.systems.smsp import EXACT, N_STATES, SMSPParams, dynamics, scheduled_commands, static_state, supply_pressure
+from design.systems.smsp import (
+    EXACT, N_STATES, STATE_NAMES, SMSPParams, dynamics, scheduled_commands, static_state, supply_pressure,
+)
 
 
 @dataclass
@@ -92,6 +94,40 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     return t, state, rhs, outputs
 
 
+# the closed loop's state: the plant's (design.systems.smsp.dynamics) and the two axes' lag states
+CLOSED_LOOP_STATE_NAMES = (*STATE_NAMES, "heave_lag", "pitch_lag")
+
+
+def _fmt_state(names, values) -> str:
+    return ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values))
+
+
+def _explain_failure(rhs_fn, t_s: float, x_phys: np.ndarray, casadi_message: str) -> str:
+    """Say in plain words why the integrator stopped at ``t_s``, from the last good state.
+
+    The right-hand side is evaluated at that state: a NaN or Inf there is named with its
+    component.  Otherwise the failure came from inside a step; CasADi's message is then
+    reduced to its informative line (CVODES's flag, e.g. CV_CONV_FAILURE) rather than the
+    first one, which only names the function and the source file.
+    """
+    state = _fmt_state(CLOSED_LOOP_STATE_NAMES, x_phys)
+    try:
+        dx = np.asarray(rhs_fn(t_s, x_phys), dtype=float).ravel()
+    except RuntimeError:
+        dx = None
+    if dx is not None and not np.all(np.isfinite(dx)):
+        bad = [i for i in range(dx.size) if not np.isfinite(dx[i])]
+        first = bad[0]
+        what = "NaN" if np.isnan(dx[first]) else ("+Inf" if dx[first] > 0 else "-Inf")
+        more = f", and {len(bad) - 1} more" if len(bad) > 1 else ""
+        return (f"the model returned a non-finite derivative at t = {t_s:.2f} s (the first non-finite component: "
+                f"d{CLOSED_LOOP_STATE_NAMES[first]}/dt = {what}{more}); state: {state}")
+    lines = [line.strip() for line in casadi_message.splitlines() if line.strip()]
+    flagged = [line for line in lines if "CV_" in line or "failed" in line.lower() or "error" in line.lower()]
+    cause = (flagged[-1] if flagged else (lines[-1] if lines else "no message"))[:200]
+    return f"integrator failed at t = {t_s:.2f} s with a finite right-hand side at the last good state ({cause}); state: {state}"
+
+
 class SimulationError(RuntimeError):
     """The integrator could not finish the record (stiffness it cannot resolve, or the time limit)."""
 
@@ -131,7 +167,10 @@ def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaS
         try:
             xf = np.asarray(integrator(x0=x, p=grid[k])["xf"])[:, :n]
         except RuntimeError as exc:
-            raise SimulationError(f"integrator failed at t = {grid[k]:.2f} s: {str(exc).splitlines()[0][:200]}", grid[k]) from None
+            rhs_fn = ca.Function("smsp_rhs", [t, state], [rhs])
+            x_phys = np.asarray(ca.DM(x) * scale, dtype=float).ravel()
+            reason = _explain_failure(rhs_fn, float(grid[k]), x_phys, str(exc))
+            raise SimulationError(f"integrator failed at t = {grid[k]:.2f} s: {reason}", grid[k]) from None
         if not np.all(np.isfinite(xf)):
             raise SimulationError(f"state became non-finite after t = {grid[k]:.2f} s", grid[k])
         columns.append(xf)

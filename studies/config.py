@@ -20,6 +20,7 @@ import difflib
 import math
 import numbers
 import pathlib
+import re
 import sys
 from dataclasses import dataclass
 
@@ -28,7 +29,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["Field", "Schema", "ConfigError", "validate", "load_config", "describe"]
+__all__ = ["Field", "Schema", "ConfigError", "validate", "load_config", "describe", "check_value",
+           "format_value"]
 
 _KINDS = (float, int, str, bool)
 
@@ -48,7 +50,9 @@ class Field:
     low, high : float or None, optional
         Inclusive bounds for numeric kinds; ``None`` means unbounded.
     choices : tuple or None, optional
-        Allowed values (typically for ``str`` or ``int`` kinds).
+        Allowed values (typically for ``str`` or ``int`` kinds).  Strings are
+        matched stripped and case-insensitively and returned in the choice's own
+        spelling (``" Frigate "`` -> ``"frigate"``), as the command line does.
     description : str, optional
         One-line human description shown by :func:`describe`.
     """
@@ -109,12 +113,33 @@ def _fmt_number(value: float) -> str:
         ``format(value, "g")`` when it round-trips, else ``repr(value)``.
     """
     if isinstance(value, numbers.Integral):
-        return str(int(value))
+        return _fmt_int(int(value))
     value = float(value)
     short = format(value, "g")
     if math.isfinite(value) and float(short) != value:
         return repr(value)
     return short
+
+
+_MAX_SHOWN_DIGITS = 20
+
+
+def _fmt_int(value: int) -> str:
+    """Format an integer, abbreviated past 20 digits (``99999...999 (400 digits)``).
+
+    Integers beyond Python's str-conversion limit (4300 digits by default) are described by
+    their approximate length instead, since ``str`` refuses them.
+    """
+    try:
+        text = str(value)
+    except ValueError:  # beyond sys.get_int_max_str_digits()
+        sign = "-" if value < 0 else ""
+        return f"{sign}(an integer of about {int(abs(value).bit_length() * math.log10(2)) + 1} digits)"
+    digits = text.lstrip("-")
+    if len(digits) <= _MAX_SHOWN_DIGITS:
+        return text
+    sign = text[: len(text) - len(digits)]
+    return f"{sign}{digits[:5]}...{digits[-3:]} ({len(digits)} digits)"
 
 
 def _fmt(value: object) -> str:
@@ -208,7 +233,12 @@ def _convert(value: object, field: Field) -> tuple[object, str | None]:
         noun = "a number" if field.kind is float else "an integer"
         return value, f"must be {noun}{unit}"
     if isinstance(value, numbers.Integral):
-        return field.kind(value), None
+        if field.kind is int:
+            return int(value), None
+        try:
+            return float(value), None
+        except OverflowError:  # an integer literal beyond the float range (about 1.8e308)
+            return value, _check_range(value, field) or f"is beyond the float range; must be a finite number{unit}"
     value = float(value)
     if not math.isfinite(value):
         return value, f"must be a finite number{unit}"
@@ -293,9 +323,52 @@ def _check_value(value: object, field: Field) -> tuple[object, str | None]:
     converted, problem = _convert(value, field)
     if problem is None and field.kind in (float, int):
         problem = _check_range(converted, field)
+    if problem is None and field.kind is str:
+        converted = _canonical_choice(converted, field)
     if problem is None:
         problem = _check_choice(converted, field)
     return converted, problem
+
+
+def check_value(value: object, field: Field) -> tuple[object, str | None]:
+    """Check one value against ``field``: the public face of the per-value checks.
+
+    Parameters
+    ----------
+    value : object
+        Raw value (as parsed from TOML or JSON).
+    field : Field
+        Field it must satisfy.
+
+    Returns
+    -------
+    converted : object
+        Converted value (ints to float for float fields, a string choice in its
+        canonical spelling); meaningless if there is a problem.
+    problem : str or None
+        Message tail such as ``"is out of range; allowed 0.02 to 0.3 m"``, or ``None``.
+    """
+    return _check_value(value, field)
+
+
+def format_value(value: object) -> str:
+    """Format a value for an error message as :func:`validate` does (see ``_fmt``)."""
+    return _fmt(value)
+
+
+def _canonical_choice(value: str, field: Field) -> str:
+    """The choice ``value`` names, compared stripped and case-insensitively (``str.lower``, as
+    :func:`design.profiles.seastate.ship_response` does).
+
+    The command line accepts ``--ship " Frigate "``, so a configuration does too: a string
+    that matches exactly one choice that way is replaced by that choice's own spelling.
+    Anything else is returned unchanged (and :func:`_check_choice` reports it).
+    """
+    if field.choices is None or value in field.choices:
+        return value
+    key = value.strip().lower()
+    hits = [c for c in field.choices if isinstance(c, str) and c.strip().lower() == key]
+    return hits[0] if len(hits) == 1 else value
 
 
 # ---------------------------------------------------------------------------
@@ -345,6 +418,17 @@ def _validate_section(
     return values, problems
 
 
+def _section_label(section: str) -> str:
+    """``[name]`` for a bare TOML name, ``['na\\nme']`` (``repr``) for anything else.
+
+    ``repr`` escapes newlines and every other non-printable character, so a quoted header
+    such as ``["par\\nams"]`` still gives a one-line message.
+    """
+    if re.fullmatch(r"[A-Za-z0-9_-]+", section):
+        return f"[{section}]"
+    return f"[{section!r}]"
+
+
 def validate(
     data: dict, schema: Schema, source: str = "config"
 ) -> dict[str, dict[str, object]]:
@@ -381,7 +465,7 @@ def validate(
         section = str(raw_section)
         if section not in schema:
             tail = _suggest(section, list(schema), "sections", "[{}]")
-            problems.append(f"{source}: unknown section [{section}]; {tail}")
+            problems.append(f"{source}: unknown section {_section_label(section)}; {tail}")
             continue
         values, found = _validate_section(section, table, schema[section], source)
         result[section] = values
@@ -407,7 +491,8 @@ def _read_toml(path: pathlib.Path) -> dict:
     Raises
     ------
     ConfigError
-        If the file is missing, unreadable, not UTF-8 or not valid TOML.
+        If the file is missing, unreadable, not UTF-8 or not valid TOML (including
+        integers too long for Python to convert and nesting too deep to parse).
     """
     try:
         raw = path.read_bytes()
@@ -424,6 +509,16 @@ def _read_toml(path: pathlib.Path) -> dict:
     except tomllib.TOMLDecodeError as exc:
         message = " ".join(str(exc).split())
         raise ConfigError(f"{path}: not valid TOML: {message}") from None
+    except ValueError as exc:
+        # tomllib lets int() raise on a literal beyond Python's str-conversion limit
+        # (sys.get_int_max_str_digits(), 4300 digits by default): not a TOMLDecodeError
+        if "digits" in str(exc):
+            limit = sys.get_int_max_str_digits() if hasattr(sys, "get_int_max_str_digits") else 4300
+            raise ConfigError(f"{path}: not valid TOML: an integer has more than {limit} digits") from None
+        message = " ".join(str(exc).split())
+        raise ConfigError(f"{path}: not valid TOML: {message}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid TOML: arrays or tables nested too deeply") from None
 
 
 def load_config(

@@ -353,3 +353,58 @@ def test_fuzz_validate_only_returns_or_raises_config_error():
             outcomes["ok"] += 1
             assert set(out) <= set(SCHEMA)
     assert outcomes["ok"] >= 10 and outcomes["error"] >= 10
+
+
+# --------------------------------------------------------------------------
+# edge cases: huge integers, odd section names, lenient string choices
+# --------------------------------------------------------------------------
+
+
+def test_integer_beyond_float_range_for_a_float_field():
+    _raises(
+        {"plant": {"bore_m": 10**400}},
+        "config: [plant] bore_m = 10000...000 (401 digits) is out of range; allowed 0.03 to 0.3 m",
+    )
+
+
+def test_integer_beyond_float_range_for_an_unbounded_float_field():
+    _raises(
+        {"plant": {"gain": -(10**400)}},
+        "config: [plant] gain = -10000...000 (401 digits) is beyond the float range; must be a finite number",
+    )
+
+
+def test_one_sided_bound_met_but_beyond_float_range():
+    _raises(
+        {"plant": {"payload_n": 10**309}},
+        "config: [plant] payload_n = 10000...000 (310 digits) is beyond the float range; "
+        "must be a finite number (N)",
+    )
+
+
+def test_long_integer_for_an_int_field_is_abbreviated():
+    _raises(
+        {"plant": {"pistons": 2**70}},
+        "config: [plant] pistons = 11805...424 (22 digits) is out of range; allowed 1 to 8",
+    )
+
+
+def test_unknown_section_name_that_is_not_a_bare_key_uses_repr():
+    _raises({"pl\nant": {}}, "config: unknown section ['pl\\nant']; did you mean [plant]?")
+    _raises({"": {}}, "config: unknown section ['']; valid sections: plant, profile")
+
+
+@pytest.mark.parametrize("given", ["Frigate", " frigate ", "FRIGATE\t"])
+def test_string_choice_matched_stripped_and_case_insensitively(given):
+    assert validate({"profile": {"ship": given}}, SCHEMA) == {"profile": {"ship": "frigate"}}
+
+
+def test_free_text_string_is_not_changed():
+    assert validate({"profile": {"label": " Run 1 "}}, SCHEMA) == {"profile": {"label": " Run 1 "}}
+
+
+def test_load_config_integer_past_the_digit_limit(tmp_path):
+    path = tmp_path / "long.toml"
+    path.write_text("[plant]\nbore_m = " + "9" * 5000 + "\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="^" + re.escape(f"{path}: not valid TOML: an integer has more than ")):
+        load_config(path, SCHEMA)
