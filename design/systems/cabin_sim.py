@@ -1,0 +1,176 @@
+"""Closed-loop simulation of the cabin rig with the exact command delay (seeds/003).
+
+Fixed-step, classical Runge-Kutta (RK4) on :func:`design.systems.cabin.dynamics`, 1 ms by
+default, with the controller run as a sampled-data law at the same step (zero-order hold on
+its command, forward-Euler integral state).  The command delay is exact: each command goes into
+a buffer and reaches the valves ``command_delay_s / step_s`` steps later, which must be an
+integer.  Why fixed-step: a variable-step integrator cannot carry a delay buffer without
+interpolation; the model's fastest mode (the heave oil column, about 240 rad/s, and the valve
+lag) is well inside RK4's stability region at 1 ms (|lambda h| < 0.3), and the exact friction
+and direction switches (``Smoothing`` widths 0) cost RK4 only a first-order local error on
+the steps that straddle them (tests/design/test_cabin.py measures 1 ms against 0.5 ms).
+
+One step is a CasADi Function; a run evaluates it with ``mapaccum`` in chunks of
+``CHUNK_STEPS``, so a 10 s run costs a few tenths of a second.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from design.control import cabin_controllers as ctl
+from design.systems import cabin
+from design.systems.cabin import EXACT, N_PARAMS, N_STATES, CabinParams, Smoothing
+
+CHUNK_STEPS = 1000
+N_LOG = 2 + 4 * 4  # upper and lower roll rate; velocities, positions, references, commands
+
+
+@dataclass(frozen=True)
+class CabinRun:
+    """A simulation's record, sampled at the start of every step (numbers only, SI units)."""
+
+    t_s: np.ndarray
+    states: np.ndarray  # (N, 14), cabin.STATE_NAMES
+    lower: np.ndarray  # (N, 6): lower frame heave, roll, pitch and their rates
+    upper_roll_rate_rad_s: np.ndarray
+    lower_roll_rate_rad_s: np.ndarray
+    cylinder_velocity_m_s: np.ndarray  # (N, 4)
+    cylinder_position_m: np.ndarray  # (N, 4), from mid-stroke
+    reference_m_s: np.ndarray  # (N, 4)
+    command_m3_s: np.ndarray  # (N, 4), as sent (before the delay)
+    frequency_hz: float | None = None
+
+
+def roll_sine(amplitude_deg, frequency_hz, ramp_s=1.0):
+    """Lower-frame roll theta_l = a s(t) sin(w t), the Stewart rig's test motion (sec. 4.2).
+
+    s(t) is a raised-cosine ramp from 0 to 1 over ``ramp_s`` (so the rate starts at zero).
+    Returns a function t [s] (array) -> (len(t), 6) lower pose and rates.
+    """
+    if frequency_hz <= 0:
+        raise ValueError(f"frequency_hz must be positive, got {frequency_hz!r}")
+    a, w = math.radians(amplitude_deg), 2.0 * math.pi * frequency_hz
+
+    def motion(t):
+        t = np.asarray(t, dtype=float)
+        ramp = np.where(t < ramp_s, 0.5 * (1.0 - np.cos(np.pi * np.clip(t, 0.0, ramp_s) / ramp_s)), 1.0)
+        d_ramp = np.where(t < ramp_s, 0.5 * np.pi / ramp_s * np.sin(np.pi * np.clip(t, 0.0, ramp_s) / ramp_s), 0.0)
+        out = np.zeros((t.size, 6))
+        out[:, 1] = a * ramp * np.sin(w * t)
+        out[:, 4] = a * (d_ramp * np.sin(w * t) + ramp * w * np.cos(w * t))
+        return out
+
+    return motion
+
+
+def delay_steps(delay_s, step_s) -> int:
+    """Buffer length for an exact delay; the delay must be a whole number of steps."""
+    n = round(delay_s / step_s)
+    if abs(n * step_s - delay_s) > 1e-9 * max(1.0, delay_s):
+        raise ValueError(f"command_delay_s = {delay_s!r} must be a whole number of step_s = {step_s!r} steps")
+    return n
+
+
+@lru_cache(maxsize=None)
+def step_function(n_delay: int, step_s: float, smoothing: Smoothing = EXACT) -> ca.Function:
+    """One RK4 step of the closed loop: (x, lower samples, extra command, params, gains, mask)
+    -> (x_next, log).  x = [plant (14), integral states (4), command buffer (4 n_delay)]."""
+    x = ca.SX.sym("x", N_STATES + 4 + 4 * n_delay)
+    lower = ca.SX.sym("lower", 6, 3)  # at t, t + h/2, t + h
+    extra = ca.SX.sym("extra_command", 4)
+    pv, gv, mask = ca.SX.sym("params", N_PARAMS), ca.SX.sym("gains", ctl.N_GAINS), ca.SX.sym("mask", 3)
+    p, gains = CabinParams.from_vector(pv), ctl.RSTGains.from_vector(gv)
+    plant, integral, buffer = x[:N_STATES], x[N_STATES:N_STATES + 4], x[N_STATES + 4:]
+
+    at_t = ca.vertcat(ca.DM.zeros(4), lower[:, 0])
+    positions, measured, _ = cabin.cylinder_kinematics(p, plant, at_t)
+    reference = ctl.reference_velocities(p, mask * lower[3:6, 0])
+    command, d_integral = [], []
+    for i in range(4):
+        u_i, du_i = ctl.velocity_control(gains, reference[i], measured[i], integral[i], smoothing.velocity_m_s)
+        command.append(u_i + extra[i])
+        d_integral.append(du_i)
+    command = ca.vertcat(*command)
+    applied = buffer[0:4] if n_delay > 0 else command
+
+    def f(z, k):
+        return cabin.dynamics(p, z, ca.vertcat(applied, lower[:, k]), smoothing)
+
+    h = step_s
+    k1 = f(plant, 0)
+    k2 = f(plant + h / 2 * k1, 1)
+    k3 = f(plant + h / 2 * k2, 1)
+    k4 = f(plant + h * k3, 2)
+    plant_next = plant + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    buffer_next = ca.vertcat(buffer[4:], command) if n_delay > 0 else buffer
+    x_next = ca.vertcat(plant_next, integral + h * ca.vertcat(*d_integral), buffer_next)
+    log = ca.vertcat(plant[4], lower[4, 0], measured, *positions, reference, command)
+    return ca.Function("cabin_step", [x, lower, extra, pv, gv, mask], [x_next, log])
+
+
+@lru_cache(maxsize=None)
+def _chunk_function(n_delay: int, step_s: float, smoothing: Smoothing) -> ca.Function:
+    return step_function(n_delay, step_s, smoothing).mapaccum("cabin_run", CHUNK_STEPS)
+
+
+def simulate(p: CabinParams, gains: ctl.RSTGains, lower_motion, duration_s, *, step_s=1e-3, smoothing=EXACT,
+             measured=(False, True, False), command=None, frequency_hz=None) -> CabinRun:
+    """Run the closed loop from rest for ``duration_s``.
+
+    Parameters
+    ----------
+    p, gains : rig and velocity-loop gains (``gains.scaled(0)`` locks the loop: open loop)
+    lower_motion : t [s] (array) -> (len(t), 6) lower-frame pose and rates (e.g. :func:`roll_sine`)
+    duration_s, step_s : run length and RK4 step [s]; the delay must be a whole number of steps
+    smoothing : widths of the non-smooth physics (EXACT for verification)
+    measured : which lower-frame rates (heave, roll, pitch) the reference uses; the thesis's
+        IMU gave the roll rate only (sec. 4.2)
+    command : optional t -> (len(t), 4) flow commands [m^3/s] added to the controller's
+        (open-loop tests of the valves)
+    frequency_hz : stored with the run for :func:`roll_rate_damping`
+    """
+    if duration_s <= 0 or step_s <= 0:
+        raise ValueError(f"duration_s and step_s must be positive, got {duration_s!r} and {step_s!r}")
+    n_delay = delay_steps(p.command_delay_s, step_s)
+    n = round(duration_s / step_s)
+    t = np.arange(n) * step_s
+    lower = np.stack([lower_motion(t), lower_motion(t + step_s / 2), lower_motion(t + step_s)], axis=1)  # (n, 3, 6)
+    extra = np.zeros((n, 4)) if command is None else np.asarray(command(t), dtype=float)
+    if extra.shape != (n, 4):
+        raise ValueError(f"command(t) must return an array of shape ({n}, 4), got {extra.shape}")
+    run = _chunk_function(n_delay, float(step_s), smoothing)
+    x = np.concatenate([np.array(cabin.rest_state(p)).ravel(), np.zeros(4 + 4 * n_delay)])
+    pv, gv, mask = p.to_list(), gains.to_list(), [float(m) for m in measured]
+    states, logs = np.zeros((n, N_STATES)), np.zeros((n, N_LOG))
+    for start in range(0, n, CHUNK_STEPS):
+        stop = min(start + CHUNK_STEPS, n)
+        pad = CHUNK_STEPS - (stop - start)
+        chunk = np.concatenate([lower[start:stop], np.repeat(lower[stop - 1:stop], pad, axis=0)])
+        ext = np.concatenate([extra[start:stop], np.zeros((pad, 4))])
+        xs, log = run(x, _lower_columns(chunk), ext.T, pv, gv, mask)
+        xs, log = np.array(xs), np.array(log)
+        states[start] = x[:N_STATES]
+        states[start + 1:stop] = xs[:N_STATES, :stop - start - 1].T
+        logs[start:stop] = log[:, :stop - start].T
+        x = xs[:, stop - start - 1]
+    return CabinRun(t, states, lower[:, 0, :], logs[:, 0], logs[:, 1], logs[:, 2:6], logs[:, 6:10], logs[:, 10:14],
+                    logs[:, 14:18], frequency_hz)
+
+
+def _lower_columns(chunk):
+    """(steps, 3, 6) samples -> the (6, 3 steps) matrix mapaccum expects (6 x 3 per step)."""
+    return chunk.transpose(2, 0, 1).reshape(6, 3 * chunk.shape[0])
+
+
+def roll_test(p: CabinParams, gains: ctl.RSTGains, amplitude_deg, frequency_hz, *, settle_s=3.0, periods=2,
+              step_s=1e-3, smoothing=EXACT) -> CabinRun:
+    """The thesis's test (sec. 4.2): a roll sine on the lower frame, roll-rate reference only;
+    ``settle_s`` of ramp and transient, then ``periods`` periods to measure on."""
+    duration = settle_s + periods / frequency_hz
+    return simulate(p, gains, roll_sine(amplitude_deg, frequency_hz), duration, step_s=step_s, smoothing=smoothing,
+                    frequency_hz=frequency_hz)
