@@ -2,14 +2,8 @@
 from __future__ import annotations
 
 import difflib
-import json
-import math
-import os
-import tempfile
 from dataclasses import asdict
-from pathlib import Path
 
-import numpy as np
 
 from design.control.cartesian import STRUCTURES
 from design.systems.smsp import SMSPParams
@@ -18,53 +12,9 @@ from optimize.smsp import (
 )
 from optimize.verify import Verification, plant_loops
 
-FORMAT = "hyde-result/1"
-
-
-class ResultFileError(ValueError):
-    """A result file that cannot be used; the message names the file and the field."""
-
-
-def _clean(value):
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    return value
-
-
-def write_json_atomic(path: Path, data: dict):
-    """Write JSON so that a reader never sees a half-written file (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(_clean(data), fh, indent=2, sort_keys=False)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def design_table(values: dict, req: SMSPRequirements, structure: str) -> dict:
-    out = {}
-    for v in decision_variables(req, structure):
-        if v.name in values:
-            out[v.name] = {"value": values[v.name], "display_value": values[v.name] * v.display_factor,
-                           "display_unit": v.display_unit, "lower": v.lower, "upper": v.upper,
-                           "description": v.description}
-    return out
+from optimize.result_file import (  # noqa: F401  (re-exported: the SMSP's callers import them from here)
+    FORMAT, ResultFileError, base_result, design_values, read_result_file, require, write_json_atomic,
+)
 
 
 def loops_table(p: SMSPParams, gains, structure: str, req: SMSPRequirements) -> list:
@@ -79,38 +29,17 @@ def loops_table(p: SMSPParams, gains, structure: str, req: SMSPRequirements) -> 
 
 def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure: str, req: SMSPRequirements,
                 duty: SMSPDuty, verification: Verification | None, label: str = "") -> dict:
-    from optimize.smsp import design_values
+    from optimize.smsp import design_values as smsp_values
 
-    values = design_values(p, gains)
-    data = {
-        "format": FORMAT,
-        "system": "smsp",
-        "label": label,
-        "structure": structure,
-        "duty": asdict(duty),
-        "requirements": asdict(req),
-        "params": asdict(p),
-        "design": design_table(values, req, structure),
-        "objective": {"pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3},
-        "loops": loops_table(p, gains, structure, req),
-    }
-    if outcome is not None:
-        s = outcome.solve
-        data["solver"] = {"status": s.status, "success": s.success, "iterations": s.iterations,
-                          "wall_time_s": s.wall_time_s, "objective": s.objective, "variables_at_bounds": s.at_bounds,
-                          "diagnosis": getattr(s, "diagnosis", "")}
-        data["constraints"] = [asdict(c) for c in s.constraints]
-    if verification is not None:
-        data["verification"] = verification.as_dict()
-    return data
+    return base_result(
+        "smsp", label, decision_variables(req, structure), smsp_values(p, gains),
+        outcome.solve if outcome is not None else None, verification,
+        structure=structure, duty=asdict(duty), requirements=asdict(req), params=asdict(p),
+        objective={"pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3},
+        loops=loops_table(p, gains, structure, req))
 
 
-def _require(data, key, kind, where):
-    if key not in data:
-        raise ResultFileError(f"{where}: missing field '{key}'")
-    if not isinstance(data[key], kind):
-        raise ResultFileError(f"{where}: field '{key}' must be {kind.__name__ if isinstance(kind, type) else 'a table'}")
-    return data[key]
+_require = require
 
 
 # requirements held as tuples, and the schema field (studies/smsp_config.py) whose range
@@ -197,29 +126,9 @@ def load_result(path) -> tuple[SMSPParams, object, str, SMSPRequirements, SMSPDu
     the TOML configuration (:data:`studies.smsp_config.SCHEMA`), the design values to the
     decision variables' bounds, and the plant family to the cylinder's stroke.
     """
-    path = Path(path)
-    where = str(path)
-    if path.is_dir():
-        guess = path / "result.json"
-        hint = (f"did you mean {guess}?" if guess.is_file()
-                else f"expected a result file, e.g. {guess} as written by hyde optimize smsp --out {path}")
-        raise ResultFileError(f"{where}: is a directory, not a result file; {hint}")
-    if not path.is_file():
-        raise ResultFileError(f"{where}: no such file")
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ResultFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())})") from None
-    except RecursionError:
-        raise ResultFileError(f"{where}: not valid JSON (nested too deeply)") from None
-    except ValueError as exc:  # an integer past Python's str-conversion digit limit
-        raise ResultFileError(f"{where}: not valid JSON ({' '.join(str(exc).split())[:200]})") from None
-    except OSError as exc:
-        raise ResultFileError(f"{where}: cannot read: {exc.strerror or exc}") from None
-    if not isinstance(data, dict):
-        raise ResultFileError(f"{where}: must hold a JSON object")
-    if data.get("format") != FORMAT:
-        raise ResultFileError(f"{where}: field 'format' = {_json_value(data.get('format'))}; expected {FORMAT!r}")
+    data, where = read_result_file(path)
+    if data.get("system", "smsp") != "smsp":
+        raise ResultFileError(f"{where}: system = {data.get('system')!r}; this loader reads smsp results")
     structure = _require(data, "structure", str, where)
     if structure not in STRUCTURES:
         raise ResultFileError(f"{where}: structure = {structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
@@ -233,20 +142,6 @@ def load_result(path) -> tuple[SMSPParams, object, str, SMSPRequirements, SMSPDu
         check_plant_family(params, req)
     except ValueError as exc:
         raise ResultFileError(f"{where}: " + "; ".join(str(exc).splitlines())) from None
-    design = _require(data, "design", dict, where)
-    values = {}
-    for name, entry in design.items():
-        shown = name if name.isidentifier() else repr(name)  # a key with a newline stays on one line
-        if not isinstance(entry, dict) or not isinstance(entry.get("value"), (int, float)) or isinstance(entry.get("value"), bool):
-            raise ResultFileError(f"{where}: design.{shown}.value must be a number")
-        try:
-            values[name] = float(entry["value"])
-        except OverflowError:  # an integer beyond the float range
-            raise ResultFileError(f"{where}: design.{shown}.value must be a finite number") from None
-    for v in decision_variables(req, structure):
-        if v.name not in values:
-            raise ResultFileError(f"{where}: design.{v.name} is missing")
-        if not (v.lower <= values[v.name] <= v.upper):
-            raise ResultFileError(f"{where}: design.{v.name} = {values[v.name]:g} is out of range; allowed {v.lower:g} to {v.upper:g}")
+    values = design_values(data, decision_variables(req, structure), where)
     p, gains = split_values(values, params, structure)
     return p, gains, structure, req, duty, data

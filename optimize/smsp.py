@@ -27,8 +27,9 @@ from design.profiles.seastate import SeaStateProfile, sea_state_profile
 from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
 from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
+from optimize.codesign import run_codesign
 from optimize.constraints import ConstraintSet
-from optimize.solve import SolveOutcome, SolverOptions, solve
+from optimize.solve import SolveOutcome, SolverOptions
 from optimize.variables import Variable, VariableSet
 
 
@@ -545,21 +546,8 @@ class CodesignOutcome:
 
 def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
              fallback_exact: bool = True) -> CodesignOutcome:
-    """Solve the co-design NLP.  With the limited-memory Hessian (the default: about three times
-    faster per solve here) a failed run is retried from the same start with exact second
-    derivatives when ``fallback_exact``; ``attempts`` records what was tried."""
-    variables, objective, cons = problem.build()
-    start = initial or problem.initial_guess()
-    outcome = solve(variables, objective, cons, start, options, objective_scale=10.0)
-    attempts = [f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian: {outcome.status}, {outcome.iterations} it"]
-    if not outcome.success and not options.exact_hessian and fallback_exact:
-        retry = solve(variables, objective, cons, start, replace(options, exact_hessian=True), objective_scale=10.0)
-        attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")
-        retry.iterations += outcome.iterations
-        retry.wall_time_s += outcome.wall_time_s
-        outcome = retry
-    p, g = split_values(outcome.values, problem.params, problem.structure)
-    at = ca.Function("outputs", [variables.scaled], list(problem.outputs.values()))(variables.scale(outcome.values))
-    at = [at] if isinstance(at, ca.DM) else at
-    outputs = {k: float(v) for k, v in zip(problem.outputs, at)}
-    return CodesignOutcome(problem, outcome, p, g, outputs, attempts)
+    """Solve the co-design NLP (``optimize.codesign.run_codesign``) and split the optimum into
+    parameters and gains."""
+    run = run_codesign(problem, options, initial, fallback_exact, objective_scale=10.0)
+    p, g = split_values(run.solve.values, problem.params, problem.structure)
+    return CodesignOutcome(problem, run.solve, p, g, run.outputs, run.attempts)

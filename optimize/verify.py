@@ -3,7 +3,6 @@ linear margins and closed-loop poles of every plant.  Pass or fail per requireme
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -13,38 +12,8 @@ from design.systems.smsp_loops import (
     ANALYSIS_GRID, AXES, closed_loop_poles, effective_damping, loop_polynomials, loop_response, margins,
     numeric_coefficients,
 )
+from optimize.checks import Check, Verification  # noqa: F401  (re-exported)
 from optimize.simulate import SimulationError, Trace, simulate
-
-
-@dataclass
-class Check:
-    requirement: str
-    measured: float
-    limit: float
-    unit: str
-    passed: bool
-    where: str = ""
-
-    def line(self) -> str:
-        flag = "PASS" if self.passed else "FAIL"
-        return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){'  at ' + self.where if self.where else ''}"
-
-
-@dataclass
-class Verification:
-    checks: list[Check]
-    traces: dict[str, Trace]
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    @property
-    def failed(self) -> list[Check]:
-        return [c for c in self.checks if not c.passed]
-
-    def as_dict(self) -> dict:
-        return {"passed": self.passed, "checks": [asdict(c) for c in self.checks]}
 
 
 def plant_loops(p: SMSPParams, gains: CartesianGains, structure: str, plant: Plant):

@@ -169,7 +169,7 @@ class _ChainStopped(Exception):
 
 def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel) -> list[dict]:
     """Evaluate one chain in order, storing each point as soon as it is finished.  Runs in a worker."""
-    from optimize.result import write_json_atomic  # heavy (CasADi); imported once per worker
+    from optimize.result_file import write_json_atomic  # numpy only; imported once per worker
 
     points_dir = Path(points_dir)
     rows, previous = [], None

@@ -1,0 +1,37 @@
+"""Pass/fail verdicts of a verification, shared by every system."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class Check:
+    """One requirement, measured: ``passed`` says whether ``measured`` meets ``limit``."""
+
+    requirement: str
+    measured: float
+    limit: float
+    unit: str
+    passed: bool
+    where: str = ""
+
+    def line(self) -> str:
+        flag = "PASS" if self.passed else "FAIL"
+        return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){'  at ' + self.where if self.where else ''}"
+
+
+@dataclass
+class Verification:
+    checks: list[Check]
+    traces: dict = field(default_factory=dict)  # label -> the system's sampled response, for figures
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    @property
+    def failed(self) -> list[Check]:
+        return [c for c in self.checks if not c.passed]
+
+    def as_dict(self) -> dict:
+        return {"passed": self.passed, "checks": [asdict(c) for c in self.checks]}

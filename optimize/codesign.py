@@ -1,0 +1,54 @@
+"""Solve any hyde co-design problem: the one piece every system shares.
+
+A system's problem is an object with
+
+* ``build() -> (VariableSet, objective, ConstraintSet)``: CasADi expressions of the scaled
+  decision vector; it may also set ``outputs``, a dict of named expressions to evaluate at
+  the optimum (energy per hour, bandwidth, ...);
+* ``initial_guess() -> dict``: a starting point in SI units;
+
+``run_codesign`` solves it with Ipopt, the limited-memory Hessian first and exact second
+derivatives as a retry, and evaluates the outputs at the optimum.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+
+from optimize.solve import SolveOutcome, SolverOptions, solve
+
+
+@dataclass
+class CodesignRun:
+    solve: SolveOutcome
+    outputs: dict = field(default_factory=dict)
+    attempts: list = field(default_factory=list)  # one line per Ipopt run
+
+    @property
+    def success(self) -> bool:
+        return self.solve.success
+
+
+def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
+                 fallback_exact: bool = True, objective_scale: float = 1.0) -> CodesignRun:
+    """With the limited-memory Hessian (about three times faster per SMSP solve) a failed run is
+    retried from the same start with exact second derivatives when ``fallback_exact``."""
+    variables, objective, cons = problem.build()
+    start = initial or problem.initial_guess()
+    outcome = solve(variables, objective, cons, start, options, objective_scale=objective_scale)
+    attempts = [f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian: {outcome.status}, {outcome.iterations} it"]
+    if not outcome.success and not options.exact_hessian and fallback_exact:
+        retry = solve(variables, objective, cons, start, replace(options, exact_hessian=True),
+                      objective_scale=objective_scale)
+        attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")
+        retry.iterations += outcome.iterations
+        retry.wall_time_s += outcome.wall_time_s
+        outcome = retry
+    named = dict(getattr(problem, "outputs", {}) or {})
+    outputs = {}
+    if named:
+        at = ca.Function("outputs", [variables.scaled], list(named.values()))(variables.scale(outcome.values))
+        at = [at] if isinstance(at, ca.DM) else at
+        outputs = {k: float(v) for k, v in zip(named, at)}
+    return CodesignRun(outcome, outputs, attempts)
