@@ -1,106 +1,58 @@
-"""The ``hyde`` command line: optimize, verify, demo."""
+"""The ``hyde`` command line: optimize, verify, study, demo.
+
+Each system is a module (``SYSTEMS``) with its own options (``build_parser``),
+``run_optimize(args)`` and ``run_verify(path)``; a result file names its system, so
+``hyde verify`` needs nothing else.
+"""
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
-from dataclasses import replace
 from pathlib import Path
 
-from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
-from design.profiles.seastate import ship_response
-from optimize.result import ResultFileError, load_result, result_dict, write_json_atomic
-from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, optimize
-from optimize.solve import SolverOptions
-from optimize.verify import verify
+from optimize.result_file import ResultFileError, read_result_file
 from studies.config import ConfigError
-from studies.plots import tracking_figure
-from studies.smsp_config import load_smsp_config
+from studies.console import EXIT_FAILED, EXIT_USAGE
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-
-
-def say(msg: str = ""):
-    print(msg, flush=True)
-
-
-def _duty_from_args(args, duty: SMSPDuty) -> SMSPDuty:
-    changes = {}
-    if args.sea_state is not None:
-        changes["sea_state"] = args.sea_state
-    if args.ship is not None:
-        changes["ship"] = args.ship
-    if args.time_scale is not None:
-        changes["time_scale"] = args.time_scale
-    duty = replace(duty, **changes)
-    ship_response(duty.sea_state, duty.ship)  # validates sea state and ship with a clear message
-    duty.profile("design")  # validates the time scale
-    return duty
+SYSTEMS = {
+    "smsp": "studies.smsp_app",
+    "flexjoint": "studies.flexjoint_app",
+    "cabin": "studies.cabin_app",
+}
+STUDIES = {
+    "smsp-pareto": "studies.smsp_pareto",
+    "smsp-batch": "studies.smsp_batch",
+    "smsp-circuits": "studies.smsp_circuits",
+    "smsp-design": "studies.smsp_design",
+    "flexjoint": "studies.flexjoint_study",
+    "cabin": "studies.cabin_study",
+}
 
 
-def print_verification(v, indent="  "):
-    for c in v.checks:
-        say(indent + c.line())
-    say(f"{indent}verification: {'PASSED' if v.passed else 'FAILED (' + str(len(v.failed)) + ' requirements)'}")
+def system_module(name: str):
+    if name not in SYSTEMS:
+        raise ValueError(f"system = {name!r} is not available; choose one of: {', '.join(SYSTEMS)}")
+    return importlib.import_module(SYSTEMS[name])
 
 
 def run_optimize(args) -> int:
-    params, req, duty = load_smsp_config(args.config) if args.config else load_smsp_config_defaults()
-    duty = _duty_from_args(args, duty)
-    out = Path(args.out)
-    problem = SMSPProblem(params, req, duty, args.structure)
-    say(f"hyde: SMSP co-design, sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}, "
-        f"{args.structure} controller")
-    say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
-    options = SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
-                            exact_hessian=not args.lbfgs, verbose=args.verbose)
-    try:
-        outcome = optimize(problem, options)
-    except InfeasibleRequirements as exc:
-        say(f"hyde: infeasible requirements: {exc}")
-        return EXIT_FAILED
-    s = outcome.solve
-    say(f"  Ipopt: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s")
-    print_design(outcome.params, req)
-    binding = [c for c in s.constraints if c.binding or c.violated]
-    if binding:
-        say("  binding or violated constraints:")
-        for c in binding:
-            state = "VIOLATED" if c.violated else "binding"
-            say(f"    {state:8s} {c.name}: margin {c.worst_margin:.4g} {c.unit} at {c.worst_label}")
-    say("  verifying in the nonlinear closed loop (unseen record) ...")
-    v = verify(outcome.params, outcome.gains, args.structure, req, duty)
-    print_verification(v, "    ")
-    data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty, v, "co-designed optimum")
-    write_json_atomic(out / "result.json", data)
-    if v.traces:
-        worst = max(v.traces)
-        tracking_figure({"optimum": v.traces[worst]}, req.heave_tolerance_m, req.pitch_tolerance_rad,
-                        out / "tracking.png", f"SMSP optimum, verification record ({worst})")
-    say(f"  wrote {out / 'result.json'}" + (f" and {out / 'tracking.png'}" if v.traces else ""))
-    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
-
-
-def load_smsp_config_defaults():
-    from studies.smsp_config import apply_config
-
-    return apply_config({})
-
-
-def print_design(p, req):
-    say(f"  pump {p.pump_power_w / 1e3:.1f} kW | accumulator {p.accumulator_volume_m3 * 1e3:.1f} L, pre-charge "
-        f"{p.accumulator_precharge_pa / 1e6:.2f} MPa | supply {p.supply_pressure_pa / 1e6:.2f} MPa | bore "
-        f"{p.bore_m * 1e3:.1f} mm, rod {p.bore_m * p.rod_to_bore * 1e3:.1f} mm | valve "
-        f"{p.valve_rated_flow_m3_s * 6e4:.0f} L/min")
+    app = system_module(args.system)
+    return app.run_optimize(app.build_parser(f"hyde optimize {args.system}").parse_args(args.system_args))
 
 
 def run_verify(args) -> int:
-    p, gains, structure, req, duty, _ = load_result(args.result)
-    say(f"hyde: verifying {args.result} ({structure} controller, sea state {duty.sea_state}, {duty.ship}, "
-        f"time scale {duty.time_scale:g})")
-    print_design(p, req)
-    v = verify(p, gains, structure, req, duty)
-    print_verification(v, "  ")
-    return EXIT_OK if v.passed else EXIT_FAILED
+    data, _ = read_result_file(args.result)
+    system = data.get("system", "smsp")
+    if not isinstance(system, str) or system not in SYSTEMS:
+        raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
+    return system_module(system).run_verify(args.result)
+
+
+def run_study_command(args) -> int:
+    if args.name not in STUDIES:
+        raise ValueError(f"study = {args.name!r} is not known; choose one of: {', '.join(STUDIES)}")
+    return importlib.import_module(STUDIES[args.name]).main(args.study_args)
 
 
 def run_demo(args) -> int:
@@ -112,41 +64,36 @@ def run_demo(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems")
     sub = parser.add_subparsers(dest="command", required=True)
-    opt = sub.add_parser("optimize", help="co-design hardware and controller")
-    opt.add_argument("system", help="system to design (smsp)")
-    opt.add_argument("--sea-state", type=int, default=None, help="sea state of Table 1 (4, 5, 6); default 5")
-    opt.add_argument("--ship", default=None, help="destroyer, frigate or carrier; default destroyer")
-    opt.add_argument("--time-scale", type=float, default=None, help="time scaling, 0.5 doubles frequencies; default 0.5")
-    opt.add_argument("--structure", default=WITH_FEEDFORWARD, help=f"controller structure: {', '.join(STRUCTURES)}")
-    opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
-    opt.add_argument("--out", default="results/smsp", help="output directory")
-    opt.add_argument("--max-time", type=float, default=120.0, help="solver wall-time limit [s]")
-    opt.add_argument("--max-iterations", type=int, default=400, help="solver iteration limit")
-    opt.add_argument("--lbfgs", action="store_true", help="limited-memory Hessian instead of exact second derivatives")
-    opt.add_argument("--verbose", action="store_true", help="print Ipopt's iteration log")
-    ver = sub.add_parser("verify", help="re-run the verification of a stored result")
+    opt = sub.add_parser("optimize", help=f"co-design hardware and controller of a system ({', '.join(SYSTEMS)})",
+                         add_help=False)
+    opt.add_argument("system", help=f"one of: {', '.join(SYSTEMS)} (hyde optimize SYSTEM --help lists its options)")
+    opt.add_argument("system_args", nargs=argparse.REMAINDER, help="the system's own options")
+    ver = sub.add_parser("verify", help="re-run the verification of a stored result (any system)")
     ver.add_argument("result", help="path to result.json")
-    demo = sub.add_parser("demo", help="the paper's design against the co-designed optimum")
+    study = sub.add_parser("study", help=f"run a study script ({', '.join(STUDIES)}); options after the name go to it",
+                           add_help=False)
+    study.add_argument("name", help=f"one of: {', '.join(STUDIES)}")
+    study.add_argument("study_args", nargs=argparse.REMAINDER, help="the study's own options (try: hyde study NAME --help)")
+    demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum")
     demo.add_argument("--out", default="results/demo")
     demo.add_argument("--max-time", type=float, default=120.0, help="solver wall-time limit [s]")
     return parser
 
 
+COMMANDS = {"optimize": run_optimize, "verify": run_verify, "study": run_study_command, "demo": run_demo}
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.command == "optimize":
-            if args.system != "smsp":
-                raise ValueError(f"system = {args.system!r} is not available; choose one of: smsp")
-            if args.structure not in STRUCTURES:
-                raise ValueError(f"structure = {args.structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
-            return run_optimize(args)
-        if args.command == "verify":
-            return run_verify(args)
-        return run_demo(args)
+        return COMMANDS[args.command](args)
     except (ConfigError, ResultFileError, ValueError) as exc:
         print(f"hyde: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as exc:  # e.g. --out in a read-only place: one line, not a traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"hyde: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("hyde: interrupted", file=sys.stderr)
         return 130

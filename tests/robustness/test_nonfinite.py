@@ -210,7 +210,7 @@ def test_cli_prints_and_stores_the_diagnosis(tmp_path, capsys):
 
     from design.systems.smsp import SMSPParams, paper_style_gains
     from optimize.verify import Verification
-    from studies import cli
+    from studies import cli, smsp_app
 
     p = SMSPParams()
     diagnosis = ("Ipopt status Invalid_Number_Detected; non-finite values or derivatives:\n"
@@ -218,8 +218,8 @@ def test_cli_prints_and_stores_the_diagnosis(tmp_path, capsys):
     solve_outcome = SimpleNamespace(status="Invalid_Number_Detected", success=False, iterations=0, wall_time_s=0.1,
                                     objective=0.0, at_bounds=[], constraints=[], diagnosis=diagnosis)
     outcome = SimpleNamespace(solve=solve_outcome, params=p, gains=paper_style_gains(p), attempts=["stub"])
-    with mock.patch.object(cli, "optimize", lambda problem, options: outcome), \
-            mock.patch.object(cli, "verify", lambda *a, **k: Verification([], {})):
+    with mock.patch.object(smsp_app, "optimize", lambda problem, options: outcome), \
+            mock.patch.object(smsp_app, "verify", lambda *a, **k: Verification([], {})):
         code = cli.main(["optimize", "smsp", "--ship", " Frigate ", "--structure", "feedback", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert code == 1

@@ -49,7 +49,8 @@ from design.systems.smsp import (
     linearization_function,
 )
 from optimize.smsp import SMSPDuty
-from studies import cli
+from studies import cli, smsp_app
+from studies.cli import SYSTEMS
 from studies.config import ConfigError
 from studies.smsp_config import SCHEMA, load_smsp_config
 
@@ -378,7 +379,7 @@ def run_cli(argv):
     """(exit code, stdout, stderr) of ``studies.cli.main(argv)`` with the solver and the
     verification replaced by tripwires."""
     out, err = io.StringIO(), io.StringIO()
-    with mock.patch.object(cli, "optimize", _tripwire), mock.patch.object(cli, "verify", _tripwire), \
+    with mock.patch.object(smsp_app, "optimize", _tripwire), mock.patch.object(smsp_app, "verify", _tripwire), \
             contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             code = cli.main(argv)
@@ -387,7 +388,7 @@ def run_cli(argv):
     return code, out.getvalue(), err.getvalue()
 
 
-ARGPARSE_ERROR = re.compile(r"^hyde( \w+)?: error: \S")
+ARGPARSE_ERROR = re.compile(r"^hyde( \w+)*: error: \S")
 VALID_TIME_SCALE = (0.1, 2.0)
 
 
@@ -418,8 +419,7 @@ def _optimize_switches() -> list[str]:
     --exact-hessian)."""
     import argparse
 
-    sub = next(a for a in cli.build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    return sorted(opt for a in sub.choices["optimize"]._actions if isinstance(a, argparse._StoreTrueAction)
+    return sorted(opt for a in smsp_app.build_parser()._actions if isinstance(a, argparse._StoreTrueAction)
                   for opt in a.option_strings if opt.startswith("--"))
 
 
@@ -461,11 +461,11 @@ def test_optimize_refuses_bad_options_before_solving(workdir, good, bad, rnd):
 
 
 @FAST
-@given(st.text(max_size=12).filter(lambda s: s != "smsp" and not s.startswith("-")), st.lists(good_option(), max_size=2))
+@given(st.text(max_size=12).filter(lambda s: s not in SYSTEMS and not s.startswith("-")), st.lists(good_option(), max_size=2))
 def test_optimize_refuses_unknown_system(system, good):
     code, out, err = run_cli(["optimize", system] + [a for part in good for a in part])
     _assert_rejected(code, out, err)
-    assert err == f"hyde: error: system = {system!r} is not available; choose one of: smsp\n"
+    assert err == f"hyde: error: system = {system!r} is not available; choose one of: {', '.join(SYSTEMS)}\n"
 
 
 @FEW

@@ -1,0 +1,117 @@
+"""``hyde optimize smsp`` and ``hyde verify`` of an SMSP result: the ship motion simulation platform."""
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
+from design.profiles.seastate import ship_response
+from optimize.result import load_result, result_dict, write_json_atomic
+from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, optimize
+from optimize.solve import SolverOptions
+from optimize.verify import verify
+from studies.console import EXIT_FAILED, EXIT_OK, print_verification, say
+from studies.plots import tracking_figure
+from studies.smsp_config import load_smsp_config
+
+NAME = "smsp"
+DESCRIPTION = "ship motion simulation platform: heave/pitch masts, accumulator, Cartesian control (seeds/000)"
+
+
+def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
+    opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
+    opt.add_argument("--sea-state", type=int, default=None, help="sea state of Table 1 (4, 5, 6); default 5")
+    opt.add_argument("--ship", default=None, help="destroyer, frigate or carrier; default destroyer")
+    opt.add_argument("--time-scale", type=float, default=None, help="time scaling, 0.5 doubles frequencies; default 0.5")
+    opt.add_argument("--structure", default=WITH_FEEDFORWARD, help=f"controller structure: {', '.join(STRUCTURES)}")
+    opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
+    opt.add_argument("--out", default="results/smsp", help="output directory")
+    opt.add_argument("--max-time", type=float, default=120.0, help="solver wall-time limit [s]")
+    opt.add_argument("--max-iterations", type=int, default=400, help="solver iteration limit")
+    opt.add_argument("--exact-hessian", action="store_true",
+                     help="exact second derivatives from the start (default: limited-memory, exact only as a retry)")
+    opt.add_argument("--verbose", action="store_true", help="print Ipopt's iteration log")
+    return opt
+
+
+def _duty_from_args(args, duty: SMSPDuty) -> SMSPDuty:
+    changes = {}
+    if args.sea_state is not None:
+        changes["sea_state"] = args.sea_state
+    if args.ship is not None:
+        changes["ship"] = args.ship
+    if args.time_scale is not None:
+        changes["time_scale"] = args.time_scale
+    duty = replace(duty, **changes)
+    ship_response(duty.sea_state, duty.ship)  # validates sea state and ship with a clear message
+    duty.profile("design")  # validates the time scale
+    return duty
+
+
+def run_optimize(args) -> int:
+    if args.structure not in STRUCTURES:
+        raise ValueError(f"structure = {args.structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
+    params, req, duty = load_smsp_config(args.config) if args.config else load_smsp_config_defaults()
+    duty = _duty_from_args(args, duty)
+    duty = replace(duty, ship=ship_response(duty.sea_state, duty.ship).ship.name)  # " Frigate " -> "frigate"
+    out = Path(args.out)
+    problem = SMSPProblem(params, req, duty, args.structure)
+    say(f"hyde: SMSP co-design, sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}, "
+        f"{args.structure} controller")
+    say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
+    options = SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
+                            exact_hessian=args.exact_hessian, verbose=args.verbose)
+    try:
+        outcome = optimize(problem, options)
+    except InfeasibleRequirements as exc:
+        for line in str(exc).splitlines():
+            say(f"hyde: infeasible requirements: {line}")
+        return EXIT_FAILED
+    s = outcome.solve
+    say(f"  Ipopt: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s ({'; '.join(outcome.attempts)})")
+    if getattr(s, "diagnosis", ""):
+        say("  diagnosis:")
+        for line in s.diagnosis.splitlines():
+            say("    " + line)
+    print_design(outcome.params, req)
+    binding = [c for c in s.constraints if c.binding or c.violated]
+    if binding:
+        say("  binding or violated constraints:")
+        for c in binding:
+            state = "VIOLATED" if c.violated else "binding"
+            say(f"    {state:8s} {c.name}: margin {c.worst_margin:.4g} {c.unit} at {c.worst_label}")
+    say("  verifying in the nonlinear closed loop (unseen record) ...")
+    v = verify(outcome.params, outcome.gains, args.structure, req, duty)
+    print_verification(v, "    ")
+    data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty, v, "co-designed optimum")
+    write_json_atomic(out / "result.json", data)
+    if v.traces:
+        worst = max(v.traces)
+        tracking_figure({"optimum": v.traces[worst]}, req.heave_tolerance_m, req.pitch_tolerance_rad,
+                        out / "tracking.png", f"SMSP optimum, verification record ({worst})")
+    say(f"  wrote {out / 'result.json'}" + (f" and {out / 'tracking.png'}" if v.traces else ""))
+    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
+
+
+def load_smsp_config_defaults():
+    from studies.smsp_config import apply_config
+
+    return apply_config({})
+
+
+def print_design(p, req):
+    say(f"  pump {p.pump_power_w / 1e3:.1f} kW | accumulator {p.accumulator_volume_m3 * 1e3:.1f} L, pre-charge "
+        f"{p.accumulator_precharge_pa / 1e6:.2f} MPa | supply {p.supply_pressure_pa / 1e6:.2f} MPa | bore "
+        f"{p.bore_m * 1e3:.1f} mm, rod {p.bore_m * p.rod_to_bore * 1e3:.1f} mm | valve "
+        f"{p.valve_rated_flow_m3_s * 6e4:.0f} L/min")
+
+
+def run_verify(path) -> int:
+    p, gains, structure, req, duty, _ = load_result(path)
+    say(f"hyde: verifying {path} ({structure} controller, sea state {duty.sea_state}, {duty.ship}, "
+        f"time scale {duty.time_scale:g})")
+    print_design(p, req)
+    v = verify(p, gains, structure, req, duty)
+    print_verification(v, "  ")
+    return EXIT_OK if v.passed else EXIT_FAILED
