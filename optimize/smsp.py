@@ -30,7 +30,7 @@ from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping
 from optimize.codesign import run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
-from optimize.variables import Variable, VariableSet
+from optimize.variables import Variable, VariableSet, narrowed
 
 
 @dataclass(frozen=True)
@@ -399,17 +399,7 @@ class SMSPProblem:
     def variables(self) -> list[Variable]:
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective = {self.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
-        out = decision_variables(self.requirements, self.structure)
-        by_name = {v.name: v for v in out}
-        for name, (lo, hi) in self.bounds.items():
-            if name not in by_name:
-                raise ValueError(f"bounds: {name!r} is not a decision variable; choose one of: {', '.join(by_name)}")
-            v = by_name[name]
-            if not (v.lower <= lo <= hi <= v.upper):
-                raise ValueError(f"bounds: {name} = ({lo:g}, {hi:g}) is out of range; allowed {v.lower:g} <= lower "
-                                 f"<= upper <= {v.upper:g}")
-        return [replace(v, lower=self.bounds[v.name][0], upper=self.bounds[v.name][1]) if v.name in self.bounds else v
-                for v in out]
+        return narrowed(decision_variables(self.requirements, self.structure), self.bounds)
 
     @cached_property
     def profile(self) -> SeaStateProfile:

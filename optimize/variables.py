@@ -6,7 +6,7 @@ the edge, with ``display_unit`` and ``display_factor``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -78,3 +78,18 @@ class VariableSet:
     def unscale(self, y) -> dict[str, float]:
         y = np.asarray(y, dtype=float).ravel()
         return {v.name: float(y[i] * v.nominal) for i, v in enumerate(self.variables)}
+
+
+def narrowed(variables: list[Variable], bounds: dict) -> list[Variable]:
+    """``variables`` with some bounds narrowed, ``bounds`` = {name: (lower, upper)} in SI; equal
+    bounds fix a variable (epsilon fronts, catalogue re-solves).  The new bounds must lie inside
+    the variable's own."""
+    by_name = {v.name: v for v in variables}
+    for name, (lo, hi) in bounds.items():
+        if name not in by_name:
+            raise ValueError(f"bounds: {name!r} is not a decision variable; choose one of: {', '.join(by_name)}")
+        v = by_name[name]
+        if not (v.lower <= lo <= hi <= v.upper):
+            raise ValueError(f"bounds: {name} = ({lo:g}, {hi:g}) is out of range; allowed {v.lower:g} <= lower "
+                             f"<= upper <= {v.upper:g}")
+    return [replace(v, lower=bounds[v.name][0], upper=bounds[v.name][1]) if v.name in bounds else v for v in variables]

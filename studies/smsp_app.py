@@ -9,9 +9,10 @@ from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
 from design.profiles.seastate import ship_response
 from optimize.result import load_result, result_dict, write_json_atomic
 from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, optimize
-from optimize.solve import SolverOptions
 from optimize.verify import verify
-from studies.console import EXIT_FAILED, EXIT_OK, print_verification, say
+from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
+                             say,
+                             solver_options)
 from studies.plots import tracking_figure
 from studies.smsp_config import load_smsp_config
 
@@ -27,11 +28,7 @@ def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
     opt.add_argument("--structure", default=WITH_FEEDFORWARD, help=f"controller structure: {', '.join(STRUCTURES)}")
     opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     opt.add_argument("--out", default="results/smsp", help="output directory")
-    opt.add_argument("--max-time", type=float, default=120.0, help="solver wall-time limit [s]")
-    opt.add_argument("--max-iterations", type=int, default=400, help="solver iteration limit")
-    opt.add_argument("--exact-hessian", action="store_true",
-                     help="exact second derivatives from the start (default: limited-memory, exact only as a retry)")
-    opt.add_argument("--verbose", action="store_true", help="print Ipopt's iteration log")
+    add_solver_arguments(opt)
     return opt
 
 
@@ -60,8 +57,7 @@ def run_optimize(args) -> int:
     say(f"hyde: SMSP co-design, sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}, "
         f"{args.structure} controller")
     say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
-    options = SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
-                            exact_hessian=args.exact_hessian, verbose=args.verbose)
+    options = solver_options(args)
     try:
         outcome = optimize(problem, options)
     except InfeasibleRequirements as exc:
@@ -69,18 +65,9 @@ def run_optimize(args) -> int:
             say(f"hyde: infeasible requirements: {line}")
         return EXIT_FAILED
     s = outcome.solve
-    say(f"  Ipopt: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s ({'; '.join(outcome.attempts)})")
-    if getattr(s, "diagnosis", ""):
-        say("  diagnosis:")
-        for line in s.diagnosis.splitlines():
-            say("    " + line)
+    print_solve(s, outcome.attempts)
     print_design(outcome.params, req)
-    binding = [c for c in s.constraints if c.binding or c.violated]
-    if binding:
-        say("  binding or violated constraints:")
-        for c in binding:
-            state = "VIOLATED" if c.violated else "binding"
-            say(f"    {state:8s} {c.name}: margin {c.worst_margin:.4g} {c.unit} at {c.worst_label}")
+    print_constraints(s.constraints)
     say("  verifying in the nonlinear closed loop (unseen record) ...")
     v = verify(outcome.params, outcome.gains, args.structure, req, duty)
     print_verification(v, "    ")
