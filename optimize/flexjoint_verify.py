@@ -1,0 +1,193 @@
+"""Verification of a flexible-joint simulator design in the nonlinear closed loop (seeds/001).
+
+The design (simulator hardware and :class:`optimize.flexjoint.LeadInverseCompensator`) is
+simulated with :func:`optimize.flexjoint.closed_loop` (the same model functions as the
+optimiser), but nonlinear: the motor's dead zone ON (half-width the requirements'
+``motor_dead_band_pa``, 1.3 bar by default), the D/A and valve-pressure saturations exact,
+fixed-step RK4 at 0.25 ms (the optimiser samples its linear loop at 3 ms).  It is driven by the
+thesis's pulse pair (sec. 2.2) for every joint of the family (natural frequencies x damping
+ratios, Table 5.1's 0.1 added).
+
+One Check per requirement:
+
+* amplitude error and phase lag of the tracking T(jw) on a fine grid over the band, linearised
+  loop (the optimiser holds only n_band_points rows);
+* amplitude error and phase lag of the nonlinear loop at each joint's resonance: the ratio of
+  the Fourier transforms of the compensated accelerometer and of the reference, K_con alpha_d,
+  at f_n (1 - zeta), f_n and f_n (1 + zeta) (inside the band), where the reference's energy
+  lies, from a record of one pulse that has settled (the pair's spectrum vanishes at multiples
+  of 1/1.5 s); with the dead zone on this is the describing-function view of T;
+* the peaks over the pulse pair (2.0 s) of PEAK_ROWS (load pressure against motor and valve
+  ratings, command against the +-10 V D/A, valve command and pressure against the supply,
+  accelerometer against the +-10 V A/D), measured in the simulation.
+
+The Table 5.1 measure (MSE of eq. 5.1 over 1.4-2.0 s) is computed too and kept in the traces.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
+from design.systems.flexjoint import FlexJointParams, VectorForm, check_range
+from design.systems.flexjoint_sim import EXACT, SimulatorParams
+from optimize.checks import Check, Verification
+from optimize.flexjoint import (
+    MONITORED, N_COMP, N_X, PEAK_ROWS, FlexJointRequirements, LeadInverseCompensator, closed_loop, peak_limits,
+    torque_samples,
+)
+
+BAR = 1e5
+
+
+@dataclass(frozen=True)
+class VerificationSettings(VectorForm):
+    """How the verification simulates.
+
+    dt_s : RK4 step [s]; must divide the pulse width (3 ms) so the pulses fall on the grid
+    n_band_points : frequencies of the linear check over the band
+    settle_decay : the single-pulse record (for the Fourier ratio) runs until the slowest joint's
+        envelope e^(-zeta w_n t) has decayed by e^-settle_decay (4.6: to 1 %)
+    max_record_s : the longest single-pulse record [s]
+    """
+
+    dt_s: float = 2.5e-4
+    n_band_points: int = 200
+    settle_decay: float = 4.6
+    max_record_s: float = 6.0
+
+    def __post_init__(self):
+        own = "VerificationSettings"
+        check_range(own, "dt_s", self.dt_s, low=0.0, high=1e-3)
+        check_range(own, "n_band_points", self.n_band_points, low=2, high=5000, low_inclusive=True)
+        check_range(own, "settle_decay", self.settle_decay, low=0.0, high=20.0)
+        check_range(own, "max_record_s", self.max_record_s, low=0.1, high=60.0, low_inclusive=True)
+
+
+@lru_cache(maxsize=None)
+def nonlinear_simulator(n_steps: int, dt_s: float) -> ca.Function:
+    """(gen, sim, comp params, torque[1 x n]) -> monitored signals [len(MONITORED) x n] from rest,
+    sample k at t = k dt before step k; RK4 of :func:`optimize.flexjoint.closed_loop`, dead zone on,
+    saturations exact, torque held over each step."""
+    x, u = ca.SX.sym("x", N_X), ca.SX.sym("u", 1)
+    pg, ps, pc = ca.SX.sym("gen", flexjoint.N_PARAMS), ca.SX.sym("sim", flexjoint_sim.N_PARAMS), ca.SX.sym("comp", N_COMP)
+    gen, sim, comp = FlexJointParams.from_vector(pg), SimulatorParams.from_vector(ps), LeadInverseCompensator.from_vector(pc)
+
+    def f(xx):
+        return closed_loop(gen, sim, comp, xx, u[0], EXACT, with_dead_zone=True)
+
+    k1, mon = f(x)
+    k2, _ = f(x + 0.5 * dt_s * k1)
+    k3, _ = f(x + 0.5 * dt_s * k2)
+    k4, _ = f(x + dt_s * k3)
+    step = ca.Function("flexjoint_rk4", [x, u, pg, ps, pc], [x + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), mon])
+    return step.mapaccum("flexjoint_nonlinear", n_steps)
+
+
+def settling_record_s(req: FlexJointRequirements, settings: VerificationSettings, family) -> float:
+    """Record of a single pulse: until the slowest joint's envelope has decayed by e^-settle_decay
+    (at most max_record_s), a whole number of steps."""
+    slowest = min(2.0 * math.pi * f * z for f, z in family)
+    t = min(settings.settle_decay / slowest, settings.max_record_s)
+    return round(t / settings.dt_s) * settings.dt_s
+
+
+PAIR_RECORD_S = flexjoint_tracking.TABLE_5_1_WINDOW_S[1]
+"""The pulse pair is simulated to Table 5.1's 2.0 s: both pulses and the MSE window."""
+
+
+def simulate(gen: FlexJointParams, sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+             t_end_s: float = PAIR_RECORD_S, settings: VerificationSettings = VerificationSettings(),
+             single_pulse: bool = False) -> dict:
+    """Nonlinear closed loop for the pulse pair of ``req`` (or its first pulse only): numpy arrays
+    keyed by MONITORED, plus "t" [s] and "error_v" (compensated accelerometer - K_con alpha_d).
+    The dead zone of ``req`` (motor_dead_band_pa) replaces the one in ``sim``."""
+    sim = sim.with_values(motor_dead_band_pa=req.motor_dead_band_pa)
+    n = int(round(t_end_s / settings.dt_s))
+    t = np.arange(n) * settings.dt_s
+    torque = torque_samples(req.signal(), n * settings.dt_s, settings.dt_s)
+    signal = req.signal()
+    torque[t >= (signal.second_pulse_delay_s if single_pulse else signal.period_s)] = 0.0
+    fn = nonlinear_simulator(n, float(settings.dt_s))
+    _, mon = fn(np.zeros(N_X), torque.reshape(1, -1), gen.to_list(), sim.to_list(), comp.to_list())
+    mon = np.array(mon)
+    out = {name: mon[i] for i, name in enumerate(MONITORED)}
+    out["t"] = t
+    out["error_v"] = out["output_v"] - out["reference_v"]
+    return out
+
+
+def measured_response(trace: dict, omega_rad_s) -> np.ndarray:
+    """Y(jw) / R(jw): Fourier transforms (rectangle rule on the record) of the output and the
+    reference at the frequencies ``omega_rad_s``.  The record must have settled and hold one
+    pulse: the pair's spectrum is zero at multiples of 1 / 1.5 s (10 Hz, 12 Hz, ...)."""
+    t = trace["t"]
+    kernel = np.exp(-1j * np.outer(np.asarray(omega_rad_s, dtype=float), t))
+    return (kernel @ trace["output_v"]) / (kernel @ trace["reference_v"])
+
+
+def resonance_frequencies_hz(f_n: float, zeta: float, req: FlexJointRequirements) -> list[float]:
+    """f_n (1 - zeta), f_n, f_n (1 + zeta): the joint's half-power band, clipped to the band."""
+    pts = [f_n * (1.0 - zeta), f_n, f_n * (1.0 + zeta)]
+    return [f for f in pts if req.min_frequency_hz - 1e-9 <= f <= req.max_frequency_hz + 1e-9]
+
+
+def _worst(items):
+    """(value, where) with the largest |value|; items are (value, where)."""
+    return max(items, key=lambda vw: abs(vw[0]))
+
+
+def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+           settings: VerificationSettings = VerificationSettings()) -> Verification:
+    """Checks of every requirement (names as above); traces {"f_n Hz, zeta z": simulation dict}."""
+    checks = []
+    # linear loop, fine grid over the band
+    grid = req.band_grid_rad_s(settings.n_band_points)
+    amp, lag = flexjoint_tracking.tracking_error(*flexjoint_tracking.tracking_coefficients(sim, comp, req.tracked_signal),
+                                                 grid)
+    hz = grid / (2.0 * math.pi)
+    a, a_at = _worst(zip(amp, (f"{f:.3g} Hz" for f in hz)))
+    p, p_at = _worst(zip(lag, (f"{f:.3g} Hz" for f in hz)))
+    checks.append(Check(f"amplitude error over the band, linearised loop ({settings.n_band_points} frequencies)",
+                        float(abs(a)), req.amplitude_tolerance_db, "dB", abs(a) <= req.amplitude_tolerance_db, a_at))
+    checks.append(Check(f"phase lag over the band, linearised loop ({settings.n_band_points} frequencies)",
+                        float(abs(p)), req.phase_tolerance_deg, "deg", abs(p) <= req.phase_tolerance_deg, p_at))
+
+    family = req.family(req.verification_dampings())
+    t_single = settling_record_s(req, settings, family)
+    traces, amps, lags = {}, [], []
+    peaks = {name: [] for name, *_ in PEAK_ROWS}
+    limits = peak_limits(sim, req)
+    for f_n, zeta in family:
+        label = f"{f_n:g} Hz, zeta {zeta:g}"
+        gen = FlexJointParams.from_frequency(f_n, zeta)
+        tr = simulate(gen, sim, comp, req, PAIR_RECORD_S, settings)
+        tr["mse_v2"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"])
+        traces[label] = tr
+        freqs = resonance_frequencies_hz(f_n, zeta, req)
+        if freqs:
+            single = simulate(gen, sim, comp, req, t_single, settings, single_pulse=True)
+            ratio = measured_response(single, 2.0 * math.pi * np.array(freqs))
+            for f, r in zip(freqs, ratio):
+                amps.append((20.0 * math.log10(abs(r)), f"{label}, {f:.3g} Hz"))
+                lags.append((-math.degrees(math.atan2(r.imag, r.real)), f"{label}, {f:.3g} Hz"))
+        for name, signal, key, _ in PEAK_ROWS:
+            k = int(np.argmax(np.abs(tr[signal])))
+            peaks[name].append((float(abs(tr[signal][k]) / limits[key]), f"{label}, t = {tr['t'][k]:.3f} s"))
+    dz = f"dead zone +-{req.motor_dead_band_pa / BAR:.3g} bar"
+    if amps:
+        a, a_at = _worst(amps)
+        p, p_at = _worst(lags)
+        checks.append(Check(f"amplitude error at the joint resonances, nonlinear loop ({dz})", float(abs(a)),
+                            req.amplitude_tolerance_db, "dB", abs(a) <= req.amplitude_tolerance_db, a_at))
+        checks.append(Check(f"phase lag at the joint resonances, nonlinear loop ({dz})", float(abs(p)),
+                            req.phase_tolerance_deg, "deg", abs(p) <= req.phase_tolerance_deg, p_at))
+    for name, _, _, note in PEAK_ROWS:
+        value, where = max(peaks[name])
+        checks.append(Check(f"{name}, nonlinear loop ({note})", value, 1.0, "-", value <= 1.0, where))
+    return Verification(checks, traces)
+
