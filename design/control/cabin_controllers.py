@@ -141,3 +141,108 @@ def roll_rate_damping(result, periods=2) -> float:
         raise ValueError(f"periods = {periods!r} ({window:g} s) is longer than the run ({result.t_s[-1]:g} s)")
     keep = result.t_s >= result.t_s[-1] - window
     return 1.0 - peak_to_peak(result.upper_roll_rate_rad_s[keep]) / peak_to_peak(result.lower_roll_rate_rad_s[keep])
+
+
+# --- delay compensators (thesis sec. 6: "use predictors") -----------------------------------------
+NO_COMPENSATOR, SMITH, FEEDFORWARD = "none", "smith", "feedforward"
+COMPENSATORS = (NO_COMPENSATOR, SMITH, FEEDFORWARD)
+
+
+def check_compensator_kind(kind):
+    if kind not in COMPENSATORS:
+        raise ValueError(f"compensator = {kind!r} is not allowed; choose one of: {', '.join(COMPENSATORS)}")
+    return kind
+
+
+@dataclass(frozen=True)
+class DelayCompensator:
+    """A compensator for the 80 ms command delay (sec. 3.2.3), added to the RST loops.
+
+    ``kind`` picks the structure; the numbers of the other structures are carried but unused.
+
+    * ``"none"``: the thesis's controller.
+    * ``"smith"``: a Smith predictor per cylinder (the "predictors" of sec. 6: "future changes
+      in the measurement signal are predicted by feeding the control signal through a model of
+      the plant").  The model is the identified valve lag and area of each direction (eqs.
+      10-13, the same functions as the plant, ``cabin_hydraulics``) with a delay of
+      ``model_delay_s``; the loop feeds back y + y_model - y_model(t - model_delay).  It
+      takes the delay out of the loop's characteristic equation, not out of the path from the
+      disturbance to the cabin: the damping stays below 1 - sin(w tau) (REFERENCE.md).
+    * ``"feedforward"``: disturbance prediction.  The measured lower-frame rates w are
+      predicted ``prediction_horizon_s`` ahead by a filtered derivative before they become the
+      references, w_pred = w + tau_p dw_f/dt with dw_f/dt = (w - w_f) / T_f, that is the lead
+      F(s) = 1 + tau_p s / (T_f s + 1).  Exact for a slow sine; its high-frequency gain
+      1 + tau_p / T_f is what it costs in sensor noise.
+
+    prediction_horizon_s : tau_p [s]
+    prediction_filter_s : T_f [s], the derivative's filter time constant
+    model_delay_s : the Smith predictor's model delay [s] (the plant's nominal 80 ms, sec. 3.2.3)
+    """
+
+    kind: str = NO_COMPENSATOR
+    prediction_horizon_s: float = 0.0
+    prediction_filter_s: float = 0.02
+    model_delay_s: float = 0.08
+
+    def __post_init__(self):
+        check_compensator_kind(self.kind)
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The numeric fields (the vector form; ``kind`` is structural)."""
+        return tuple(f.name for f in fields(cls) if f.name != "kind")
+
+    def to_list(self) -> list:
+        return [getattr(self, n) for n in self.names()]
+
+    @classmethod
+    def from_vector(cls, kind: str, vec) -> DelayCompensator:
+        return cls(kind, *[vec[i] for i in range(len(cls.names()))])
+
+    def with_values(self, **values) -> DelayCompensator:
+        return replace(self, **values)
+
+    @property
+    def noise_gain(self):
+        """High-frequency gain of the feedforward predictor, 1 + tau_p / T_f [-] (1 otherwise)."""
+        if self.kind != FEEDFORWARD:
+            return 1.0
+        return 1.0 + self.prediction_horizon_s / self.prediction_filter_s
+
+
+N_COMPENSATOR = len(DelayCompensator.names())
+NONE = DelayCompensator()
+
+
+def predicted_rates(comp: DelayCompensator, rates, filtered):
+    """(w_pred, dw_f/dt) of the feedforward predictor for measured rates ``rates`` and the
+    filter state ``filtered`` (both 3-vectors: heave [m/s], roll, pitch [rad/s])."""
+    derivative = (rates - filtered) / comp.prediction_filter_s
+    return rates + comp.prediction_horizon_s * derivative, derivative
+
+
+def smith_model(p, model_flow_m3_s, command_m3_s, width_m3_s=0.0, branch=None):
+    """The Smith predictor's plant model of one cylinder: (velocity [m/s], d flow/dt).
+
+    The identified flow source of eqs. 8 and 10-13 as the plant has it (the same
+    ``cabin_hydraulics`` functions): the limited command through the direction's lag, the
+    delivered flow over the fed area; no oil column, friction, dead band or leak.  Direction by
+    the command's sign for the lag and the flow's sign for the area, as in the plant;
+    ``branch`` fixes both for the one-sided linearisations.
+    """
+    command = hyd.saturate_command(p, command_m3_s, width_m3_s)
+    spool_out = step(command, width_m3_s) if branch is None else branch
+    fed_a = step(model_flow_m3_s, width_m3_s) if branch is None else branch
+    velocity = model_flow_m3_s / hyd.fed_area_m2(p, fed_a)
+    return velocity, hyd.valve_flow_rate(p, model_flow_m3_s, command, spool_out)
+
+
+def smith_measurement(measured, model_velocity, delayed_model_velocity):
+    """What the Smith-predicted loop feeds back: y + y_model - y_model(t - model delay)."""
+    return measured + model_velocity - delayed_model_velocity
+
+
+def lag_step_factor(time_constant_s, step_s):
+    """h_eff with x(t + h) = x + h_eff dx/dt exact for a first-order lag under a held input:
+    tau (1 - exp(-h / tau)) [s] (the sampled controller's filters and models)."""
+    return time_constant_s * (1.0 - ca.exp(-step_s / time_constant_s))

@@ -411,3 +411,73 @@ def test_linear_damping_is_differentiable_in_params_and_gains():
     g_dn = GAINS.with_values(extend_s0_m2=GAINS.extend_s0_m2 - h)
     fd = (float(fun(P.to_list(), g_up.to_list())) - float(fun(P.to_list(), g_dn.to_list()))) / (2 * h)
     assert grad[k_gain] == pytest.approx(fd, rel=1e-5)
+
+
+# --- delay compensators (thesis sec. 6: "use predictors") --------------------------------------
+FF = ctl.DelayCompensator(ctl.FEEDFORWARD, prediction_horizon_s=0.05, prediction_filter_s=0.015)
+SMITH = ctl.DelayCompensator(ctl.SMITH, model_delay_s=0.08)
+
+
+def test_compensator_kind_is_checked():
+    with pytest.raises(ValueError, match=r"compensator = 'kalman' is not allowed; choose one of: none, smith, feedforward"):
+        ctl.DelayCompensator("kalman")
+
+
+def test_feedforward_predictor_is_the_lead_it_claims():
+    """F(s) = 1 + tau_p s / (T_f s + 1) at 1 Hz: the function the loops use (predicted_rates),
+    fed the filter's steady state 1 / (1 + j w T_f), gives the closed form of F(j w) to 1e-9."""
+    w, tau_p, t_f = 2 * math.pi, FF.prediction_horizon_s, FF.prediction_filter_s
+    expected = 1 + tau_p * 1j * w / (t_f * 1j * w + 1)
+    # the steady state of dw_f/dt = (w - w_f) / T_f for input e^{j w t}: w_f = 1 / (1 + j w T_f)
+    filtered = 1 / (1 + 1j * w * t_f)
+    rate = np.array([1.0, 1.0, 1.0])
+    pred, _ = ctl.predicted_rates(FF, ca.DM(rate), ca.DM(rate * filtered.real))
+    pred_im, _ = ctl.predicted_rates(FF, ca.DM(np.zeros(3)), ca.DM(rate * filtered.imag))
+    got = float(pred[1]) + 1j * float(pred_im[1])
+    assert got == pytest.approx(expected, abs=1e-9)
+    assert FF.noise_gain == pytest.approx(1 + 0.05 / 0.015)
+
+
+def test_smith_with_zero_model_delay_is_the_plain_loop():
+    """y + y_model - y_model(t - 0) = y: a Smith predictor whose model has no delay must give the
+    thesis's loop exactly (to round-off, 1e-9 of damping) in the simulation."""
+    plain = ctl.roll_rate_damping(sim.roll_test(P, GAINS, 4.0, 1.0, settle_s=2.0))
+    smith0 = ctl.roll_rate_damping(sim.roll_test(P, GAINS, 4.0, 1.0, settle_s=2.0,
+                                                 compensator=SMITH.with_values(model_delay_s=0.0)))
+    assert smith0 == pytest.approx(plain, abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def compensated_runs():
+    out = {}
+    for comp in (FF, SMITH):
+        for f, (amp, _) in THESIS_TESTS.items():
+            if f in (0.5, 1.0):
+                out[comp.kind, f] = ctl.roll_rate_damping(sim.roll_test(P, GAINS, amp, f, compensator=comp))
+    return out
+
+
+def test_feedforward_beats_the_pure_delay_bound_and_smith_does_not(compensated_runs):
+    """REFERENCE.md: feedback through the 80 ms delay cannot damp beyond 1 - sin(w tau) (75 %,
+    52 % at 0.5, 1 Hz); predicting the disturbance can.  On the thesis's rig and loops hyde
+    measures 86.6 / 67.0 % with the 50 ms predictor; the Smith predictor takes the delay out of
+    the loop, not out of the disturbance path, and stays below the bound (60.6 / 25.0 %: its
+    faster loop, tuned without it, loses damping).  The 3-point margin asserted is well inside
+    the measured gaps (11-15 points)."""
+    for f in (0.5, 1.0):
+        bound = 1.0 - math.sin(2 * math.pi * f * 0.08)
+        assert compensated_runs[ctl.FEEDFORWARD, f] > bound + 0.03
+        assert compensated_runs[ctl.SMITH, f] < bound
+        assert compensated_runs[ctl.FEEDFORWARD, f] > compensated_runs[ctl.SMITH, f]
+
+
+def test_compensated_linear_estimate_matches_the_simulation(compensated_runs):
+    """The optimiser's linear model with each compensator (Pade 3, branch mean) against the
+    exact-delay simulation at 0.5 and 1 Hz on the thesis's 80 mm bore (friction reversal
+    ringing small, cabin_linear.friction_ringing_loss): within 3 points (measured gaps 0.05-0.9
+    points)."""
+    for comp in (FF, SMITH):
+        fn = lin.roll_design_function((0.5, 1.0), (1.0,), 3, comp.kind)
+        est = np.array(fn(P.to_list(), GAINS.to_list(), comp.to_list())[0]).ravel()
+        for f, e in zip((0.5, 1.0), est):
+            assert e == pytest.approx(compensated_runs[comp.kind, f], abs=0.03)

@@ -1,0 +1,146 @@
+"""Verification of a cabin design: the nonlinear closed loop on the thesis's roll tests, and the
+exact closed-loop linearisation's poles and sensitivity.  Pass or fail per requirement.
+
+The simulation (:func:`design.systems.cabin_sim.roll_test`) is the one model with nothing left
+out: the exact command delay buffer at the nominal 80 ms and at +-10 ms (sec. 3.2.3), the
+direction-dependent valve lags (eqs. 10-11), the low-flow dead band and ramp (sec. 4.1.2), the
+command limit, the leakage (sec. 5), the oil column and Stribeck friction (eq. 31), unsmoothed.
+Damping is the thesis's peak-to-peak measure (sec. 4.2) over the last two periods.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from design.control import cabin_controllers as ctl
+from design.systems import cabin_linear as lin
+from design.systems import cabin_sim as sim
+from design.systems.cabin import FORCE, GRAVITY_M_S2
+from optimize.cabin import (
+    PADE_ORDER,
+    CabinDesign,
+    CabinRequirements,
+    damping_label,
+    lower_rate_amplitude_rad_s,
+    rig_params,
+)
+from optimize.checks import Check, Verification
+
+VERIFY_GRID_HZ = tuple(float(f) for f in np.logspace(np.log10(0.05), np.log10(50.0), 600))
+"""1.2 % steps up to 50 Hz: the sharp oil-column peaks of small bores sit at 10-15 Hz."""
+BOUND_TOLERANCE = 1e-6
+"""Relative slack on a design bound met by the solver (Ipopt meets its constraints to ~1e-8)."""
+CONSERVED_EIGENVALUE = 1e-6
+"""Eigenvalues this close to zero are the loop's conserved combinations (the lower frame's pose,
+integral states against the absolute pose, the kinematically locked warp pattern), not modes."""
+
+
+def at_delay(design: CabinDesign, delay_s: float) -> CabinDesign:
+    """The same design on a plant with another command delay (the compensator's model keeps its own)."""
+    return CabinDesign(design.params.with_values(command_delay_s=delay_s), design.gains, design.compensator,
+                       design.supply_pressure_pa)
+
+
+def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float) -> list[Check]:
+    """Closed-loop stability (largest real part of the full linearisation's non-conserved
+    eigenvalues, both branches) and the peak input sensitivity on a fine grid."""
+    d = at_delay(design, delay_s)
+    where = f"delay {1e3 * delay_s:.0f} ms"
+    fn = lin.loop_linearization_function(PADE_ORDER, d.compensator.kind)
+    worst_pole, peak = -math.inf, 0.0
+    for branch in (1.0, 0.0):
+        a = np.array(fn(d.params.to_list(), d.gains.to_list(), d.compensator.to_list(), branch)[0])
+        lam = np.linalg.eigvals(a)
+        lam = lam[np.abs(lam) > CONSERVED_EIGENVALUE]
+        worst_pole = max(worst_pole, float(np.max(lam.real)))
+    sens = lin.roll_design_function((1.0,), VERIFY_GRID_HZ, PADE_ORDER, d.compensator.kind)
+    out = sens(d.params.to_list(), d.gains.to_list(), d.compensator.to_list())
+    peak = float(np.sqrt(max(np.max(np.array(out[6])), np.max(np.array(out[7])))))
+    return [Check(f"closed loop stable, largest pole real part ({where})", worst_pole, 0.0, "1/s", worst_pole < 0.0, where),
+            Check(f"loop sensitivity peak |S| ({where})", peak, req.max_sensitivity, "-", peak <= req.max_sensitivity, where)]
+
+
+def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, traces: dict) -> list[Check]:
+    """Each roll test in the nonlinear simulation: damping against its target, the flow command
+    within the valve rating, the cylinders within their stroke, the frames within their roll
+    and pitch limits, the supply above the chamber pressure plus the compensator's margin."""
+    d = at_delay(design, delay_s)
+    p = d.params
+    checks = []
+    where = f"delay {1e3 * delay_s:.0f} ms"
+    for f, a, target in req.test_points():
+        run = sim.roll_test(p, d.gains, a, f, compensator=d.compensator)
+        traces[(round(delay_s, 6), f)] = run
+        label = f"{f:g} Hz, {a:g} deg, {where}"
+        damping = ctl.roll_rate_damping(run)
+        window = run.t_s >= run.t_s[-1] - 2.0 / f
+        command = float(np.max(np.abs(run.command_m3_s[window])))
+        stroke = float(np.max(np.abs(run.cylinder_position_m)))
+        rel_roll = float(np.max(np.abs(run.states[:, 1] - run.lower[:, 1])))
+        rel_pitch = float(np.max(np.abs(run.states[:, 2] - run.lower[:, 2])))
+        force = float(np.max(run.states[window, FORCE]))
+        pressure = force / p.piston_area_m2 + req.compensator_margin_pa
+        checks += [
+            Check(f"{damping_label(f, target)} ({where})", 100 * damping, 100 * target, "%", damping >= target, label),
+            Check(f"valve flow within rating ({label})", command / 1e-3 * 60, p.valve_rated_flow_m3_s / 1e-3 * 60, "L/min",
+                  command <= p.valve_rated_flow_m3_s, label),
+            Check(f"stroke ({label})", stroke * 1e3, req.stroke_m / 2 * 1e3, "mm", stroke <= req.stroke_m / 2, label),
+            Check(f"relative roll within {req.max_roll_deg:g} deg ({label})", math.degrees(rel_roll), req.max_roll_deg,
+                  "deg", math.degrees(rel_roll) <= req.max_roll_deg, label),
+            Check(f"relative pitch within {req.max_pitch_deg:g} deg ({label})", math.degrees(rel_pitch),
+                  req.max_pitch_deg, "deg", math.degrees(rel_pitch) <= req.max_pitch_deg, label),
+            Check(f"supply pressure carries the load ({label})", pressure / 1e6, d.supply_pressure_pa / 1e6, "MPa",
+                  pressure <= d.supply_pressure_pa, label),
+        ]
+    return checks
+
+
+def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
+    checks = []
+    comp = design.compensator
+    if comp.kind == ctl.FEEDFORWARD:
+        checks.append(Check("predictor noise gain 1 + tau_p / T_f", comp.noise_gain, req.max_noise_gain, "-",
+                            comp.noise_gain <= req.max_noise_gain * (1 + BOUND_TOLERANCE)))
+    q_max = req.max_valve_rated_flow_m3_s
+    checks.append(Check("valve rating within the allowed valve", design.params.valve_rated_flow_m3_s * 6e4, q_max * 6e4,
+                        "L/min", design.params.valve_rated_flow_m3_s <= q_max * (1 + BOUND_TOLERANCE)))
+    checks.append(Check("supply pressure within its rating", design.supply_pressure_pa / 1e6,
+                        req.max_supply_pressure_pa / 1e6, "MPa", design.supply_pressure_pa <= req.max_supply_pressure_pa * (1 + BOUND_TOLERANCE)))
+    return checks
+
+
+def verify(design: CabinDesign, req: CabinRequirements, delays_s=None) -> Verification:
+    """Every requirement, measured, at each delay of the family (default: nominal and +-spread).
+    ``traces`` holds each simulation run, keyed (delay [s], frequency [Hz])."""
+    checks = design_checks(design, req)
+    traces: dict = {}
+    for delay in delays_s or req.delays_s():
+        checks += linear_checks(design, req, delay)
+        checks += simulation_checks(design, req, delay, traces)
+    return Verification(checks, traces)
+
+
+def simulated_damping(design: CabinDesign, req: CabinRequirements, delay_s: float | None = None) -> list[float]:
+    """Simulated damping at each test (nominal delay unless given) [-]."""
+    d = at_delay(design, req.command_delay_s if delay_s is None else delay_s)
+    return [ctl.roll_rate_damping(sim.roll_test(d.params, d.gains, a, f, compensator=d.compensator))
+            for f, a, _ in req.test_points()]
+
+
+def linear_damping(design: CabinDesign, frequencies_hz, delay_s: float | None = None) -> np.ndarray:
+    """The linear estimate 1 - |H| at ``frequencies_hz`` (the optimiser's model) [-]."""
+    d = design if delay_s is None else at_delay(design, delay_s)
+    fn = lin.roll_design_function(tuple(frequencies_hz), (1.0,), PADE_ORDER, d.compensator.kind)
+    return np.array(fn(d.params.to_list(), d.gains.to_list(), d.compensator.to_list())[0]).ravel()
+
+
+__all__ = [
+    "GRAVITY_M_S2",
+    "at_delay",
+    "linear_damping",
+    "lower_rate_amplitude_rad_s",
+    "rig_params",
+    "simulated_damping",
+    "verify",
+]

@@ -1,0 +1,149 @@
+"""``hyde optimize cabin`` and ``hyde verify`` of a cabin result: the forwarder-cabin damping rig (seeds/003)."""
+from __future__ import annotations
+
+import argparse
+from dataclasses import asdict, fields, replace
+from pathlib import Path
+
+from design.control import cabin_controllers as ctl
+from design.systems.cabin import LPM, CabinParams
+from optimize.cabin import (
+    OBJECTIVES,
+    CabinDesign,
+    CabinProblem,
+    CabinRequirements,
+    decision_variables,
+    optimize,
+    requirements_dict,
+    split_values,
+)
+from optimize.cabin import design_values as decision_values
+from optimize.cabin_verify import verify
+from optimize.result_file import (
+    ResultFileError,
+    base_result,
+    design_values,
+    read_result_file,
+    require,
+    write_json_atomic,
+)
+from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
+                             say, solver_options)
+
+NAME = "cabin"
+DESCRIPTION = "forwarder cabin active damping rig: cylinders, valves, supply, velocity loops, delay compensator (seeds/003)"
+
+
+def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
+    opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
+    opt.add_argument("--out", default="results/cabin", help="output directory")
+    opt.add_argument("--compensator", default=ctl.NO_COMPENSATOR,
+                     help=f"delay compensator: {', '.join(ctl.COMPENSATORS)} (default none: the thesis's loops)")
+    opt.add_argument("--objective", default="hydraulic_power", help=f"one of: {', '.join(OBJECTIVES)}")
+    opt.add_argument("--delay-ms", type=float, default=80.0, help="command delay [ms], whole ms; default 80 (sec. 3.2.3)")
+    opt.add_argument("--delay-spread-ms", type=float, default=0.0,
+                     help="also design and verify at delay +- this [ms] (the thesis: +-10 ms); default 0")
+    add_solver_arguments(opt)
+    return opt
+
+
+def requirements_from_args(args) -> CabinRequirements:
+    """The default requirements with the command line's delay (checked by CabinRequirements)."""
+    return replace(CabinRequirements(), command_delay_s=round(args.delay_ms * 1e-3, 9),
+                   delay_spread_s=round(args.delay_spread_ms * 1e-3, 9))
+
+
+def print_design(design: CabinDesign):
+    p, g, comp = design.params, design.gains, design.compensator
+    say(f"  bore {p.bore_m * 1e3:.1f} mm, rod {p.rod_m * 1e3:.1f} mm | valve {p.valve_rated_flow_m3_s / LPM:.1f} L/min | "
+        f"supply {design.supply_pressure_pa / 1e6:.2f} MPa | installed {design.hydraulic_power_w / 1e3:.1f} kW")
+    say(f"  loops: extend t0 {g.extend_t0_m2 * 1e4:.2f} cm^2, s0 {g.extend_s0_m2 * 1e4:.2f} cm^2; retract t0 "
+        f"{g.retract_t0_m2 * 1e4:.2f} cm^2, s0 {g.retract_s0_m2 * 1e4:.2f} cm^2; ki {g.extend_ki_m2_s * 1e4:.3f} cm^2/s")
+    if comp.kind == ctl.FEEDFORWARD:
+        say(f"  compensator: disturbance feedforward, horizon {comp.prediction_horizon_s * 1e3:.1f} ms, filter "
+            f"{comp.prediction_filter_s * 1e3:.1f} ms (noise gain {comp.noise_gain:.2f})")
+    elif comp.kind == ctl.SMITH:
+        say(f"  compensator: Smith predictor, model delay {comp.model_delay_s * 1e3:.0f} ms")
+    else:
+        say("  compensator: none (the thesis's loops)")
+
+
+def result_data(design: CabinDesign, req: CabinRequirements, base: CabinParams, label: str, solve=None,
+                verification=None, objective: str | None = None) -> dict:
+    """The result file's dict: base_result with the cabin's parameters, requirements and compensator."""
+    kind = design.compensator.kind
+    compensator = {"kind": kind, **{n: getattr(design.compensator, n) for n in ctl.DelayCompensator.names()}}
+    sections = {"parameters": asdict(base), "requirements": requirements_dict(req), "compensator": compensator}
+    if objective is not None:
+        sections["objective"] = objective
+    return base_result(NAME, label, decision_variables(req, kind), decision_values(design), solve, verification,
+                       **sections)
+
+
+def run_optimize(args) -> int:
+    ctl.check_compensator_kind(args.compensator)
+    if args.objective not in OBJECTIVES:
+        raise ValueError(f"objective = {args.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
+    req = requirements_from_args(args)
+    base = CabinParams(command_delay_s=req.command_delay_s)
+    problem = CabinProblem(base, req, args.compensator, args.objective)
+    say(f"hyde: cabin co-design, {args.compensator} compensator, objective {args.objective}, delay "
+        f"{req.command_delay_s * 1e3:g} ms" + (f" +- {req.delay_spread_s * 1e3:g} ms" if req.delay_spread_s else ""))
+    options = solver_options(args)
+    outcome = optimize(problem, options)
+    s = outcome.solve
+    print_solve(s, outcome.attempts)
+    print_design(outcome.design)
+    print_constraints(s.constraints)
+    if not s.success and outcome.infeasible:
+        say("  not met at the solver's last point: " + "; ".join(outcome.infeasible))
+    say("  verifying in the nonlinear simulation (exact delay, valve lags, low-flow map, friction) ...")
+    v = verify(outcome.design, req)
+    print_verification(v, "    ")
+    out = Path(args.out)
+    data = result_data(outcome.design, req, base, "co-designed optimum", s, v, args.objective)
+    data["outputs"] = outcome.outputs
+    write_json_atomic(out / "result.json", data)
+    say(f"  wrote {out / 'result.json'}")
+    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
+
+
+def _section(data, key, where) -> dict:
+    return require(data, key, dict, where)
+
+
+def _build(kind, values: dict, where: str, name: str):
+    """kind(**values) with a ValueError turned into a ResultFileError naming the section."""
+    known = {f.name for f in fields(kind)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ResultFileError(f"{where}: {name}.{unknown[0]} is not a field of {kind.__name__}")
+    try:
+        return kind(**values)
+    except (TypeError, ValueError) as exc:
+        raise ResultFileError(f"{where}: {name}: {exc}") from None
+
+
+def load_result(path) -> tuple[CabinDesign, CabinRequirements, CabinParams]:
+    """Rebuild (design, requirements, base parameters) from a cabin result file."""
+    data, where = read_result_file(path)
+    params = _section(data, "parameters", where)
+    base = _build(CabinParams, params, where, "parameters")
+    req_values = {k: tuple(v) if isinstance(v, list) else v for k, v in _section(data, "requirements", where).items()}
+    req = _build(CabinRequirements, req_values, where, "requirements")
+    comp = dict(_section(data, "compensator", where))
+    kind = comp.pop("kind", None)
+    if kind not in ctl.COMPENSATORS:
+        raise ResultFileError(f"{where}: compensator.kind = {kind!r} is not allowed; choose one of: "
+                              f"{', '.join(ctl.COMPENSATORS)}")
+    values = design_values(data, decision_variables(req, kind), where)
+    return split_values(values, base, req, kind), req, base
+
+
+def run_verify(path) -> int:
+    design, req, _ = load_result(path)
+    say(f"hyde: verifying {path} ({design.compensator.kind} compensator, delay {req.command_delay_s * 1e3:g} ms)")
+    print_design(design)
+    v = verify(design, req)
+    print_verification(v, "  ")
+    return EXIT_OK if v.passed else EXIT_FAILED
