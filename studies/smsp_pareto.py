@@ -1,0 +1,215 @@
+"""SMSP Pareto fronts: every point a verified co-design optimum.
+
+    python -m studies.smsp_pareto [--out results/smsp-pareto] [--quick] [--workers N] [--scheduler ADDRESS]
+    hyde study smsp-pareto ...
+
+Three epsilon-constraint fronts, each a warm-started continuation chain (``optimize.pareto``):
+
+(a) installed pump power against the accumulator volume allowed,
+(b) installed pump power against the heave tracking tolerance,
+(c) hydraulic energy drawn per hour of sea state against the supply pressure (held fixed), each
+    point the least-pump design at that pressure.
+
+Writes ``pareto.csv`` (one row per point, failed and dominated points marked, the local
+trade-off slope from the epsilon bound's multiplier), ``front_<name>.png/.svg`` and
+``summary.md``.  Points are stored as they finish: an interrupted study resumes.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from optimize.pareto import Front, dominated
+from optimize.smsp import DesignMargins
+from optimize.smsp_point import codesign_point, design_from_row, hardware_summary
+from optimize.solve import SolverOptions
+from studies.reporting import number, write_text_atomic
+from studies.runner import Chain, Point, run_study, write_csv_atomic
+from studies.smsp_config import apply_config
+
+NAME = "smsp-pareto"
+
+FRONTS = (
+    Front("pump_vs_accumulator", "Installed pump power against accumulator volume", "max_accumulator_volume_l",
+          "accumulator volume allowed [L]", "installed pump power [kW]",
+          (114.0, 48.0, 32.0, 24.0, 16.0, 12.0, 8.0, 6.0), "pump_power", "kW per L", anchor=114.0),
+    Front("pump_vs_tolerance", "Installed pump power against heave tracking tolerance", "heave_tolerance_mm",
+          "heave tracking tolerance [mm]", "installed pump power [kW]",
+          (12.8, 9.6, 8.0, 6.4, 5.0, 4.0, 3.2, 2.4), "pump_power", "kW per mm", anchor=6.4),
+    # Each point is the least-pump design at that supply pressure; the energy it draws is the
+    # front's ordinate.  Minimising the energy itself was tried: its optimum spends the whole
+    # supply margin on a smaller bore and a 1000 L/min valve and fails the unseen record
+    # (7.3-12 mm heave against 6.4 mm at 21 MPa, with a 0.5-1.0 MPa pressure reserve).
+    Front("energy_vs_pressure", "Energy drawn per hour of sea state against supply pressure", "supply_pressure_mpa",
+          "supply pressure (fixed) [MPa]", "hydraulic energy drawn [kWh per h]",
+          (21.0, 19.0, 17.0, 15.0, 13.8, 12.5, 11.0), "pump_power", "kW of pump per MPa", anchor=21.0,
+          y_column="energy_kwh_per_h"),
+)
+QUICK_POINTS = 2  # --quick: the first points of each front's continuation
+QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
+
+
+def point_problem(spec: dict):
+    """(params, requirements, duty, objective, bounds) of one front point."""
+    params, req, duty = apply_config(spec["config"])
+    eps, front = spec["epsilon"], spec["front"]
+    bounds = {}
+    if front == "pump_vs_accumulator":
+        req = replace(req, max_accumulator_volume_m3=eps / 1e3)
+    elif front == "pump_vs_tolerance":
+        req = replace(req, heave_tolerance_m=eps / 1e3)
+    elif front == "energy_vs_pressure":
+        req = replace(req, max_supply_pressure_pa=max(req.max_supply_pressure_pa, eps * 1e6))
+        bounds["supply_pressure_pa"] = (eps * 1e6, eps * 1e6)
+    else:
+        raise ValueError(f"front = {front!r} is not known; choose one of: {', '.join(f.name for f in FRONTS)}")
+    return params, req, duty, spec["objective"], bounds
+
+
+def evaluate_point(spec: dict, previous: dict | None) -> dict:
+    """One front point (a runner task): started cold, from the previous point of the chain or
+    from the front's anchor, as ``spec['start']`` says (``Front.sequence``)."""
+    params, req, duty, objective, bounds = point_problem(spec)
+    options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
+    anchor = (previous or {}).get("_anchor")
+    initial = {"cold": None, "previous": design_from_row(previous), "anchor": anchor}[spec["start"]]
+    row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
+                         initial=initial, options=options)
+    row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
+    row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req)
+    row["_anchor"] = anchor if spec["start"] != "cold" else design_from_row(row)
+    return row
+
+
+def trade_off_slope(front: str, row: dict, req) -> tuple[float, str]:
+    """d objective / d epsilon from the epsilon bound's multiplier, in the front's unit."""
+    if not row.get("status") or row["status"] == "infeasible requirements":
+        return math.nan, ""
+    if front == "pump_vs_accumulator":  # variable bound [kW per m^3] -> kW per L
+        return row["_bound_multipliers"].get("accumulator_volume_m3", 0.0) / 1e3, "kW per L"
+    if front == "pump_vs_tolerance":  # the tracking rows' bound is fraction x tolerance [kW per m] -> per mm
+        
+        per_m = row["_multipliers"].get("heave tracking error on the design record", 0.0)
+        return per_m * DesignMargins().tracking_fraction / 1e3, "kW per mm"
+    return row["_bound_multipliers"].get("supply_pressure_pa", 0.0) * 1e6, "kW of pump per MPa"
+
+
+def front_x(front: str, row: dict) -> float:
+    """The front's abscissa: what the point actually uses (accumulator) or is held to."""
+    if front == "pump_vs_accumulator":
+        return number(row.get("accumulator_volume_l"))
+    return number(row["epsilon"])
+
+
+def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
+    if quick:
+        config = {**config, "duty": {**QUICK_DUTY, **config.get("duty", {})}}
+    out = []
+    for front in FRONTS:
+        sequence = front.sequence()[:QUICK_POINTS] if quick else front.sequence()
+        pts = [Point(front.point_key(i, eps), {"front": front.name, "epsilon": eps, "start": start,
+                                               "objective": front.objective, "config": config, "structure": structure,
+                                               "max_time_s": max_time_s, "max_iterations": max_iterations})
+               for i, (eps, start) in enumerate(sequence)]
+        out.append(Chain(tuple(pts)))
+    return out
+
+
+def mark_fronts(rows: list[dict]) -> list[dict]:
+    for front in FRONTS:
+        idx = [i for i, r in enumerate(rows) if r["front"] == front.name]
+        ok = [bool(rows[i].get("solved")) and bool(rows[i].get("verified")) for i in idx]
+        xs = [front_x(front.name, rows[i]) for i in idx]
+        ys = [number(rows[i].get(front.y_column)) for i in idx]
+        for i, flag, good, y in zip(idx, dominated(xs, ys, ok), ok, ys):
+            rows[i]["x"] = front_x(front.name, rows[i])
+            rows[i]["y"] = y
+            rows[i]["dominated"] = flag
+            rows[i]["point"] = "dominated" if flag else ("on front" if good else "failed")
+    return rows
+
+
+COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_unit", "status", "solved", "verified",
+           "pump_power_kw", "accumulator_volume_l", "supply_pressure_mpa", "bore_mm", "valve_rated_flow_l_min",
+           "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg", "iterations", "warm_start",
+           "binding", "variables_at_bounds", "failed_checks", "reason"]
+
+
+def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,
+        structure: str = "feedforward", max_time_s: float = 300.0, max_iterations: int = 600) -> int:
+    out_dir = Path(out_dir)
+    rows = run_study(out_dir, chains(config or {}, structure, quick, max_time_s, max_iterations), evaluate_point,
+                     workers=workers, scheduler=scheduler, label=NAME)
+    rows = mark_fronts(rows)
+    design_columns = sorted({k for r in rows for k in r if k.startswith("x.")})
+    write_csv_atomic(out_dir / "pareto.csv", rows, COLUMNS + design_columns)
+    from studies.pareto_plots import front_figure
+
+    for front in FRONTS:
+        front_figure(front, [r for r in rows if r["front"] == front.name], out_dir / f"front_{front.name}")
+    write_text_atomic(out_dir / "summary.md", summary(rows, quick))
+    bad = [r for r in rows if r["point"] == "failed"]
+    print(f"[{NAME}] wrote {out_dir / 'pareto.csv'}, {len(FRONTS)} figures and summary.md; "
+          f"{len(rows) - len(bad)} of {len(rows)} points verified", flush=True)
+    return 0
+
+
+def summary(rows: list[dict], quick: bool) -> str:
+    lines = [f"# SMSP Pareto fronts{' (quick run: two points a front, short verification record)' if quick else ''}", "",
+             "Each point is a full co-design optimum (Ipopt, exact derivatives), warm-started from the previous point "
+             "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
+             "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier.", ""]
+    for front in FRONTS:
+        fr = [r for r in rows if r["front"] == front.name]
+        lines += [f"## {front.title}", "", f"![{front.name}](front_{front.name}.png)", "",
+                  f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | design | reason |",
+                  "|---|---|---|---|---|---|"]
+        for r in fr:
+            lines.append(f"| {r['epsilon']:g} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
+                         f"{r['point']} | {hardware_summary(r)} | {r.get('reason') or ''} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser(prog="python -m studies.smsp_pareto") -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
+    add_study_arguments(parser, f"results/{NAME}")
+    return parser
+
+
+def default_workers() -> int:
+    import os
+
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def add_study_arguments(parser, default_out):
+    parser.add_argument("--out", default=default_out, help="output directory (points are stored there as they finish)")
+    parser.add_argument("--quick", action="store_true", help="a short smoke run: short records, two points per front")
+    parser.add_argument("--workers", type=int, default=default_workers(),
+                        help=f"local worker processes (default {default_workers()}: one per core, at most 4)")
+    parser.add_argument("--scheduler", default=None, help="address of an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
+    parser.add_argument("--max-time", type=float, default=300.0, help="solver wall-time limit per point [s]")
+
+
+def load_config_dict(path) -> dict:
+    if not path:
+        return {}
+    from studies.config import load_config
+    from studies.smsp_config import SCHEMA
+
+    return load_config(path, SCHEMA)
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return run(Path(args.out), quick=args.quick, workers=args.workers, scheduler=args.scheduler,
+               config=load_config_dict(args.config), max_time_s=args.max_time)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
