@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test clean
+.PHONY: demo test bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q
+
+bench: $(STAMP)
+	MPLBACKEND=Agg $(VENV)/bin/python benchmarks/run_all.py
 
 clean:
 	rm -rf $(VENV) results
