@@ -2,14 +2,13 @@
 
 The baseline, ``tests/data/smsp_ss5_baseline.json``, was produced by
 
-    cd /work/main && .venv/bin/hyde optimize smsp --out /tmp/baseline
+    .venv/bin/hyde optimize smsp --out /tmp/baseline --max-time 300
 
-(all defaults: sea state 5, destroyer, time scale 0.5, feedforward structure, 120 s solver
-wall-time limit, 400 iterations) on the shared 2-core machine, at commit 04eb0af plus the
-uncommitted working tree of that day, and copied unchanged.  Ipopt stopped at the 120 s
-wall-time limit (status Maximum_WallTime_Exceeded, 202 iterations; so the command exited 1)
-and the design it returned passes every requirement of the verification, which is what this
-file pins: pump 30.8 kW, accumulator 31.9 L pre-charged to 5.26 MPa, supply 21.0 MPa (at its
+(all defaults otherwise: sea state 5, destroyer, time scale 0.5, feedforward structure, 400
+iterations) on the shared 2-core machine at commit b8a73f6, and copied unchanged: Ipopt status
+Solve_Succeeded (L-BFGS first, then the exact-Hessian retry; 566 iterations, 265 s under load)
+and the design passes every requirement of the verification, which is what this
+file pins: pump 30.8 kW, accumulator 31.9 L pre-charged to 5.25 MPa, supply 21.0 MPa (at its
 bound), bore 58.1 mm, valve 418 L/min.
 
 Each spoiled copy changes one thing and is verified on a 20 s record instead of the default
@@ -81,7 +80,7 @@ def test_baseline_passes_the_full_verification(baseline):
     p, gains, structure, req, duty = baseline
     assert structure == "feedforward" and duty.sea_state == 5 and duty.ship == "destroyer" and duty.time_scale == 0.5
     assert p.pump_power_w == pytest.approx(30.77e3, rel=1e-3)
-    assert p.accumulator_volume_m3 == pytest.approx(31.88e-3, rel=1e-3)
+    assert p.accumulator_volume_m3 == pytest.approx(31.92e-3, rel=1e-3)
     v = verify(p, gains, structure, req, duty)
     assert v.passed, "\n".join(c.line() for c in v.failed)
     assert {c.requirement for c in v.checks} == linear_names("heave") | linear_names("pitch") | simulation_names(
