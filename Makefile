@@ -19,7 +19,7 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q
 
 bench: $(STAMP)
-	MPLBACKEND=Agg $(VENV)/bin/python benchmarks/run_all.py
+	MPLBACKEND=Agg $(VENV)/bin/python benchmarks/run_all.py --write-md
 
 clean:
 	rm -rf $(VENV) results
