@@ -97,8 +97,9 @@ class CreatedSolvers(list):
 
 @contextmanager
 def capture_nlpsol():
-    """Every solver ``casadi.nlpsol`` creates inside the block, so that the statistics hyde's
-    ``optimize.solve.solve`` discards can be read after the solve (``solver.stats()``)."""
+    """Every solver ``casadi.nlpsol`` creates inside the block and when it was created, so that
+    setup and solve time can be told apart.  (Ipopt runs in a child process, so the statistics
+    are read from ``SolveOutcome.solver_stats``, not from these objects.)"""
     created = CreatedSolvers()
     original = ca.nlpsol
 
@@ -115,7 +116,7 @@ def capture_nlpsol():
         ca.nlpsol = original
 
 
-def ipopt_counts(solvers, n_x: int) -> dict:
+def ipopt_counts(runs: list[dict], n_x: int) -> dict:
     """Model evaluations of the Ipopt runs, summed over the runs (L-BFGS and a possible exact retry).
 
     ``calls``: every call of the objective, the constraints, the objective's gradient, the
@@ -127,15 +128,14 @@ def ipopt_counts(solvers, n_x: int) -> dict:
     """
     total = {k: 0 for k in EVAL_KEYS}
     iterations = 0
-    for s in solvers:
-        st = s.stats()
+    for st in runs:
         for k in EVAL_KEYS:
             total[k] += int(st.get(k, 0))
         iterations += int(st.get("iter_count", 0))
     calls = sum(total.values())
     equivalent = (total["n_call_nlp_f"] + total["n_call_nlp_g"] + n_x * (total["n_call_nlp_grad_f"] + total["n_call_nlp_jac_g"])
                   + n_x * (n_x + 1) // 2 * total["n_call_nlp_hess_l"])
-    return {**total, "calls": calls, "equivalent": equivalent, "iterations": iterations, "runs": len(solvers)}
+    return {**total, "calls": calls, "equivalent": equivalent, "iterations": iterations, "runs": len(runs)}
 
 
 # --------------------------------------------------------------------------- the NLP as numpy functions
@@ -230,10 +230,14 @@ def _plain(value):
 
 
 def peak_rss_mib() -> float:
-    """Peak resident memory of this process [MiB] (Linux ru_maxrss is in KiB)."""
+    """Peak resident memory [MiB] of this process or of the largest child it waited for,
+    whichever is larger: Ipopt runs in a forked child (optimize.hard_limit), which starts
+    with the parent's pages, so its peak is the solve's.  (Linux ru_maxrss is in KiB.)"""
     import resource
 
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return max(own, children) / 1024.0
 
 
 def fit_exponent(x, y) -> float:

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import Bounds, NonlinearConstraint, differential_evolution, minimize
 
-from _common import DEFAULT_OUT, CountedNLP, OutOfTime, capture_nlpsol, fmt, ipopt_counts, print_header, write_result
+from _common import DEFAULT_OUT, CountedNLP, OutOfTime, fmt, ipopt_counts, print_header, write_result
 from optimize.smsp import SMSPProblem, optimize, split_values
 from optimize.solve import SolverOptions
 from optimize.verify import verify
@@ -93,11 +93,10 @@ def first_reaching(rows, target: float, rel: float):
 def run_hyde(problem, quick: bool):
     """hyde as a user runs it (default options); --quick: a short iteration cap, smoke test only."""
     options = SolverOptions(max_iterations=40, max_wall_time_s=30.0) if quick else SolverOptions()
-    with capture_nlpsol() as solvers:
-        start = time.perf_counter()
-        outcome = optimize(problem, options, fallback_exact=not quick)
-        wall = time.perf_counter() - start
-    return outcome, wall, solvers
+    start = time.perf_counter()
+    outcome = optimize(problem, options, fallback_exact=not quick)
+    wall = time.perf_counter() - start
+    return outcome, wall, outcome.solve.solver_stats
 
 
 def run_slsqp(nlp: CountedNLP, x0, cap_s: float, maxiter: int):
@@ -235,11 +234,11 @@ def main(argv=None):
                      {"plants": plants, "design record [s]": problem.profile.duration_s, "SLSQP cap [s]": slsqp_cap,
                       "DE cap [s]": de_cap, "DE maxiter": de_maxiter, "DE popsize": args.de_popsize, "seed": args.seed})
 
-    outcome, hyde_wall, solvers = run_hyde(problem, args.quick)
+    outcome, hyde_wall, ipopt_stats = run_hyde(problem, args.quick)
     variables, objective, constraints = problem.build()
     nlp = CountedNLP(variables, objective, constraints, OBJECTIVE_SCALE)
     n_x = nlp.n
-    counts = ipopt_counts(solvers, n_x)
+    counts = ipopt_counts(ipopt_stats, n_x)
     x_hyde = variables.scale(outcome.solve.values)
     x0 = variables.scale(problem.initial_guess())
     print(f"NLP: {n_x} variables, {nlp.lbg.size} constraint rows; start: objective {nlp.objective_value(x0):.3f} kW, "

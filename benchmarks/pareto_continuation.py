@@ -39,8 +39,8 @@ def front_values(n: int) -> tuple[float, ...]:
 
 
 def solve_point(eps: float, initial: dict | None, max_time_s: float) -> dict:
-    params, req, duty, objective, bounds = point_problem({"config": {}, "epsilon": eps, "front": FRONT.name,
-                                                         "objective": FRONT.objective})
+    params, req, duty, objective, bounds, _ = point_problem({"config": {}, "epsilon": eps, "front": FRONT.name,
+                                                            "objective": FRONT.objective})
     start = time.perf_counter()
     row = codesign_point(params, req, duty, objective=objective, bounds=bounds, initial=initial,
                          options=SolverOptions(max_wall_time_s=max_time_s), run_verification=False)

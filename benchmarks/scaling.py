@@ -75,7 +75,7 @@ def run_case(kind: str, value: float, iterations: int) -> dict:
         outcome = optimize(problem, SolverOptions(max_iterations=iterations, max_wall_time_s=3600.0),
                            fallback_exact=False)
     end = time.perf_counter()
-    stats = solvers[0].stats()
+    stats = outcome.solve.solver_stats[0]
     n_it = max(int(stats.get("iter_count", 0)), 1)
     setup = solvers.created_at[0] - start  # build the NLP and construct the solver
     ipopt = end - solvers.created_at[0]  # the Ipopt run and hyde's report of it

@@ -44,6 +44,7 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
         attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")
         retry.iterations += outcome.iterations
         retry.wall_time_s += outcome.wall_time_s
+        retry.solver_stats = outcome.solver_stats + retry.solver_stats
         outcome = retry
     named = dict(getattr(problem, "outputs", {}) or {})
     outputs = {}

@@ -9,6 +9,7 @@ import numpy as np
 
 from optimize.constraints import ConstraintSet
 from optimize.diagnose import diagnose_solve
+from optimize.hard_limit import call_with_hard_limit
 from optimize.variables import VariableSet
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -21,7 +22,11 @@ class SolverOptions:
     Parameters
     ----------
     max_iterations : Ipopt iteration limit
-    max_wall_time_s : wall-clock limit [s]; the solver never runs longer
+    max_wall_time_s : wall-clock limit [s].  Ipopt checks it between iterations; a run that
+        overruns it by ``hard_limit_grace`` (one factorisation can take minutes) is killed
+    hard_limit_grace, hard_limit_extra_s : the run is killed at
+        ``max_wall_time_s * (1 + hard_limit_grace) + hard_limit_extra_s``; a grace of None runs
+        Ipopt in this process without the hard limit
     exact_hessian : exact second derivatives (True) or limited-memory BFGS
     tolerance : Ipopt's relative convergence tolerance
     verbose : print Ipopt's iteration log
@@ -33,6 +38,16 @@ class SolverOptions:
     tolerance: float = 1e-6
     verbose: bool = False
     ipopt_options: dict = field(default_factory=dict)
+    hard_limit_grace: float | None = 0.25
+    hard_limit_extra_s: float = 10.0
+
+    def hard_limit_s(self) -> float | None:
+        if self.hard_limit_grace is None:
+            return None
+        return float(self.max_wall_time_s) * (1.0 + self.hard_limit_grace) + self.hard_limit_extra_s
+
+
+KILLED_STATUS = "Killed_At_Hard_Time_Limit"
 
 
 @dataclass
@@ -63,6 +78,8 @@ class SolveOutcome:
     diagnosis: str = ""
     """Where the NLP is NaN or Inf at the starting and the final point (optimize.diagnose), when
     Ipopt reported an invalid number or the final objective or constraints are not finite."""
+    solver_stats: list[dict] = field(default_factory=list)
+    """Ipopt's statistics (``casadi.nlpsol.stats()``), one dict per Ipopt run."""
 
     @property
     def violated(self) -> list[ConstraintReport]:
@@ -98,15 +115,14 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()
     x0 = variables.scale(initial)
-    start = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    wall = time.perf_counter() - start
-    stats = solver.stats()
+    args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+    sol, stats, wall = _run(solver, args, options, lambda: ca.Function("at_start", [nlp["x"]], [nlp["f"], nlp["g"]])(x0))
     if options.verbose:
         print({k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
     # Ipopt may end a hair outside a bound (bound_relax_factor); a stored design must be inside
     y = np.clip(np.asarray(sol["x"]).ravel(), lbx, ubx)
+    f_val = float(np.asarray(sol["f"]).ravel()[0])
     g_val = np.asarray(sol["g"]).ravel()
     lam = np.asarray(sol["lam_g"]).ravel() * objective_scale
     lam_x = np.asarray(sol["lam_x"]).ravel() * objective_scale
@@ -118,10 +134,54 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     bound_mult = {v.name: float(-lam_x[i] / v.nominal) for i, v in enumerate(variables.variables) if v.name in at_bounds}
     success = status in SUCCESS_STATUSES and not any(r.violated for r in reports)
     diagnosis = ""
-    if status == "Invalid_Number_Detected" or not (np.isfinite(float(sol["f"])) and np.all(np.isfinite(g_val))):
+    if status == "Invalid_Number_Detected" or not (np.isfinite(f_val) and np.all(np.isfinite(g_val))):
         diagnosis = diagnose_solve(variables, constraints, objective, x0, y, status)
+    if status == KILLED_STATUS:
+        diagnosis = (f"Ipopt overran max_wall_time_s = {options.max_wall_time_s:g} s inside one step (its own limit is "
+                     f"checked between iterations) and was stopped at {wall:.0f} s; the design reported is the "
+                     f"starting point, not an optimum")
     return SolveOutcome(status, success, int(stats.get("iter_count", -1)), wall, variables.unscale(y),
-                        float(sol["f"]) * objective_scale, reports, at_bounds, bound_mult, diagnosis=diagnosis)
+                        f_val * objective_scale, reports, at_bounds, bound_mult, diagnosis=diagnosis,
+                        solver_stats=[stats])
+
+
+def _run(solver, args, options: SolverOptions, at_start):
+    """(solution, stats, wall time) of one Ipopt call, in a child process killed at the hard
+    limit.  A killed run reports the starting point, evaluated here, with ``KILLED_STATUS``."""
+    limit = options.hard_limit_s()
+    start = time.perf_counter()
+    if limit is None:
+        sol = solver(**args)
+        return sol, solver.stats(), time.perf_counter() - start
+
+    def in_child():
+        out = solver(**args)
+        return {k: np.asarray(v) for k, v in out.items()}, _plain(solver.stats())
+
+    run = call_with_hard_limit(in_child, limit)
+    if not run.killed:
+        sol, stats = run.value
+        return sol, stats, run.wall_time_s
+    f0, g0 = at_start()
+    g0 = np.asarray(g0).ravel()
+    sol = {"x": np.asarray(args["x0"]), "f": float(f0), "g": g0, "lam_g": np.zeros(len(g0)),
+           "lam_x": np.zeros(len(np.ravel(args["x0"])))}
+    stats = {"return_status": KILLED_STATUS, "iter_count": 0, "success": False, "t_wall_total": run.wall_time_s}
+    return sol, stats, run.wall_time_s
+
+
+def _plain(value):
+    """Ipopt's statistics as plain Python values, so they cross the process boundary."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, int, float, str)) or value is None:
+        return value
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return str(value)
 
 
 def _constraint_reports(constraints: ConstraintSet, g_val, lam, tol) -> list[ConstraintReport]:

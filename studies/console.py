@@ -16,7 +16,7 @@ def print_verification(v, indent="  "):
 
 def add_solver_arguments(parser, max_time_s: float = 120.0, max_iterations: int = 400):
     """--max-time, --max-iterations, --exact-hessian, --verbose: the same for every system."""
-    parser.add_argument("--max-time", type=float, default=max_time_s, help=f"solver wall-time limit [s]; default {max_time_s:g}")
+    parser.add_argument("--max-time", type=float, default=max_time_s, help=f"solver wall-time limit [s]; default {max_time_s:g} (a run past 1.25x + 10 s is killed)")
     parser.add_argument("--max-iterations", type=int, default=max_iterations,
                         help=f"solver iteration limit; default {max_iterations}")
     parser.add_argument("--exact-hessian", action="store_true",
