@@ -77,8 +77,9 @@ def solver_sections(solve) -> dict:
     """The solver and constraints sections of a solved design (empty for a design not optimised here)."""
     if solve is None:
         return {}
+    # no wall time here: the same inputs must give a byte-identical file (the console prints it)
     return {"solver": {"status": solve.status, "success": solve.success, "iterations": solve.iterations,
-                       "wall_time_s": solve.wall_time_s, "objective": solve.objective,
+                       "objective": solve.objective,
                        "variables_at_bounds": solve.at_bounds, "diagnosis": getattr(solve, "diagnosis", "")},
             "constraints": [asdict(c) for c in solve.constraints]}
 

@@ -48,6 +48,14 @@ def _failed(v):
     return [c.requirement for c in v.failed]
 
 
+def test_the_same_inputs_give_a_byte_identical_result_file(solved, tmp_path):
+    """Issue 5, determinism: a second run of the same command writes the same bytes (the file
+    holds no wall time, no date and no path)."""
+    rc, path, _ = solved
+    assert cli.main(["optimize", "flexjoint", *MODEST, "--out", str(tmp_path), "--max-time", "120"]) == rc
+    assert (tmp_path / "result.json").read_bytes() == path.read_bytes()
+
+
 def test_problem_solves_and_optimum_passes_verification(solved):
     rc, _, data = solved
     assert rc == 0
