@@ -120,6 +120,10 @@ class DesignMargins:
     pressure_reserve_pa: float = 0.5e6  # on the supply, tank-side and Ps/6 pressure margins
     damping_reserve: float = 0.01
     gain_margin_reserve_db: float = 0.5
+    spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
+
+    def spool_headroom(self, req: "SMSPRequirements") -> float:
+        return req.spool_headroom - self.spool_reserve
 
 
 # --- decision variables -----------------------------------------------------------------
@@ -281,7 +285,7 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
 
 
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
-                         reserve_pa: float = 0.0):
+                         reserve_pa: float = 0.0, spool_headroom: float | None = None):
     light, heavy = min(req.payloads_kg), max(req.payloads_kg)
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
@@ -294,7 +298,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     # the lightest payload leaks most (largest drop across the supply land)
     ps = accumulator_trajectory(p, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
     labels = [f"t = {t:.2f} s" for t in duty.t_s]
-    h = req.spool_headroom
+    h = req.spool_headroom if spool_headroom is None else spool_headroom
     for i in range(2):
         need = valve.drop_needed(area * ca.DM(up[i]), h)
         cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, reserve_pa, np.inf, "Pa", 1e6, labels,
@@ -419,7 +423,8 @@ class SMSPProblem:
         p, gains = split_values(values, self.params, self.structure)
         cons = ConstraintSet()
         self._add_loop_constraints(cons, p, gains)
-        ps = add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa)
+        ps = add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa,
+                                  self.margins.spool_headroom(req))
         self.outputs = {"energy_kwh_per_h": duty_energy_kwh_per_h(p, req, self.samples, ps),
                         "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
         if self.objective == "energy":
@@ -506,7 +511,7 @@ class SMSPProblem:
             pr = np.asarray(load_pressures(p, s.acceleration, s.velocity, light)[i], dtype=float)
             q = p.area_m2 * np.maximum(-s.velocity[i], 0.0)
             drop = np.maximum(pr - self.margins.pressure_reserve_pa, 0.05 * pr)
-            need = max(need, float(np.max(q / (self.requirements.spool_headroom * np.sqrt(drop / p.valve_rated_drop_pa)))))
+            need = max(need, float(np.max(q / (self.margins.spool_headroom(self.requirements) * np.sqrt(drop / p.valve_rated_drop_pa)))))
         return 1.2 * need
 
     def _gains_for_family(self, p: SMSPParams) -> CartesianGains:

@@ -52,11 +52,17 @@ QUICK_POINTS = 2  # --quick: the first points of each front's continuation
 QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
 
 
+# At 19 MPa the least-pump design used 100.5 % of the spool on the unseen record: with the
+# supply pressure held, feedback has less pressure to work with, so the duty's feedforward is
+# given 5 % less of the spool (0.75 instead of the requirement's 0.8) on this front.
+ENERGY_FRONT_MARGINS = DesignMargins(spool_reserve=0.05)
+
+
 def point_problem(spec: dict):
-    """(params, requirements, duty, objective, bounds) of one front point."""
+    """(params, requirements, duty, objective, bounds, margins) of one front point."""
     params, req, duty = apply_config(spec["config"])
     eps, front = spec["epsilon"], spec["front"]
-    bounds = {}
+    bounds, margins = {}, DesignMargins()
     if front == "pump_vs_accumulator":
         req = replace(req, max_accumulator_volume_m3=eps / 1e3)
     elif front == "pump_vs_tolerance":
@@ -64,20 +70,21 @@ def point_problem(spec: dict):
     elif front == "energy_vs_pressure":
         req = replace(req, max_supply_pressure_pa=max(req.max_supply_pressure_pa, eps * 1e6))
         bounds["supply_pressure_pa"] = (eps * 1e6, eps * 1e6)
+        margins = ENERGY_FRONT_MARGINS
     else:
         raise ValueError(f"front = {front!r} is not known; choose one of: {', '.join(f.name for f in FRONTS)}")
-    return params, req, duty, spec["objective"], bounds
+    return params, req, duty, spec["objective"], bounds, margins
 
 
 def evaluate_point(spec: dict, previous: dict | None) -> dict:
     """One front point (a runner task): started cold, from the previous point of the chain or
     from the front's anchor, as ``spec['start']`` says (``Front.sequence``)."""
-    params, req, duty, objective, bounds = point_problem(spec)
+    params, req, duty, objective, bounds, margins = point_problem(spec)
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
     anchor = (previous or {}).get("_anchor")
     initial = {"cold": None, "previous": design_from_row(previous), "anchor": anchor}[spec["start"]]
     row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
-                         initial=initial, options=options)
+                         initial=initial, options=options, margins=margins)
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
     row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req)
     row["_anchor"] = anchor if spec["start"] != "cold" else design_from_row(row)
