@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams
@@ -25,16 +26,82 @@ def design_from_row(row: dict | None) -> dict | None:
     return values
 
 
+MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed verification
+
+
 def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *, structure: str = WITH_FEEDFORWARD,
                    objective: str = "pump_power", bounds: dict | None = None, initial: dict | None = None,
                    options: SolverOptions | None = None, run_verification: bool = True,
-                   margins: DesignMargins | None = None) -> dict:
+                   margins: DesignMargins | None = None, margin_retries: int = MARGIN_RETRIES) -> dict:
     """Solve and verify one design point; never raises for an infeasible or failed design,
-    the row says what happened (``status``, ``reason``, ``verified``, ``failed_checks``)."""
+    the row says what happened (``status``, ``reason``, ``verified``, ``failed_checks``).
+
+    A solved design that fails verification is solved again, from itself, with the margins
+    its failed checks call for (:func:`tightened_margins`), at most ``margin_retries`` times;
+    the row is the last attempt's and ``margin_retries`` / ``margins`` say what was used.
+    """
+    margins = margins or DesignMargins()
+    row = _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification, margins)
+    history = [row.get("failed_checks", "")]
+    for attempt in range(1, margin_retries + 1):
+        if row["verified"] or not row["solved"] or not run_verification:
+            break
+        margins = tightened_margins(margins, row["_failed"])
+        if margins is None:
+            break
+        retry = _solve_and_verify(params, req, duty, structure, objective, bounds, design_from_row(row), options, True,
+                                  margins)
+        retry["_wall_time_s"] += row["_wall_time_s"]
+        history.append(retry.get("failed_checks", "") if retry["solved"] else f"not solved ({retry['status']})")
+        summary = " | ".join(f"attempt {i + 1}: {h or 'verified'}" for i, h in enumerate(history))
+        if not retry["solved"]:  # the tighter problem has no solution: keep the solved design
+            row.update(margin_history=summary, _wall_time_s=retry["_wall_time_s"])
+            break
+        retry.update(margin_retries=attempt, margin_history=summary)
+        row = retry
+    row.pop("_failed", None)
+    return row
+
+
+def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
+    """The reserves a failed verification calls for: each tracking error scales the tracking
+    fraction by limit / measured (and 0.9 more), a spool command past its rating adds the excess
+    plus 2 % (at least 5 %) to the spool reserve, a load pressure outside its bound adds the
+    shortfall plus 0.2 MPa (at least 0.5 MPa) to the pressure reserve, a margin or damping
+    check adds 1 dB or 0.02.  None when no failed check has a reserve that could help."""
+    changes = {}
+    for c in failed:
+        r = c.requirement
+        if "tracking error" in r and c.measured > 0:
+            fraction = changes.get("tracking_fraction", margins.tracking_fraction)
+            changes["tracking_fraction"] = min(fraction, margins.tracking_fraction * c.limit / c.measured * 0.9)
+        elif r.startswith("valve within rating"):
+            changes["spool_reserve"] = max(changes.get("spool_reserve", 0.0),
+                                           margins.spool_reserve + max(0.05, c.measured - c.limit + 0.02))
+        elif r.startswith("load pressure"):
+            changes["pressure_reserve_pa"] = max(changes.get("pressure_reserve_pa", 0.0), margins.pressure_reserve_pa
+                                                 + max(0.5e6, (c.limit - c.measured) * 1e6 + 0.2e6))
+        elif "gain margin" in r:
+            changes["gain_margin_reserve_db"] = margins.gain_margin_reserve_db + 1.0
+        elif "damping" in r:
+            changes["damping_reserve"] = margins.damping_reserve + 0.02
+    return replace(margins, **changes) if changes else None
+
+
+def describe_margins(m: DesignMargins) -> str:
+    return (f"tracking fraction {m.tracking_fraction:.3g}, pressure reserve {m.pressure_reserve_pa / 1e6:.3g} MPa, "
+            f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
+            f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB")
+
+
+def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
+                      margins: DesignMargins) -> dict:
     options = options or SolverOptions(max_wall_time_s=300.0)
-    problem = SMSPProblem(params, req, duty, structure, margins=margins or DesignMargins(), objective=objective,
+    problem = SMSPProblem(params, req, duty, structure, margins=margins, objective=objective,
                           bounds=dict(bounds or {}))
-    row: dict = {"status": "", "solved": False, "verified": False, "reason": ""}
+    row: dict = {"status": "", "solved": False, "verified": False, "reason": "", "margin_retries": 0,
+                 "margins": describe_margins(margins), "margin_history": "", "_tracking_fraction": margins.tracking_fraction,
+                 "_failed": []}
     start = time.perf_counter()
     try:
         problem.variables()  # bounds outside the design space raise ValueError here, before any work
@@ -42,6 +109,7 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
     except (InfeasibleRequirements, ValueError) as exc:
         row.update(status="infeasible requirements", reason=str(exc))
         row.update({f"{DESIGN_PREFIX}{v.name}": math.nan for v in decision_variables(req, structure)})
+        row["_wall_time_s"] = time.perf_counter() - start
         return row
     s = outcome.solve
     row.update(status=s.status, solved=bool(s.success), iterations=s.iterations, _solve_time_s=s.wall_time_s,
@@ -72,6 +140,7 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
                 row["verified_heave_error_mm"] = max(row.get("verified_heave_error_mm", 0.0), c.measured)
             if c.requirement.startswith("pitch tracking error"):
                 row["verified_pitch_error_deg"] = max(row.get("verified_pitch_error_deg", 0.0), c.measured)
+        row["_failed"] = list(v.failed)
         if not v.passed and not row["reason"]:
             row["reason"] = "verification: " + row["failed_checks"]
     row["_wall_time_s"] = time.perf_counter() - start

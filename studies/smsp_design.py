@@ -157,7 +157,7 @@ def sensitivity_rows(best, rows, params, req) -> list[dict]:
             from optimize.smsp import DesignMargins
 
             per_m = number(best["_multipliers"].get("heave tracking error on the design record"))
-            row["multiplier_kw_per_unit"] = per_m * DesignMargins().tracking_fraction / 1e3
+            row["multiplier_kw_per_unit"] = per_m * best.get("_tracking_fraction", DesignMargins().tracking_fraction) / 1e3
         out.append(row)
     return out
 

@@ -100,7 +100,7 @@ def trade_off_slope(front: str, row: dict, req) -> tuple[float, str]:
     if front == "pump_vs_tolerance":  # the tracking rows' bound is fraction x tolerance [kW per m] -> per mm
         
         per_m = row["_multipliers"].get("heave tracking error on the design record", 0.0)
-        return per_m * DesignMargins().tracking_fraction / 1e3, "kW per mm"
+        return per_m * row.get("_tracking_fraction", DesignMargins().tracking_fraction) / 1e3, "kW per mm"
     return row["_bound_multipliers"].get("supply_pressure_pa", 0.0) * 1e6, "kW of pump per MPa"
 
 
@@ -142,7 +142,7 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
 COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_unit", "status", "solved", "verified",
            "pump_power_kw", "accumulator_volume_l", "supply_pressure_mpa", "bore_mm", "valve_rated_flow_l_min",
            "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg", "iterations", "warm_start",
-           "binding", "variables_at_bounds", "failed_checks", "reason"]
+           "binding", "variables_at_bounds", "failed_checks", "reason", "margin_retries", "margins", "margin_history"]
 
 
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,

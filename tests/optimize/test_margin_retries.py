@@ -1,0 +1,44 @@
+"""A design that fails verification is re-solved with the reserves its failed checks call for
+(optimize/smsp_point.tightened_margins).  The rules are checked on the failures the full SMSP
+studies produced (destroyer SS5 at time scale 1: 9.73 mm heave and a spool at 1.065 of its
+rating; the 24 L front point: 8.03 mm)."""
+from __future__ import annotations
+
+import pytest
+
+from optimize.checks import Check
+from optimize.smsp import DesignMargins
+from optimize.smsp_point import tightened_margins
+
+
+def failed(requirement, measured, limit, unit="-"):
+    return Check(requirement, measured, limit, unit, False)
+
+
+def test_a_tracking_failure_scales_the_tracking_fraction_by_limit_over_measured():
+    m = tightened_margins(DesignMargins(), [failed("heave tracking error (payload 22 kN)", 8.031, 6.4, "mm")])
+    assert m.tracking_fraction == pytest.approx(0.8 * 6.4 / 8.031 * 0.9)
+    assert m.spool_reserve == 0.0 and m.pressure_reserve_pa == DesignMargins().pressure_reserve_pa
+
+
+def test_the_worst_tracking_failure_sets_the_fraction_and_a_spool_overrun_adds_its_excess():
+    m = tightened_margins(DesignMargins(), [failed("heave tracking error (payload 22 kN)", 9.73, 6.4, "mm"),
+                                            failed("pitch tracking error (payload 0 kN)", 0.11, 0.1, "deg"),
+                                            failed("valve within rating, largest spool command (payload 22 kN)", 1.065, 1.0)])
+    assert m.tracking_fraction == pytest.approx(0.8 * 6.4 / 9.73 * 0.9)
+    assert m.spool_reserve == pytest.approx(0.085)
+
+
+def test_a_small_spool_overrun_still_adds_five_percent_to_the_existing_reserve():
+    m = tightened_margins(DesignMargins(spool_reserve=0.05),
+                          [failed("valve within rating, largest spool command (payload 0 kN)", 1.005, 1.0)])
+    assert m.spool_reserve == pytest.approx(0.10)
+
+
+def test_a_pressure_shortfall_adds_to_the_pressure_reserve():
+    m = tightened_margins(DesignMargins(), [failed("load pressure above Ps/6 (payload 0 kN), smallest margin", -0.65, 0.0, "MPa")])
+    assert m.pressure_reserve_pa == pytest.approx(0.5e6 + 0.65e6 + 0.2e6)
+
+
+def test_a_failure_no_reserve_can_help_stops_the_retries():
+    assert tightened_margins(DesignMargins(), [failed("mast within travel (payload 0 kN)", 1.6, 1.5, "m")]) is None
