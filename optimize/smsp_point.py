@@ -147,6 +147,16 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     return row
 
 
+def margin_note(row: dict) -> str:
+    """What a summary table says about the reserves of a point: nothing for the defaults."""
+    n = int(row.get("margin_retries") or 0)
+    history = row.get("margin_history") or ""
+    if n == 0 and not history:
+        return ""
+    head = f"re-solved {n}x with {row.get('margins', '')}" if n else "tighter reserves had no solution"
+    return f"{head} ({history})"
+
+
 def hardware_summary(row: dict) -> str:
     if not row.get("status") or row.get("status") == "infeasible requirements":
         return "-"
@@ -154,4 +164,4 @@ def hardware_summary(row: dict) -> str:
             f"bore {row['bore_mm']:.1f} mm, valve {row['valve_rated_flow_l_min']:.0f} L/min")
 
 
-__all__ = ["codesign_point", "design_from_row", "hardware_summary", "DESIGN_PREFIX", "HARDWARE_VARIABLES"]
+__all__ = ["codesign_point", "design_from_row", "hardware_summary", "margin_note", "DESIGN_PREFIX", "HARDWARE_VARIABLES"]

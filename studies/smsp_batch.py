@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from optimize.smsp_point import codesign_point, hardware_summary
+from optimize.smsp_point import codesign_point, hardware_summary, margin_note
 from optimize.solve import SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -108,11 +108,14 @@ def batch_figure(rows, stem):
 
 def summary(rows, quick) -> str:
     lines = [f"# SMSP batch{' (quick run)' if quick else ''}", "", "![batch](batch.png)", "",
-             "| ship | sea state | time scale | outcome | design | heave error [mm] | reason |", "|---|---|---|---|---|---|---|"]
+             "A case that fails verification is solved again with the reserves its failed checks call for (at most "
+             "twice); the reserves column says what was used.", "",
+             "| ship | sea state | time scale | outcome | design | heave error [mm] | reason | reserves |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         err = number(r.get("verified_heave_error_mm"))
         lines.append(f"| {r['ship']} | {r['sea_state']} | {r['time_scale']:g} | {r['outcome']} | {hardware_summary(r)} | "
-                     f"{err:.2f} | {r.get('reason') or ''} |")
+                     f"{err:.2f} | {r.get('reason') or ''} | {margin_note(r)} |")
     return "\n".join(lines) + "\n"
 
 

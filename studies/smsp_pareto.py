@@ -24,7 +24,7 @@ from pathlib import Path
 
 from optimize.pareto import Front, dominated
 from optimize.smsp import DesignMargins
-from optimize.smsp_point import codesign_point, design_from_row, hardware_summary
+from optimize.smsp_point import codesign_point, design_from_row, hardware_summary, margin_note
 from optimize.solve import SolverOptions
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -168,15 +168,17 @@ def summary(rows: list[dict], quick: bool) -> str:
     lines = [f"# SMSP Pareto fronts{' (quick run: two points a front, short verification record)' if quick else ''}", "",
              "Each point is a full co-design optimum (Ipopt, exact derivatives), warm-started from the previous point "
              "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
-             "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier.", ""]
+             "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
+             "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
+             "`optimize.smsp_point.tightened_margins`); the reserves column says what was used.", ""]
     for front in FRONTS:
         fr = [r for r in rows if r["front"] == front.name]
         lines += [f"## {front.title}", "", f"![{front.name}](front_{front.name}.png)", "",
-                  f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | design | reason |",
-                  "|---|---|---|---|---|---|"]
+                  f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | design | reason "
+                  "| reserves |", "|---|---|---|---|---|---|---|"]
         for r in fr:
             lines.append(f"| {r['epsilon']:g} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
-                         f"{r['point']} | {hardware_summary(r)} | {r.get('reason') or ''} |")
+                         f"{r['point']} | {hardware_summary(r)} | {r.get('reason') or ''} | {margin_note(r)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
