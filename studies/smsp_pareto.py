@@ -82,13 +82,30 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     params, req, duty, objective, bounds, margins = point_problem(spec)
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
     anchor = (previous or {}).get("_anchor")
-    initial = {"cold": None, "previous": design_from_row(previous), "anchor": anchor}[spec["start"]]
+    initial = warm_start(spec["start"], previous)
     row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
                          initial=initial, options=options, margins=margins)
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
     row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req)
     row["_anchor"] = anchor if spec["start"] != "cold" else design_from_row(row)
+    row["_last_solved"] = design_from_row(row) if row["solved"] else (previous or {}).get("_last_solved")
     return row
+
+
+def warm_start(start: str, previous: dict | None) -> dict | None:
+    """The starting design of a point (``Front.sequence``'s ``start``): none (cold), the front's
+    anchor, or the previous point's optimum.  After a point that was not solved the chain goes on
+    from its last solved design: a failed point's design is only where Ipopt gave up (or its
+    start, when the run was killed); in the full front (a) run the 12 L point, started from the
+    unsolved 16 L point's design, was killed at the hard time limit."""
+    previous = previous or {}
+    if start == "cold":
+        return None
+    if start == "anchor":
+        return previous.get("_anchor")
+    if previous.get("solved") or not previous.get("_last_solved"):
+        return design_from_row(previous)
+    return previous["_last_solved"]
 
 
 def trade_off_slope(front: str, row: dict, req) -> tuple[float, str]:
