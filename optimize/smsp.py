@@ -256,30 +256,48 @@ class DutySamples:
         return cls(t, (hx + arm * px, hx - arm * px), (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa))
 
 
-def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float):
+ACCUMULATOR_SUBSTEPS = 4  # per duty sample: the supply pressure falls 2 MPa in one 0.1 s sample off a 16 L accumulator
+
+
+def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float,
+                           substeps: int = ACCUMULATOR_SUBSTEPS):
     """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
 
     ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area), and
     ``load_pressure_sum`` the sum of the two cylinder pressures, which sets the valves' land
-    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting);
-    explicit Euler on the duty grid, fine because the accumulator's time constant is seconds
-    and the grid a tenth of one.
+    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting).
+    Each duty interval takes ``substeps`` linearly implicit Euler steps, the flows interpolated
+    linearly between the samples.
     """
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
     ps_sym = SMSPParams.from_vector(pv)
     leak = ps_sym.valve_leakage_m3_s_pa * (2.0 * ps_sym.accumulator().pressure_pa(v) - loads)
     full = ps_sym.accumulator().oil_volume_m3(ps_sym.supply_pressure_pa + ps_sym.compensator_band_pa)
-    # the compensator caps the charge within a step (a small accumulator would otherwise
-    # overshoot it on this coarse grid); the cap is the compensator's own end point
-    euler = v + dt_s * model.supply_oil_rate(ps_sym, v, q + leak, width)
+    rate = model.supply_oil_rate(ps_sym, v, q + leak, width)
+    # Linearly implicit Euler: at the compensator the balance is stiff, d rate / d oil =
+    # -(pump flow / band) dPs/dV, and a small accumulator makes h |d rate / d oil| > 2, where
+    # explicit Euler's sensitivities grow without bound along the record (1e34 on the 16 L
+    # point of front (a), which stopped MUMPS); this step's factor 1 / (1 - h d rate / d oil)
+    # stays in (0, 1] and it equals explicit Euler where the accumulator is slow.
+    h = dt_s / substeps
+    stiffness = ca.jacobian(rate, v)
+    euler = v + h * rate / (1.0 - h * ca.fmin(stiffness, 0.0))
+    # the compensator caps the charge within a step; the cap is the compensator's own end point
     cap_width = 1e-3 * ps_sym.accumulator_volume_m3 if width else 0.0  # > 0 whatever the pre-charge
-    step = ca.Function("accumulator_step", [v, q, loads, pv], [euler - positive_part(euler - full, cap_width)])
+    substep = ca.Function("accumulator_substep", [v, q, loads, pv], [euler - positive_part(euler - full, cap_width)])
+    q_ends, load_ends = ca.SX.sym("q_ends", 2), ca.SX.sym("load_ends", 2)
+    oil = v
+    for j in range(substeps):
+        tau = (j + 0.5) / substeps
+        oil = substep(oil, (1 - tau) * q_ends[0] + tau * q_ends[1], (1 - tau) * load_ends[0] + tau * load_ends[1], pv)
+    step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil])
     n = len(supply_velocity_m_s)
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     trajectory = step.mapaccum("accumulator_record", n - 1)
     pvec = ca.vertcat(*p.to_list())
-    supply_flow = p.area_m2 * ca.DM(supply_velocity_m_s[:-1]).T
-    oil_rest = trajectory(oil0, supply_flow, load_pressure_sum[:-1].T, ca.repmat(pvec, 1, n - 1))
+    supply_flow = p.area_m2 * ca.DM(np.vstack([supply_velocity_m_s[:-1], supply_velocity_m_s[1:]]))
+    loads = ca.horzcat(load_pressure_sum[:-1], load_pressure_sum[1:]).T
+    oil_rest = trajectory(oil0, supply_flow, loads, ca.repmat(pvec, 1, n - 1))
     oil = ca.horzcat(oil0, oil_rest).T
     return p.accumulator().pressure_pa(oil)
 

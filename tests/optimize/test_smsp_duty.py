@@ -43,12 +43,72 @@ def test_paper_supply_with_accumulator_carries_sea_state_5(samples):
 
 
 def test_without_the_accumulator_the_same_pump_cannot(samples):
-    """The counterfactual of sec. 2.4: with a 1 L accumulator the 90 kW pump alone lets the
-    supply pressure collapse below the load during the up strokes."""
+    """The counterfactual of sec. 2.4, on the test above's criterion: with a 1 L accumulator the
+    90 kW pump cannot keep the supply pressure above the heavy load plus the drop the valve needs
+    at full opening during the up strokes (2.3-2.6 MPa short on this record).  The pump alone
+    does keep it above the bare load pressure: at constant power it delivers more flow as the
+    pressure falls."""
     p = SMSPParams().with_values(accumulator_volume_m3=0.001)
     ps = _supply_pressure(p, samples)
+    valve = p.valve()
     loads = load_pressures(p, samples.acceleration, samples.velocity, HEAVY)
-    assert np.min(ps - np.asarray(loads[0])) < 0.0
+    shortfall = [np.min(ps - np.asarray(loads[i]) - valve.drop_needed(p.area_m2 * np.maximum(samples.velocity[i], 0.0), 1.0))
+                 for i in range(2)]
+    assert max(shortfall) < -1.0e6
+
+
+# a small accumulator on a pump near the optimum's size: the supply balance is stiff at the
+# compensator, and the supply pressure falls 2 MPa in one 0.1 s duty sample off it
+SMALL_ACCUMULATOR = dict(accumulator_volume_m3=0.016, accumulator_precharge_pa=5.25e6, pump_power_w=30e3,
+                         supply_pressure_pa=21e6)
+
+
+def test_supply_pressure_follows_a_fine_integration_of_the_same_balance(samples):
+    """The duty grid's supply pressure against LSODA on the same balance (model.supply_oil_rate,
+    flows from the profile's exact derivatives, 10 ms steps).  Measured 2026-12-17 for 16 L: 0.085
+    MPa worst error with four sub-steps per sample, 0.79 MPa with one; 0.2 MPa is well inside
+    the 0.5 MPa pressure reserve the optimiser keeps (DesignMargins)."""
+    from scipy.integrate import solve_ivp
+
+    from design.systems.smsp import supply_oil_rate
+
+    p = SMSPParams().with_values(**SMALL_ACCUMULATOR)
+    profile, arm, acc = DUTY.profile("design"), p.mast_spacing_m / 2.0, p.accumulator()
+
+    def rate(t, oil):
+        (_, hv, ha), (_, pv, pa) = (profile.derivatives(axis, np.array([t])) for axis in ("heave", "pitch"))
+        v, a = (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa)
+        loads = load_pressures(p, a, v, 0.0)
+        leak = p.valve_leakage_m3_s_pa * (2.0 * acc.pressure_pa(oil[0]) - float(loads[0][0] + loads[1][0]))
+        supply = p.area_m2 * (max(v[0][0], 0.0) + max(v[1][0], 0.0))
+        return [float(supply_oil_rate(p, oil[0], supply + leak))]
+
+    fine = solve_ivp(rate, (0.0, samples.t_s[-1]), [acc.oil_volume_m3(p.supply_pressure_pa)], method="LSODA",
+                     t_eval=samples.t_s, max_step=0.01, rtol=1e-8, atol=1e-12)
+    ps_fine = np.array([float(acc.pressure_pa(oil)) for oil in fine.y[0]])
+    ps = _supply_pressure(p, samples)
+    assert np.min(ps_fine) < 0.4 * p.supply_pressure_pa  # the record does drain this accumulator
+    assert np.max(np.abs(ps - ps_fine)) < 0.2e6
+
+
+def test_supply_pressure_sensitivities_stay_bounded_for_a_small_accumulator(samples):
+    """d Ps(t) / d V_acc along the record, relative (V / Ps), at a 16 L accumulator.  Explicit
+    Euler at the compensator, where h |d rate / d oil| > 2, made these grow step after step to
+    1e34 (2026-12-17), which stalled MUMPS on front (a)'s small-accumulator points; the
+    linearly implicit step keeps them of the order of one."""
+    import casadi as ca
+
+    p = SMSPParams().with_values(**SMALL_ACCUMULATOR)
+    volume = ca.MX.sym("accumulator_volume_m3")
+    symbolic = p.with_values(accumulator_volume_m3=volume)
+    up = sum(np.maximum(v, 0.0) for v in samples.velocity)
+    loads = load_pressures(p, samples.acceleration, samples.velocity, 0.0)
+    ps = accumulator_trajectory(symbolic, up, ca.DM(np.asarray(loads[0] + loads[1])).reshape((-1, 1)), DUTY.duty_dt_s,
+                                0.0)
+    sensitivity = ca.Function("s", [volume], [ca.jacobian(ps, volume) * volume / ps])(p.accumulator_volume_m3)
+    relative = np.abs(np.asarray(sensitivity)).ravel()
+    assert np.all(np.isfinite(relative)) and relative.max() < 10.0
+    assert relative.max() > 0.01  # the accumulator does set the pressure
 
 
 def test_gravity_lowers_the_table_for_free(samples):
