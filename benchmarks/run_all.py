@@ -70,7 +70,11 @@ LIMITS = {
                                     "point ends within 2 x 160 s; the figure above predates that fix. "
                                     "The same point solved cold, run separately afterwards, kept to its "
                                     "limits: 248 s, not solved (L-BFGS at 400 iterations, the exact retry at its "
-                                    "wall-time limit, 72.7 kW).",
+                                    "wall-time limit, 72.7 kW). "
+                                    "The root cause was found on 2026-12-17: the duty model's explicit Euler step of the "
+                                    "accumulator was unstable at the compensator for a small accumulator, and the constraint "
+                                    "Jacobian's entries grew to 1e34; since ea77280 (linearly implicit, four sub-steps) the 16 "
+                                    "L point solves in 80 iterations, 75 s.",
     "study throughput": "the 2 workers share the machine's 2 cores with other engineers' processes (see the "
                         "load average at the benchmark's start), so a second worker adds little CPU; the points are short "
                         "(about half a second), so starting the worker processes and importing CasADi in them "

@@ -36,6 +36,7 @@ from design.systems.smsp import LPM, SMSPParams  # noqa: E402
 from studies.reporting import save_figure_atomic, write_text_atomic  # noqa: E402
 from optimize.result_file import write_bytes_atomic  # noqa: E402
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, accumulator_trajectory, optimize  # noqa: E402
+from optimize.solve import SolverOptions  # noqa: E402
 
 DEFAULT_OUT = Path("results/smsp-circuits")
 
@@ -61,6 +62,11 @@ def say(msg: str = ""):
 
 
 # --- the rows ---------------------------------------------------------------------------------
+# the studies' limit per solve: about a minute on a quiet 2-core machine, but the 120 s default
+# was overrun (and the run killed) with the machine shared three ways
+CODESIGN_WALL_TIME_S = 300.0
+
+
 def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rules: SizingRules,
                  motion: Motion) -> tuple[CircuitSizing, bool]:
     """(4) The co-designed optimum of ``optimize.smsp`` (one Ipopt solve) as a table row.
@@ -68,7 +74,7 @@ def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rule
     The mean power drawn is the pump's delivered power p_s(t) Q_pump(p_s(t)) averaged over the
     record, with p_s(t) from the optimiser's own supply balance (``accumulator_trajectory``,
     unsmoothed, lightest payload's leakage as in the constraints)."""
-    outcome = optimize(SMSPProblem(params, req, duty))
+    outcome = optimize(SMSPProblem(params, req, duty), SolverOptions(max_wall_time_s=CODESIGN_WALL_TIME_S))
     p, s = outcome.params, outcome.solve
     three_way = ThreeWayDuty.of(p, rules, motion)
     loads = (three_way.force_light_n / p.area_m2).sum(axis=0).reshape(-1, 1)
