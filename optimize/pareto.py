@@ -33,6 +33,10 @@ class Front:
     anchor : where continuation starts (default: the first value), usually the value of the
         nominal requirements whose optimum is known to converge from a cold start; one chain walks
         from it to the smaller values, one to the larger, each point warm-started from its neighbour
+    end_objective : optional objective that minimises the epsilon quantity itself, without its
+        bound: its optimum is where the front ends (the smallest epsilon any design meets the
+        requirements with); values below it have no design, and a study reports them as beyond
+        the front's end rather than as failed points
     """
 
     name: str
@@ -45,6 +49,7 @@ class Front:
     slope_unit: str
     anchor: float | None = None
     y_column: str = "objective"
+    end_objective: str | None = None
 
     def __post_init__(self):
         if not self.name or not all(ch.isalnum() or ch in "_-" for ch in self.name):
@@ -70,6 +75,18 @@ class Front:
 
     def point_key(self, index: int, value: float) -> str:
         return f"{self.name}-{index:02d}-{self.epsilon}={value:g}"
+
+    def end_key(self) -> str:
+        return f"{self.name}-end-least-{self.epsilon}"
+
+
+def beyond_end(epsilons, acceptable, end: float | None, rel_tol: float = 1e-6) -> list[bool]:
+    """For each point of a front, whether its epsilon lies below the front's end (the least
+    epsilon any design meets the requirements with) and it has no acceptable design: such a
+    point is not a failure of the solver but a bound no design can meet."""
+    if end is None or not math.isfinite(end):
+        return [False] * len(epsilons)
+    return [not ok and math.isfinite(e) and e < end * (1.0 - rel_tol) for e, ok in zip(epsilons, acceptable)]
 
 
 def dominated(xs, ys, ok) -> list[bool]:

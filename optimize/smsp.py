@@ -395,8 +395,9 @@ def check_plant_family(params: SMSPParams, req: SMSPRequirements):
     return limit
 
 
-OBJECTIVES = ("pump_power", "energy")
+OBJECTIVES = ("pump_power", "energy", "accumulator_volume", "supply_pressure")
 ENERGY_TIE_BREAK_KWH_PER_KW = 0.01
+EXTREME_TIE_BREAK_PER_KW = 0.01  # litre or MPa per kW of pump: the extremes' tie-break
 
 
 @dataclass
@@ -407,6 +408,9 @@ class SMSPProblem:
     ``accumulator_weight_kw_per_l`` per litre; "energy" minimises the hydraulic energy drawn
     per hour of the duty [kWh], with ``ENERGY_TIE_BREAK_KWH_PER_KW`` per kW of installed pump
     so that the pump, which the energy does not see, is not left anywhere in its range.
+    "accumulator_volume" [L] and "supply_pressure" [MPa] find the smallest accumulator or supply
+    pressure that meets every requirement (where a Pareto front against them ends), with
+    ``EXTREME_TIE_BREAK_PER_KW`` per kW of pump for the same reason.
     ``bounds`` narrows decision variables, {name: (lower, upper)} in SI; equal bounds fix one.
     """
 
@@ -447,6 +451,9 @@ class SMSPProblem:
                         "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
         if self.objective == "energy":
             objective = self.outputs["energy_kwh_per_h"] + ENERGY_TIE_BREAK_KWH_PER_KW * p.pump_power_w / 1e3
+        elif self.objective in ("accumulator_volume", "supply_pressure"):
+            least = p.accumulator_volume_m3 * 1e3 if self.objective == "accumulator_volume" else p.supply_pressure_pa / 1e6
+            objective = least + EXTREME_TIE_BREAK_PER_KW * p.pump_power_w / 1e3
         else:
             objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
         return variables, objective, cons

@@ -16,11 +16,14 @@ STYLE = {"on front": dict(marker="o", color="tab:blue", label="verified optimum,
          "failed": dict(marker="x", color="tab:red", label="failed (solver or verification)")}
 
 
-def front_figure(front, rows: list[dict], stem: Path, reference=None):
+def front_figure(front, rows: list[dict], stem: Path, reference=None, end: float | None = None):
     """Objective against epsilon; each point's marker says whether it is on the front, dominated
     or failed, failed points annotated with the first reason.  ``reference``: optional
-    (x, y, label) drawn as a star (e.g. the paper's design)."""
+    (x, y, label) drawn as a star (e.g. the paper's design).  ``end``: the least epsilon any
+    design meets the requirements with, drawn as a dashed line (no design left of it)."""
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
+    if end is not None and math.isfinite(end):
+        ax.axvline(end, ls="--", color="0.4", lw=1.0, label=f"front's end: no design below {end:.3g}")
     good = sorted((number(r["x"]), number(r["y"])) for r in rows if r.get("point") == "on front")
     if good:
         ax.plot(*zip(*good), "-", color="tab:blue", alpha=0.5, lw=1.5)

@@ -22,7 +22,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from optimize.pareto import Front, dominated
+from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
 from optimize.smsp_point import codesign_point, design_from_row, hardware_summary, margin_note
 from optimize.solve import SolverOptions
@@ -35,10 +35,11 @@ NAME = "smsp-pareto"
 FRONTS = (
     Front("pump_vs_accumulator", "Installed pump power against accumulator volume", "max_accumulator_volume_l",
           "accumulator volume allowed [L]", "installed pump power [kW]",
-          (114.0, 48.0, 32.0, 24.0, 16.0, 12.0, 8.0, 6.0), "pump_power", "kW per L", anchor=114.0),
+          (114.0, 48.0, 32.0, 24.0, 16.0, 12.0, 8.0, 6.0), "pump_power", "kW per L", anchor=114.0,
+          y_column="pump_power_kw", end_objective="accumulator_volume"),
     Front("pump_vs_tolerance", "Installed pump power against heave tracking tolerance", "heave_tolerance_mm",
           "heave tracking tolerance [mm]", "installed pump power [kW]",
-          (12.8, 9.6, 8.0, 6.4, 5.0, 4.0, 3.2, 2.4), "pump_power", "kW per mm", anchor=6.4),
+          (12.8, 9.6, 8.0, 6.4, 5.0, 4.0, 3.2, 2.4), "pump_power", "kW per mm", anchor=6.4, y_column="pump_power_kw"),
     # Each point is the least-pump design at that supply pressure; the energy it draws is the
     # front's ordinate.  Minimising the energy itself was tried: its optimum spends the whole
     # supply margin on a smaller bore and a 1000 L/min valve and fails the unseen record
@@ -46,7 +47,7 @@ FRONTS = (
     Front("energy_vs_pressure", "Energy drawn per hour of sea state against supply pressure", "supply_pressure_mpa",
           "supply pressure (fixed) [MPa]", "hydraulic energy drawn [kWh per h]",
           (21.0, 19.0, 17.0, 15.0, 13.8, 12.5, 11.0), "pump_power", "kW of pump per MPa", anchor=21.0,
-          y_column="energy_kwh_per_h"),
+          y_column="energy_kwh_per_h", end_objective="supply_pressure"),
 )
 QUICK_POINTS = 2  # --quick: the first points of each front's continuation
 QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
@@ -63,7 +64,11 @@ def point_problem(spec: dict):
     params, req, duty = apply_config(spec["config"])
     eps, front = spec["epsilon"], spec["front"]
     bounds, margins = {}, DesignMargins()
-    if front == "pump_vs_accumulator":
+    if front not in {f.name for f in FRONTS}:
+        raise ValueError(f"front = {front!r} is not known; choose one of: {', '.join(f.name for f in FRONTS)}")
+    if eps is None:  # the front's end: the epsilon quantity itself minimised, no bound on it
+        margins = ENERGY_FRONT_MARGINS if front == "energy_vs_pressure" else margins
+    elif front == "pump_vs_accumulator":
         req = replace(req, max_accumulator_volume_m3=eps / 1e3)
     elif front == "pump_vs_tolerance":
         req = replace(req, heave_tolerance_m=eps / 1e3)
@@ -71,8 +76,6 @@ def point_problem(spec: dict):
         req = replace(req, max_supply_pressure_pa=max(req.max_supply_pressure_pa, eps * 1e6))
         bounds["supply_pressure_pa"] = (eps * 1e6, eps * 1e6)
         margins = ENERGY_FRONT_MARGINS
-    else:
-        raise ValueError(f"front = {front!r} is not known; choose one of: {', '.join(f.name for f in FRONTS)}")
     return params, req, duty, spec["objective"], bounds, margins
 
 
@@ -86,7 +89,8 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
                          initial=initial, options=options, margins=margins)
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
-    row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req)
+    row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req) if spec["epsilon"] is not None else (
+        math.nan, "")
     row["_anchor"] = anchor if spec["start"] != "cold" else design_from_row(row)
     row["_last_solved"] = design_from_row(row) if row["solved"] else (previous or {}).get("_last_solved")
     return row
@@ -122,9 +126,12 @@ def trade_off_slope(front: str, row: dict, req) -> tuple[float, str]:
 
 
 def front_x(front: str, row: dict) -> float:
-    """The front's abscissa: what the point actually uses (accumulator) or is held to."""
+    """The front's abscissa: what the point actually uses (accumulator) or is held to (the
+    front's end holds nothing: what it uses)."""
     if front == "pump_vs_accumulator":
         return number(row.get("accumulator_volume_l"))
+    if row.get("epsilon") is None:
+        return number(row.get("supply_pressure_mpa") if front == "energy_vs_pressure" else math.nan)
     return number(row["epsilon"])
 
 
@@ -138,8 +145,18 @@ def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_ite
                                                "objective": front.objective, "config": config, "structure": structure,
                                                "max_time_s": max_time_s, "max_iterations": max_iterations})
                for i, (eps, start) in enumerate(sequence)]
+        if front.end_objective and not quick:  # last, so the grid's stored points keep their keys
+            pts.append(Point(front.end_key(), {**pts[0].spec, "epsilon": None, "start": "previous",
+                                               "objective": front.end_objective}))
         out.append(Chain(tuple(pts)))
     return out
+
+
+def front_end(front: Front, rows: list[dict]) -> float | None:
+    """The least epsilon a design meets the requirements with: the end point's abscissa, when
+    that point was solved."""
+    ends = [r for r in rows if r.get("epsilon") is None and r.get("solved")]
+    return front_x(front.name, ends[0]) if ends else None
 
 
 def mark_fronts(rows: list[dict]) -> list[dict]:
@@ -148,12 +165,21 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
         ok = [bool(rows[i].get("solved")) and bool(rows[i].get("verified")) for i in idx]
         xs = [front_x(front.name, rows[i]) for i in idx]
         ys = [number(rows[i].get(front.y_column)) for i in idx]
-        for i, flag, good, y in zip(idx, dominated(xs, ys, ok), ok, ys):
+        end = front_end(front, [rows[i] for i in idx])
+        eps = [number(rows[i]["epsilon"]) for i in idx]
+        for i, flag, good, y, past in zip(idx, dominated(xs, ys, ok), ok, ys, beyond_end(eps, ok, end)):
             rows[i]["x"] = front_x(front.name, rows[i])
             rows[i]["y"] = y
             rows[i]["dominated"] = flag
             rows[i]["point"] = "dominated" if flag else ("on front" if good else "failed")
+            if past:
+                rows[i]["point"] = BEYOND_END
+                rows[i]["reason"] = (f"below the front's end, {end:.3g} ({front.epsilon_label.split(' [')[0]}: the least "
+                                     f"any design meets the requirements with); {rows[i].get('reason') or ''}").rstrip("; ")
     return rows
+
+
+BEYOND_END = "beyond the front's end"
 
 
 COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_unit", "status", "solved", "verified",
@@ -173,11 +199,14 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     from studies.pareto_plots import front_figure
 
     for front in FRONTS:
-        front_figure(front, [r for r in rows if r["front"] == front.name], out_dir / f"front_{front.name}")
+        mine = [r for r in rows if r["front"] == front.name]
+        front_figure(front, mine, out_dir / f"front_{front.name}", end=front_end(front, mine))
     write_text_atomic(out_dir / "summary.md", summary(rows, quick))
     bad = [r for r in rows if r["point"] == "failed"]
+    past = [r for r in rows if r["point"] == BEYOND_END]
     print(f"[{NAME}] wrote {out_dir / 'pareto.csv'}, {len(FRONTS)} figures and summary.md; "
-          f"{len(rows) - len(bad)} of {len(rows)} points verified", flush=True)
+          f"{len(rows) - len(bad) - len(past)} of {len(rows)} points verified, {len(past)} beyond a front's end, "
+          f"{len(bad)} failed", flush=True)
     return 0
 
 
@@ -187,14 +216,17 @@ def summary(rows: list[dict], quick: bool) -> str:
              "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
              "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
-             "`optimize.smsp_point.tightened_margins`); the reserves column says what was used.", ""]
+             "`optimize.smsp_point.tightened_margins`); the reserves column says what was used. A front with an end "
+             "(`least`) also minimises its epsilon quantity itself: no design meets the requirements below that, so the "
+             "grid's values there are reported as beyond the front's end, not as failed points.", ""]
     for front in FRONTS:
         fr = [r for r in rows if r["front"] == front.name]
         lines += [f"## {front.title}", "", f"![{front.name}](front_{front.name}.png)", "",
                   f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | design | reason "
                   "| reserves |", "|---|---|---|---|---|---|---|"]
         for r in fr:
-            lines.append(f"| {r['epsilon']:g} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
+            eps = "least (front's end)" if r["epsilon"] is None else f"{r['epsilon']:g}"
+            lines.append(f"| {eps} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
                          f"{r['point']} | {hardware_summary(r)} | {r.get('reason') or ''} | {margin_note(r)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
