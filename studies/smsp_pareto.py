@@ -172,10 +172,11 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
             rows[i]["y"] = y
             rows[i]["dominated"] = flag
             rows[i]["point"] = "dominated" if flag else ("on front" if good else "failed")
-            if past:
-                rows[i]["point"] = BEYOND_END
-                rows[i]["reason"] = (f"below the front's end, {end:.3g} ({front.epsilon_label.split(' [')[0]}: the least "
-                                     f"any design meets the requirements with); {rows[i].get('reason') or ''}").rstrip("; ")
+            if past:  # the solver's last iterate is no design: nothing to plot
+                unit = front.epsilon_label.rsplit("[", 1)[-1].rstrip("]")
+                rows[i].update(point=BEYOND_END, y=math.nan, slope=math.nan, reason=(
+                    f"beyond the front's end: no design meets the requirements below {end:.3g} {unit}; "
+                    f"{rows[i].get('reason') or ''}").rstrip("; "))
     return rows
 
 
@@ -227,7 +228,7 @@ def summary(rows: list[dict], quick: bool) -> str:
         for r in fr:
             eps = "least (front's end)" if r["epsilon"] is None else f"{r['epsilon']:g}"
             lines.append(f"| {eps} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
-                         f"{r['point']} | {hardware_summary(r)} | {r.get('reason') or ''} | {margin_note(r)} |")
+                         f"{r['point']} | {hardware_summary(r) if r['point'] != BEYOND_END else '-'} | {r.get('reason') or ''} | {margin_note(r)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
