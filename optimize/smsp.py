@@ -179,7 +179,9 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 
 
 # --- frequency-domain constraints -------------------------------------------------------
-# denser where the crossovers and the hydraulic modes are (0.3-30 Hz: 2.6 % steps)
+# denser where the crossovers and the hydraulic modes are (0.3-30 Hz: 5.3 % steps).  A sharp |S|
+# peak can fall between two points: on front (b)'s 2.4 mm point, 22 kN / high plant, |S| = 1.54 at
+# 1.61 Hz is under 3 % wide and the grid's 1.571 and 1.655 Hz see 1.25 (verification: GM 9.7 dB)
 MARGIN_GRID_RAD_S = 2 * np.pi * np.unique(np.concatenate([
     np.logspace(np.log10(0.05), np.log10(0.3), 8), np.logspace(np.log10(0.3), np.log10(30.0), 90),
     np.logspace(np.log10(30.0), np.log10(100.0), 10)]))
