@@ -34,7 +34,7 @@ class Front:
         nominal requirements whose optimum is known to converge from a cold start; one chain walks
         from it to the smaller values, one to the larger, each point warm-started from its neighbour
     end_objective : optional objective that minimises the epsilon quantity itself, without its
-        bound: its optimum is where the front ends (the smallest epsilon any design meets the
+        bound: its optimum (a local one) is where the front ends (the smallest epsilon a design meets the
         requirements with); values below it have no design, and a study reports them as beyond
         the front's end rather than as failed points
     """

@@ -23,7 +23,7 @@ def front_figure(front, rows: list[dict], stem: Path, reference=None, end: float
     design meets the requirements with, drawn as a dashed line (no design left of it)."""
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     if end is not None and math.isfinite(end):
-        ax.axvline(end, ls="--", color="0.4", lw=1.0, label=f"front's end: no design below {end:.3g}")
+        ax.axvline(end, ls="--", color="0.4", lw=1.0, label=f"front's end (least found): {end:.3g}")
     good = sorted((number(r["x"]), number(r["y"])) for r in rows if r.get("point") == "on front")
     if good:
         ax.plot(*zip(*good), "-", color="tab:blue", alpha=0.5, lw=1.5)

@@ -153,8 +153,8 @@ def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_ite
 
 
 def front_end(front: Front, rows: list[dict]) -> float | None:
-    """The least epsilon a design meets the requirements with: the end point's abscissa, when
-    that point was solved."""
+    """The least epsilon Ipopt finds a design meeting the requirements with (a local minimum):
+    the end point's abscissa, when that point was solved."""
     ends = [r for r in rows if r.get("epsilon") is None and r.get("solved")]
     return front_x(front.name, ends[0]) if ends else None
 
@@ -175,7 +175,8 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
             if past:  # the solver's last iterate is no design: nothing to plot
                 unit = front.epsilon_label.rsplit("[", 1)[-1].rstrip("]")
                 rows[i].update(point=BEYOND_END, y=math.nan, slope=math.nan, reason=(
-                    f"beyond the front's end: no design meets the requirements below {end:.3g} {unit}; "
+                    f"beyond the front's end: the least Ipopt finds meeting every requirement (a local minimum) is "
+                    f"{end:.3g} {unit}; "
                     f"{rows[i].get('reason') or ''}").rstrip("; "))
     return rows
 
@@ -218,8 +219,8 @@ def summary(rows: list[dict], quick: bool) -> str:
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
              "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
              "`optimize.smsp_point.tightened_margins`); the reserves column says what was used. A front with an end "
-             "(`least`) also minimises its epsilon quantity itself: no design meets the requirements below that, so the "
-             "grid's values there are reported as beyond the front's end, not as failed points.", ""]
+             "(`least`) also minimises its epsilon quantity itself (Ipopt: a local minimum); the grid's values below it are "
+             "reported as beyond the front's end, not as failed points.", ""]
     for front in FRONTS:
         fr = [r for r in rows if r["front"] == front.name]
         lines += [f"## {front.title}", "", f"![{front.name}](front_{front.name}.png)", "",

@@ -46,7 +46,7 @@ def test_points_below_the_end_are_marked_and_say_where_the_end_is():
             _row(None, 12.9, 31.0)]
     marked = {r["epsilon"]: r for r in mark_fronts(rows)}
     assert marked[12.0]["point"] == BEYOND_END
-    assert "below 12.9 L" in marked[12.0]["reason"] and math.isnan(marked[12.0]["y"])
+    assert "is 12.9 L" in marked[12.0]["reason"] and math.isnan(marked[12.0]["y"])
     assert "Infeasible_Problem_Detected" in marked[12.0]["reason"]
     assert marked[16.0]["point"] == "failed"  # above the end: a real failure
     assert marked[None]["point"] == "on front" and marked[None]["x"] == 12.9
