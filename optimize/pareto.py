@@ -82,8 +82,8 @@ class Front:
 
 def beyond_end(epsilons, acceptable, end: float | None, rel_tol: float = 1e-6) -> list[bool]:
     """For each point of a front, whether its epsilon lies below the front's end (the least
-    epsilon any design meets the requirements with) and it has no acceptable design: such a
-    point is not a failure of the solver but a bound no design can meet."""
+    epsilon Ipopt finds a design meeting the requirements with) and it has no acceptable design:
+    such a point is reported as beyond the end rather than as a failure of the solver."""
     if end is None or not math.isfinite(end):
         return [False] * len(epsilons)
     return [not ok and math.isfinite(e) and e < end * (1.0 - rel_tol) for e, ok in zip(epsilons, acceptable)]

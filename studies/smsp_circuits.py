@@ -7,7 +7,7 @@ an accumulator; 90 kW, 13.8 MPa, 114 L against a 174 kW peak).
 
 Every architecture is sized for the same sea-state record (``optimize.smsp.SMSPDuty``: sea
 state 5, destroyer, time scale 0.5 by default) by ``design.systems.circuits``, except the
-co-designed optimum, which is one Ipopt solve of ``optimize.smsp`` (about a minute; ``--quick``
+co-designed optimum, which is one Ipopt solve of ``optimize.smsp`` (one to two minutes; ``--quick``
 replaces it by the quasi-static accumulator bound, which is always reported too).
 
 Run:  python -m studies.smsp_circuits [--out results/smsp-circuits] [--time-scale 0.5] [--quick]
@@ -62,8 +62,8 @@ def say(msg: str = ""):
 
 
 # --- the rows ---------------------------------------------------------------------------------
-# the studies' limit per solve: about a minute on a quiet 2-core machine, but the 120 s default
-# was overrun (and the run killed) with the machine shared three ways
+# the studies' limit per solve: the default problem took 94 s in a fresh-clone demo (2026-12-17),
+# and the 120 s default was overrun (and the run killed) with the machine shared three ways
 CODESIGN_WALL_TIME_S = 300.0
 
 
@@ -298,7 +298,7 @@ def run(out_dir: Path, time_scale: float = 0.5, quick: bool = False) -> int:
         say(f"  [{k}] {label}: {rows[-1].installed_power_w / 1e3:,.1f} kW")
     ok = True
     if not quick:
-        say("  [6] three-way + accumulator: co-designing with Ipopt (about a minute) ...")
+        say("  [6] three-way + accumulator: co-designing with Ipopt (one to two minutes) ...")
         row, ok = codesign_row(params, req, duty, rules, motion)
         rows.append(row)
         say(f"      {row.installed_power_w / 1e3:.1f} kW, {row.accumulator_volume_m3 * 1e3:.0f} L, "

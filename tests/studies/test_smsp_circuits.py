@@ -1,5 +1,5 @@
 """The circuit-alternatives study (studies/smsp_circuits.py): its files, and its table with the
-real co-design solve (about a minute on one core; the only slow test here).
+real co-design solve (one to two minutes on one core, 140 s with the machine shared; the only slow test here).
 
 Paper figures: seeds/000_9d5aa348e19f5b2c.txt, abstract (line 5: 1.22 MW for Stewart designs,
 "less than 100 kW" for the SMSP) and sec. 2.4 (line 73: 174 kW peak, 90 kW installed).
@@ -68,7 +68,7 @@ def test_a_time_scale_outside_the_profiles_range_is_refused(tmp_path):
 
 
 def test_full_study_with_the_co_designed_optimum(tmp_path, capsys):
-    """One real co-design solve (optimize.smsp, about 40-60 s).  The table's chain of the paper
+    """One real co-design solve (optimize.smsp, one to two minutes).  The table's chain of the paper
     (abstract, sec. 2.2-2.4) holds with the optimum as the last step, the optimum is under the
     paper's "less than 100 kW" and above the physical lower bound, and the quasi-static bound
     agrees with it within 25 % (measured 2 % on the design record; it is not the optimum, see
