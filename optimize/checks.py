@@ -1,6 +1,7 @@
 """Pass/fail verdicts of a verification, shared by every system."""
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 
@@ -14,10 +15,14 @@ class Check:
     unit: str
     passed: bool
     where: str = ""
+    frequency_hz: float = math.nan  # where in frequency a frequency-domain check is measured
 
     def line(self) -> str:
         flag = "PASS" if self.passed else "FAIL"
-        return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){'  at ' + self.where if self.where else ''}"
+        where = ", ".join(([self.where] if self.where else []) +
+                          ([f"{self.frequency_hz:.3g} Hz"] if math.isfinite(self.frequency_hz) else []))
+        at = f"  at {where}" if where else ""
+        return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){at}"
 
 
 @dataclass

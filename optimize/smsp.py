@@ -121,9 +121,21 @@ class DesignMargins:
     damping_reserve: float = 0.01
     gain_margin_reserve_db: float = 0.5
     spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
+    margin_grid_refined_at_hz: tuple[float, ...] = ()  # where verification found a margin short (MARGIN_REFINEMENT)
 
     def spool_headroom(self, req: "SMSPRequirements") -> float:
         return req.spool_headroom - self.spool_reserve
+
+    def margin_grid_rad_s(self) -> np.ndarray:
+        """The frequencies the |S| and |T| bounds are imposed at: MARGIN_GRID_RAD_S, and
+        MARGIN_REFINEMENT times each frequency of ``margin_grid_refined_at_hz``."""
+        if not self.margin_grid_refined_at_hz:
+            return MARGIN_GRID_RAD_S
+        centres = np.asarray(self.margin_grid_refined_at_hz, dtype=float)
+        if not np.all(np.isfinite(centres) & (centres > 0)):
+            raise ValueError(f"margin_grid_refined_at_hz = {self.margin_grid_refined_at_hz}: allowed are positive, "
+                             "finite frequencies [Hz]")
+        return np.unique(np.concatenate([MARGIN_GRID_RAD_S, 2 * np.pi * np.outer(centres, MARGIN_REFINEMENT).ravel()]))
 
 
 # --- decision variables -----------------------------------------------------------------
@@ -181,10 +193,16 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 # --- frequency-domain constraints -------------------------------------------------------
 # denser where the crossovers and the hydraulic modes are (0.3-30 Hz: 5.3 % steps).  A sharp |S|
 # peak can fall between two points: on front (b)'s 2.4 mm point, 22 kN / high plant, |S| = 1.54 at
-# 1.61 Hz is under 3 % wide and the grid's 1.571 and 1.655 Hz see 1.25 (verification: GM 9.7 dB)
+# 1.61 Hz is under 3 % wide and the grid's 1.571 and 1.655 Hz see 1.25 (verification: GM 9.7 dB).
+# A grid dense enough everywhere would triple the rows of every solve; instead a design whose
+# verified margin falls short is re-solved with points added where it fell short
+# (DesignMargins.margin_grid_refined_at_hz, optimize.smsp_point.tightened_margins).
 MARGIN_GRID_RAD_S = 2 * np.pi * np.unique(np.concatenate([
     np.logspace(np.log10(0.05), np.log10(0.3), 8), np.logspace(np.log10(0.3), np.log10(30.0), 90),
     np.logspace(np.log10(30.0), np.log10(100.0), 10)]))
+# a refinement: 0.5 % steps over +-4 % of where a margin fell short, since that frequency moves a
+# little as the re-solve changes the design, and the narrowest |S| peak met so far is about 3 % wide
+MARGIN_REFINEMENT = 1.005 ** np.arange(-8, 9)
 
 
 def margin_bounds(req: SMSPRequirements) -> tuple[float, float]:
@@ -463,7 +481,8 @@ class SMSPProblem:
     def _add_loop_constraints(self, cons, p, gains):
         req, plants = self.requirements, self.requirements.plants()
         design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db)
-        fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD).map(len(plants))
+        grid = self.margins.margin_grid_rad_s()
+        fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD, grid).map(len(plants))
         n = len(plants)
         if all(pl.plant_params(p) is p for pl in plants):
             pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
@@ -473,7 +492,7 @@ class SMSPProblem:
         gp = ca.repmat(ca.vertcat(*[getattr(gains.pitch, f) for f in AXIS_GAIN_FIELDS]), 1, n)
         out = fn(pvec, ca.DM([pl.payload_kg for pl in plants]).T, ca.DM([pl.heave_offset_m for pl in plants]).T,
                  ca.DM([pl.branch for pl in plants]).T, gh, gp)
-        grid_labels = [f"{pl.name} @ {w / 2 / np.pi:.3g} Hz" for pl in plants for w in MARGIN_GRID_RAD_S]
+        grid_labels = [f"{pl.name} @ {w / 2 / np.pi:.3g} Hz" for pl in plants for w in grid]
         names = [pl.name for pl in plants]
         dm = self.margins
         ms, mt = margin_bounds(design_req)

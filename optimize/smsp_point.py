@@ -67,9 +67,13 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     """The reserves a failed verification calls for: each tracking error scales the tracking
     fraction by limit / measured (and 0.9 more), a spool command past its rating adds the excess
     plus 2 % (at least 5 %) to the spool reserve, a load pressure outside its bound adds the
-    shortfall plus 0.2 MPa (at least 0.5 MPa) to the pressure reserve, a margin or damping
-    check adds 1 dB or 0.02.  None when no failed check has a reserve that could help."""
+    shortfall plus 0.2 MPa (at least 0.5 MPa) to the pressure reserve, a damping check adds 0.02.
+    A gain- or phase-margin check measured at a frequency the margin grid is not yet refined
+    around refines it there (``DesignMargins.margin_grid_refined_at_hz``): the grid missed the
+    peak, and no reserve can help then.  At a frequency already refined, a gain margin adds 1 dB
+    to its reserve.  None when no failed check has a reserve that could help."""
     changes = {}
+    refined = list(margins.margin_grid_refined_at_hz)
     for c in failed:
         r = c.requirement
         if "tracking error" in r and c.measured > 0:
@@ -81,17 +85,29 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
         elif r.startswith("load pressure"):
             changes["pressure_reserve_pa"] = max(changes.get("pressure_reserve_pa", 0.0), margins.pressure_reserve_pa
                                                  + max(0.5e6, (c.limit - c.measured) * 1e6 + 0.2e6))
+        elif ("gain margin" in r or "phase margin" in r) and _not_refined(refined, c.frequency_hz):
+            refined.append(round(c.frequency_hz, 4))
         elif "gain margin" in r:
             changes["gain_margin_reserve_db"] = margins.gain_margin_reserve_db + 1.0
         elif "damping" in r:
             changes["damping_reserve"] = margins.damping_reserve + 0.02
+    if len(refined) > len(margins.margin_grid_refined_at_hz):
+        changes["margin_grid_refined_at_hz"] = tuple(refined)
     return replace(margins, **changes) if changes else None
+
+
+def _not_refined(refined: list[float], frequency_hz: float) -> bool:
+    """True if the grid is not refined within 1 % of frequency_hz yet (and it is a frequency)."""
+    if not math.isfinite(frequency_hz) or frequency_hz <= 0:
+        return False
+    return not any(abs(f / frequency_hz - 1.0) < 0.01 for f in refined)
 
 
 def describe_margins(m: DesignMargins) -> str:
     return (f"tracking fraction {m.tracking_fraction:.3g}, pressure reserve {m.pressure_reserve_pa / 1e6:.3g} MPa, "
             f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
-            f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB")
+            f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB"
+            + ("".join(f", margin grid refined at {f:.4g} Hz" for f in m.margin_grid_refined_at_hz)))
 
 
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
@@ -134,7 +150,8 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     if run_verification:
         v = verify(outcome.params, outcome.gains, structure, req, duty)
         row["verified"] = bool(v.passed)
-        row["failed_checks"] = "; ".join(f"{c.requirement} ({c.measured:.4g} {c.unit}, limit {c.limit:.4g})" for c in v.failed)
+        row["failed_checks"] = "; ".join(f"{c.requirement} ({c.measured:.4g} {c.unit}{_at_frequency(c)}, limit {c.limit:.4g})"
+                                         for c in v.failed)
         for c in v.checks:
             if c.requirement.startswith("heave tracking error"):
                 row["verified_heave_error_mm"] = max(row.get("verified_heave_error_mm", 0.0), c.measured)
@@ -145,6 +162,10 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
             row["reason"] = "verification: " + row["failed_checks"]
     row["_wall_time_s"] = time.perf_counter() - start
     return row
+
+
+def _at_frequency(check) -> str:
+    return f" at {check.frequency_hz:.3g} Hz" if math.isfinite(check.frequency_hz) else ""
 
 
 def margin_note(row: dict) -> str:

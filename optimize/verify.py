@@ -33,22 +33,23 @@ def linear_checks(p: SMSPParams, gains: CartesianGains, structure: str, req) -> 
     for plant in req.plants():
         for axis, lp in plant_loops(p, gains, structure, plant).items():
             loop, _ = loop_response(lp["num"], lp["den"], lp["gains"], lp["kq_ratio"], ANALYSIS_GRID)
-            gm, pm, _, _ = margins(loop, ANALYSIS_GRID)
+            gm, pm, w_180, w_c = margins(loop, ANALYSIS_GRID)
             poles = closed_loop_poles(lp["num"], lp["den"], lp["gains"])
             damp = effective_damping(lp["zeta_h"], lp["w_h"], lp["kq_ratio"], lp["gains"])
-            for key, value in (("gm", gm), ("pm", pm), ("pole", float(np.max(poles.real))), ("damp", damp)):
+            for key, value, w in (("gm", gm, w_180), ("pm", pm, w_c), ("pole", float(np.max(poles.real)), math.nan),
+                                  ("damp", damp, math.nan)):
                 better = value > worst.get((axis, key), (math.inf,))[0] if key == "pole" else value < worst.get((axis, key), (math.inf,))[0]
                 if (axis, key) not in worst or better:
-                    worst[(axis, key)] = (value, plant.name)
+                    worst[(axis, key)] = (value, plant.name, w / (2.0 * math.pi))
     checks = []
     for axis in AXES:
-        v, w = worst[(axis, "gm")]
-        checks.append(Check(f"{axis} gain margin, all plants", v, req.gain_margin_db, "dB", v >= req.gain_margin_db, w))
-        v, w = worst[(axis, "pm")]
-        checks.append(Check(f"{axis} phase margin, all plants", v, req.phase_margin_deg, "deg", v >= req.phase_margin_deg, w))
-        v, w = worst[(axis, "pole")]
+        v, w, f = worst[(axis, "gm")]
+        checks.append(Check(f"{axis} gain margin, all plants", v, req.gain_margin_db, "dB", v >= req.gain_margin_db, w, f))
+        v, w, f = worst[(axis, "pm")]
+        checks.append(Check(f"{axis} phase margin, all plants", v, req.phase_margin_deg, "deg", v >= req.phase_margin_deg, w, f))
+        v, w, _ = worst[(axis, "pole")]
         checks.append(Check(f"{axis} closed loop stable (largest pole real part)", v, 0.0, "1/s", v < 0.0, w))
-        v, w = worst[(axis, "damp")]
+        v, w, _ = worst[(axis, "damp")]
         checks.append(Check(f"{axis} damping with acceleration feedback (eq. 1)", v, req.damping, "-", v >= req.damping, w))
     return checks
 
