@@ -19,9 +19,9 @@ class Check:
 
     def line(self) -> str:
         flag = "PASS" if self.passed else "FAIL"
-        where = ", ".join(([self.where] if self.where else []) +
-                          ([f"{self.frequency_hz:.3g} Hz"] if math.isfinite(self.frequency_hz) else []))
-        at = f"  at {where}" if where else ""
+        at = f"  at {self.where}" if self.where else ""
+        if math.isfinite(self.frequency_hz):
+            at += f" ({self.frequency_hz:.3g} Hz)" if self.where else f"  at {self.frequency_hz:.3g} Hz"
         return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){at}"
 
 

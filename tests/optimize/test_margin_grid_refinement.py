@@ -83,7 +83,7 @@ def test_verification_names_the_frequency_of_the_short_gain_margin(narrow_peak_d
     gm = next(c for c in linear_checks(p, gains, "feedforward", SMSPRequirements()) if c.requirement.startswith("heave gain"))
     assert not gm.passed and "22 kN" in gm.where and "high" in gm.where
     assert gm.frequency_hz == pytest.approx(1.62, abs=0.02)  # the peak the study's diagnosis found, 1.61 Hz
-    assert "1.62 Hz" in gm.line()
+    assert gm.line().endswith("(1.62 Hz)")
 
 
 def heave_sensitivity_rows(p, gains, grid, plant_name):
