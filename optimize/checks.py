@@ -1,7 +1,6 @@
 """Pass/fail verdicts of a verification, shared by every system."""
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 
 
@@ -15,12 +14,12 @@ class Check:
     unit: str
     passed: bool
     where: str = ""
-    frequency_hz: float = math.nan  # where in frequency a frequency-domain check is measured
+    frequency_hz: float | None = None  # where in frequency a frequency-domain check is measured
 
     def line(self) -> str:
         flag = "PASS" if self.passed else "FAIL"
         at = f"  at {self.where}" if self.where else ""
-        if math.isfinite(self.frequency_hz):
+        if self.frequency_hz is not None:
             at += f" ({self.frequency_hz:.3g} Hz)" if self.where else f"  at {self.frequency_hz:.3g} Hz"
         return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){at}"
 

@@ -96,9 +96,9 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     return replace(margins, **changes) if changes else None
 
 
-def _not_refined(refined: list[float], frequency_hz: float) -> bool:
+def _not_refined(refined: list[float], frequency_hz: float | None) -> bool:
     """True if the grid is not refined within 1 % of frequency_hz yet (and it is a frequency)."""
-    if not math.isfinite(frequency_hz) or frequency_hz <= 0:
+    if frequency_hz is None or not math.isfinite(frequency_hz) or frequency_hz <= 0:
         return False
     return not any(abs(f / frequency_hz - 1.0) < 0.01 for f in refined)
 
@@ -165,7 +165,7 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
 
 
 def _at_frequency(check) -> str:
-    return f" at {check.frequency_hz:.3g} Hz" if math.isfinite(check.frequency_hz) else ""
+    return f" at {check.frequency_hz:.3g} Hz" if check.frequency_hz is not None else ""
 
 
 def margin_note(row: dict) -> str:

@@ -40,7 +40,7 @@ def linear_checks(p: SMSPParams, gains: CartesianGains, structure: str, req) -> 
                                   ("damp", damp, math.nan)):
                 better = value > worst.get((axis, key), (math.inf,))[0] if key == "pole" else value < worst.get((axis, key), (math.inf,))[0]
                 if (axis, key) not in worst or better:
-                    worst[(axis, key)] = (value, plant.name, w / (2.0 * math.pi))
+                    worst[(axis, key)] = (value, plant.name, w / (2.0 * math.pi) if math.isfinite(w) else None)
     checks = []
     for axis in AXES:
         v, w, f = worst[(axis, "gm")]

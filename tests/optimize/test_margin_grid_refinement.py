@@ -107,3 +107,12 @@ def test_the_refined_grid_sees_the_peak_the_fixed_grid_misses(narrow_peak_design
     on_refined = heave_sensitivity_rows(p, gains, refined.margin_grid_rad_s(), plant)
     assert on_fixed.min() > 0.0  # the optimiser saw this design as meeting 10.5 dB
     assert on_refined.min() < 0.0  # and now it does not
+
+
+def test_a_check_with_or_without_a_frequency_survives_the_stored_json_round_trip():
+    """Studies store rows as strict JSON and rebuild checks with Check(**c) (studies/cabin_study.py)."""
+    from optimize.checks import Verification
+    v = Verification([gain_margin_short(1.62), Check("heave damping", 0.69, 0.7, "-", False, "payload 0 kN")])
+    back = [Check(**c) for c in json.loads(json.dumps(v.as_dict(), allow_nan=False))["checks"]]
+    assert back == v.checks
+    assert back[1].line() == "FAIL  heave damping: 0.69 - (limit 0.7 -)  at payload 0 kN"
