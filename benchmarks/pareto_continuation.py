@@ -11,7 +11,7 @@ verification simulation, which is the same cost either way.
 * cold: every point from ``problem.initial_guess()``.
 
 Target (issue 5): the whole warm-started front in at most 3x the time of one cold solve (the
-anchor's).  ``--points N``: N volumes spaced geometrically from 114 L down to 6 L
+anchor's).  ``--points N``: N volumes spaced geometrically from 114 L down to 13 L
 (the issue's size is 25; the default here is 3 because a cold solve takes minutes on a busy
 machine).  The rows are stored after every solve, so a run stopped early keeps its measurements.
 
@@ -31,7 +31,9 @@ from optimize.solve import SolverOptions
 from studies.smsp_pareto import FRONTS, point_problem
 
 FRONT = FRONTS[0]  # pump_vs_accumulator
-LARGEST_L, SMALLEST_L = 114.0, 6.0
+# the front ends at 12.7 L (the full study's end point since ea77280): below it Ipopt finds no design
+# that meets the requirements, and timing it would measure how long a failure takes, not continuation
+LARGEST_L, SMALLEST_L = 114.0, 13.0
 
 
 def front_values(n: int) -> tuple[float, ...]:

@@ -59,23 +59,11 @@ LIMITS = {
                                                        "chunks, 0.61 s in one chunk) and building the closed loop "
                                                        "(0.04 s). Counting CVODES's steps against LSODA's was not done.",
     "whole front / one cold solve": "a warm start gives Ipopt the neighbour's design but not its multipliers, "
-                                    "barrier parameter or L-BFGS memory, so each point is a full (shorter) solve. "
-                                    "In the run of 2026-12-15 the front was limited by one point: the warm-started "
-                                    "6 L point was still running after 18 minutes, far beyond its two 120 s Ipopt "
-                                    "limits (L-BFGS, then the exact-Hessian retry), with the process's memory "
-                                    "growing to 2.5 GB (seen with ps), and was stopped. Diagnosed since with gdb: "
-                                    "one MUMPS factorisation in Ipopt's restoration phase, which Ipopt's wall-time "
-                                    "check (made between iterations) cannot interrupt. Ipopt now runs in a child "
-                                    "process killed at 1.25 x its limit + 10 s (optimize/hard_limit.py), so such a "
-                                    "point ends within 2 x 160 s; the figure above predates that fix. "
-                                    "The same point solved cold, run separately afterwards, kept to its "
-                                    "limits: 248 s, not solved (L-BFGS at 400 iterations, the exact retry at its "
-                                    "wall-time limit, 72.7 kW). "
-                                    "The root cause was found on 2026-12-17: the duty model's explicit Euler step of the "
-                                    "accumulator was unstable at the compensator for a small accumulator, and the constraint "
-                                    "Jacobian's entries grew to 1e34; since ea77280 (linearly implicit, four sub-steps) the 16 "
-                                    "L point solves in 80 iterations, 75 s.",
-    "study throughput": "the 2 workers share the machine's 2 cores with other engineers' processes (see the "
+                                    "barrier parameter or L-BFGS memory, so each point is a full (shorter) solve; "
+                                    "and a point below the front's end (12.7 L in the full study) has no feasible "
+                                    "design, so its solve runs to its limits (at most 2 x 160 s, optimize/hard_limit.py). "
+                                    "Until 2026-12-17 the benchmark's front went down to 6 L, beyond that end.",
+    "study throughput": "the 2 workers share the machine's 2 cores with other processes (see the "
                         "load average at the benchmark's start), so a second worker adds little CPU; the points are short "
                         "(about half a second), so starting the worker processes and importing CasADi in them "
                         "weighs on the pool's figure.",
@@ -185,7 +173,7 @@ def markdown(entries: list[dict], meta: dict) -> str:
              f"- Machine: {m['cores']} cores, {m['memory_gib']} GiB, {m['cpu']}; Python {m['python']}, "
              f"CasADi {m['casadi']}, SciPy {m['scipy']}.",
              f"- Load average (1 min) during the run: min {load.get('min', '-')}, mean {load.get('mean', '-')}, "
-             f"max {load.get('max', '-')} on {m['cores']} cores. **The machine was shared**: other engineers' solves "
+             f"max {load.get('max', '-')} on {m['cores']} cores. **The machine was shared**: other solves "
              "and test runs were using the CPU, so wall times (and ratios of wall times) are pessimistic and noisy; "
              "model-evaluation counts and growth exponents are less affected. A rerun on a quiet machine "
              "may give different wall-time figures.",
