@@ -194,7 +194,7 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 # denser where the crossovers and the hydraulic modes are (0.3-30 Hz: 5.3 % steps).  A sharp |S|
 # peak can fall between two points: on front (b)'s 2.4 mm point, 22 kN / high plant, |S| = 1.54 at
 # 1.61 Hz is under 3 % wide and the grid's 1.571 and 1.655 Hz see 1.25 (verification: GM 9.7 dB).
-# A grid dense enough everywhere would triple the rows of every solve; instead a design whose
+# A grid of 1.3 % steps over 0.8-12 Hz would add about 8000 rows to every solve; instead a design whose
 # verified margin falls short is re-solved with points added where it fell short
 # (DesignMargins.margin_grid_refined_at_hz, optimize.smsp_point.tightened_margins).
 MARGIN_GRID_RAD_S = 2 * np.pi * np.unique(np.concatenate([

@@ -32,7 +32,7 @@ def gain_margin_short(frequency_hz, measured=9.74):
     return Check("heave gain margin, all plants", measured, 10.0, "dB", False, "payload 22 kN, high", frequency_hz)
 
 
-def test_the_default_grid_is_the_fixed_grid_so_default_optimima_do_not_change():
+def test_the_default_grid_is_the_fixed_grid_so_default_optima_do_not_change():
     assert DesignMargins().margin_grid_rad_s() is MARGIN_GRID_RAD_S
 
 
