@@ -71,6 +71,55 @@ accelerations scale by 1 / k^2 (k = 0.5 quadruples them).  The record is
 generated in ship time over ``duration_s / k`` and then compressed, so with
 the default duration (300 s x k) a given seed gives the same motion at
 every k, only faster.
+
+Statistics between records
+--------------------------
+Measured with ``design.profiles.statistics`` (``python -m
+design.profiles.statistics 200`` reprints the SS5 figures) on the SS5
+destroyer at time scale 0.5, masts 2 m apart, commanded (faded) records; the
+supply flow per annulus area is max(v1, 0) + max(v2, 0) of the two mast
+velocities, heave +/- (L / 2) pitch rate.  User page:
+``docs/sea_state_records.md``; tests: ``tests/design/test_record_statistics.py``.
+
+* Matched exactly, every seed and every duration: max |heave| = 0.945 m,
+  max |heave acceleration| = 3.92 m/s^2 (0.10 g / k^2), max |pitch| = 2 deg
+  (coefficient of variation between seeds below 1e-13).
+* Spread between seeds, 150 s records, 200 seeds (CV = std / mean; 95th
+  percentile / median):
+
+  ==============================  =======  =====  ========  ================
+  quantity                        mean     CV     max/mean  p95 / median
+  ==============================  =======  =====  ========  ================
+  peak heave velocity [m/s]       1.84     0.044  1.17      1.07
+  peak upward mast velocity [m/s] 1.74     0.066  1.17      1.11
+  peak supply flow / area [m/s]   3.48     0.064  1.16      1.11
+  mean supply flow / area [m/s]   0.475    0.104  1.22      1.17
+  ==============================  =======  =====  ========  ================
+
+  60 s records (200 seeds): CV 0.045, 0.075, 0.074 and 0.124 in the same
+  order; p95 / median of the mean flow 1.19.  The mean flow, which sizes the
+  pump and accumulator, is the least controlled quantity; the heave RMS
+  velocity spreads like it (CV 0.094).  Pitch contributes little to the
+  masts (peak pitch rate 0.075 rad/s, i.e. 0.075 m/s at L / 2 = 1 m).
+* Record length: because each record is stretched to its own peak, the RMS
+  and the mean flow fall as the record gets longer while the peaks stay.
+  Seed-mean of the mean supply flow relative to 150 s records (seeds 1-40,
+  standard error 0.01-0.025): 30 s 1.21, 60 s 1.15, 300 s 0.93, 600 s 0.87
+  (about 7 % less per doubling); over 200 seeds 60 s / 150 s = 1.12.  Per
+  seed (200 seeds) the 60 s / 150 s ratio ranges 0.84-1.65 (5-95 %:
+  0.95-1.40).  The
+  peak supply flow and the velocity peaks change by under 2 % (60 s / 150 s
+  = 1.00).
+* Other sea states (40 seeds, 150 s): CV of the mean flow 0.10 (SS4) and
+  0.12 (SS6), of the peak flow 0.066 both, of the peak heave velocity 0.039
+  and 0.035; 60 s / 150 s mean-flow ratio 1.15 and 1.11.
+* Consequence: a design record is one sample.  Seed 1 at 150 s lies at the
+  65th percentile of the mean flow and the 35th of the peak flow of the 200;
+  seed 2 at 60 s asks 1.23 x its mean flow: 1.12 from the shorter record
+  (the seed-mean ratio) and 1.10 from the two seeds' places in their
+  distributions.  Compare records of the same length, and size a one-record
+  design with reserve: +17 % mean flow and +11 % peak flow over a median
+  150 s record cover 95 % of 150 s records.
 """
 
 from __future__ import annotations
