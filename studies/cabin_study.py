@@ -316,6 +316,7 @@ def figures(out: Path, repro, designs, flow, delay):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from studies.axes import engineering_axis
     from studies.reporting import save_figure_atomic
 
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
@@ -329,8 +330,8 @@ def figures(out: Path, repro, designs, flow, delay):
         name = "thesis's controller, hyde's rig model" if r["design"] == "thesis" else r["design"]
         ax.plot(f, 100 * np.array(d), "o-", label=f"{name}{'' if r['verified'] else ' (fails verification)'}")
     ax.plot(f, 100 * np.array(TARGETS), "r_", ms=25, mew=2, label="targets")
-    ax.set_xlabel("roll frequency [Hz]")
-    ax.set_ylabel("roll-rate damping [%]")
+    engineering_axis(ax, "x", label="roll frequency [Hz]")
+    engineering_axis(ax, "y", label="roll-rate damping [%]")
     ax.set_title("Roll damping, 80 ms delay (hyde: nonlinear simulation)", fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
@@ -344,8 +345,8 @@ def figures(out: Path, repro, designs, flow, delay):
         if pts:
             ax.plot([100 * number(r["x"]) for r in pts], [number(r["y"]) for r in pts], m, color=c, ls="none", ms=7,
                     label=kind)
-    ax.set_xlabel("verified roll damping at 1.5 Hz [%]")
-    ax.set_ylabel("valve rated flow [L/min]")
+    engineering_axis(ax, "x", label="verified roll damping at 1.5 Hz [%]")
+    engineering_axis(ax, "y", label="valve rated flow [L/min]")
     ax.set_title("Valve flow against damping at 1.5 Hz (feedforward designs, 80 ms)", fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
@@ -367,8 +368,8 @@ def figures(out: Path, repro, designs, flow, delay):
     ax.plot(1e3 * tau, 100 * (1 - np.sin(2 * np.pi * tau)), color="0.6", lw=3, alpha=0.5,
             label="pure-delay cap at 1 Hz")
     ax.axhline(55, color="tab:red", ls=":", label="target at 1 Hz")
-    ax.set_xlabel("command delay [ms]")
-    ax.set_ylabel("roll damping at 1 Hz [%]")
+    engineering_axis(ax, "x", label="command delay [ms]")
+    engineering_axis(ax, "y", label="roll damping at 1 Hz [%]")
     ax.set_title("Best verified damping at 1 Hz against the command delay", fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
@@ -385,8 +386,8 @@ def figures(out: Path, repro, designs, flow, delay):
             ax.plot(tr["t_s"], tr["lower_roll_rate_rad_s"], "k-", lw=2, alpha=0.4, label="lower frame (disturbance)")
             lower_done = True
         ax.plot(tr["t_s"], tr["upper_roll_rate_rad_s"], lw=1.2, label=r["design"])
-    ax.set_xlabel("time over the last two periods [s]")
-    ax.set_ylabel("roll rate [rad/s]")
+    engineering_axis(ax, "x", label="time over the last two periods [s]")
+    engineering_axis(ax, "y", label="roll rate [rad/s]")
     ax.set_title("Roll-rate traces, 1 Hz 4 deg test, 80 ms delay (nonlinear simulation)", fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)

@@ -240,6 +240,7 @@ def _pyplot():
 
 
 def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path):
+    from studies.axes import engineering_axis
     from studies.reporting import save_figure_atomic
 
     plt = _pyplot()
@@ -259,11 +260,11 @@ def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path)
         amp, lag = flexjoint_tracking.tracking_error(*flexjoint_tracking.tracking_coefficients(sim, ctrl), w)
         ax_a.semilogx(f, amp, ls, color=color, label=label)
         ax_p.semilogx(f, -lag, ls, color=color)
-    ax_a.set_ylabel("amplitude error 20 log|T| [dB]")
     ax_a.set_ylim(-15, 10)
-    ax_p.set_ylabel("phase of T [deg]")
     ax_p.set_ylim(-120, 90)
-    ax_p.set_xlabel("frequency [Hz]")
+    engineering_axis(ax_a, "y", label="amplitude error 20 log|T| [dB]")
+    engineering_axis(ax_p, "y", label="phase of T [deg]")
+    engineering_axis(ax_p, "x", label="frequency [Hz]")  # log scale: the label only
     ax_a.set_title("Tracking T = compensated accelerometer / K_con alpha_d (linearised), +-1 dB and 20 deg bands",
                    fontsize=9)
     ax_a.legend(fontsize=7, loc="lower left")
@@ -272,6 +273,7 @@ def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path)
 
 
 def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_band_pa: float, stem: Path):
+    from studies.axes import engineering_axis
     from studies.reporting import save_figure_atomic
 
     plt = _pyplot()
@@ -289,12 +291,12 @@ def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_
             tr = simulate(gen, sim_h, comp_h, req, window[1], settings)
             ax.plot(tr["t"], tr["output_v"], color=DESIGN_COLORS[name], lw=1, label=design_label(name, row))
         ax.set_xlim(*window)
-        ax.set_ylabel(f"{f:g} Hz [V]")
+        engineering_axis(ax, "y", label=f"{f:g} Hz [V]")
         ax.grid(True, alpha=0.3)
     axes[0].set_title(f"Reference and reproduced acceleration (compensated accelerometer), zeta {TABLE_5_1_DAMPING:g}, "
                       f"Table 5.1 window, dead zone +-{dead_band_pa / BAR:.3g} bar", fontsize=9)
     axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("time [s]")
+    engineering_axis(axes[-1], "x", label="time [s]")
     save_figure_atomic(fig, stem)
     plt.close(fig)
 
@@ -400,7 +402,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     return 0
 
 
-def build_parser(prog="python -m studies.flexjoint_study") -> argparse.ArgumentParser:
+def build_parser(prog="hyde study flexjoint") -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
     parser.add_argument("--out", default=f"results/{NAME}", help="output directory (points are stored as they finish)")
     parser.add_argument("--quick", action="store_true", help="a short smoke run: one point a front, short records")

@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from studies.axes import engineering_axis  # noqa: E402
 from studies.reporting import number, save_figure_atomic  # noqa: E402
 
 STYLE = {"on front": dict(marker="o", color="tab:blue", label="verified optimum, on the front"),
@@ -44,8 +45,8 @@ def front_figure(front, rows: list[dict], stem: Path, reference=None, end: float
                         textcoords="offset points", color="0.3")
     if reference is not None:
         ax.plot(reference[0], reference[1], "*", ms=12, color="tab:orange", label=reference[2])
-    ax.set_xlabel(front.epsilon_label)
-    ax.set_ylabel(front.objective_label)
+    engineering_axis(ax, "x", label=front.epsilon_label)
+    engineering_axis(ax, "y", label=front.objective_label)  # a flat front is drawn flat, without an offset
     ax.set_title(front.title, fontsize=11)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")

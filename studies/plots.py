@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from optimize.simulate import Trace  # noqa: E402
+from studies.axes import engineering_axis  # noqa: E402
 
 
 def tracking_figure(designs: dict[str, Trace], heave_tol_m: float, pitch_tol_rad: float, path: Path, title: str = ""):
@@ -17,7 +18,6 @@ def tracking_figure(designs: dict[str, Trace], heave_tol_m: float, pitch_tol_rad
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     first = next(iter(designs.values()))
     axes[0].plot(first.t_s, first.heave_ref_m, color="0.3", lw=1.0, label="heave reference")
-    axes[0].set_ylabel("heave [m]")
     axes[0].legend(loc="upper right", fontsize=8)
     for name, tr in designs.items():
         axes[1].plot(tr.t_s, tr.heave_error_m * 1e3, lw=0.8, label=name)
@@ -26,16 +26,15 @@ def tracking_figure(designs: dict[str, Trace], heave_tol_m: float, pitch_tol_rad
     for ax, tol in ((axes[1], heave_tol_m * 1e3), (axes[2], np.degrees(pitch_tol_rad))):
         ax.axhline(tol, color="r", ls="--", lw=0.8)
         ax.axhline(-tol, color="r", ls="--", lw=0.8, label="tolerance")
-    axes[1].set_ylabel("heave error [mm]")
-    axes[2].set_ylabel("pitch error [deg]")
-    axes[3].set_ylabel("supply pressure [MPa]")
-    axes[3].set_xlabel("time [s]")
     for ax in axes[1:]:
         ax.grid(True, lw=0.3)
         ax.legend(loc="upper right", fontsize=8)
     # keep the error axes readable when a failing design is far off scale
     axes[1].set_ylim(-4 * heave_tol_m * 1e3, 4 * heave_tol_m * 1e3)
     axes[2].set_ylim(-4 * np.degrees(pitch_tol_rad), 4 * np.degrees(pitch_tol_rad))
+    for ax, label in zip(axes, ("heave [m]", "heave error [mm]", "pitch error [deg]", "supply pressure [MPa]")):
+        engineering_axis(ax, "y", label=label)  # plain numbers; an accumulator-held pressure is drawn flat
+    engineering_axis(axes[3], "x", label="time [s]")
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -79,6 +79,8 @@ def batch_figure(rows, stem):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from studies.axes import engineering_axis
+
     scales = sorted({r["time_scale"] for r in rows}, reverse=True)
     fig, axes = plt.subplots(1, len(scales), figsize=(5.5 * len(scales), 4.2), squeeze=False, sharey=True)
     colors = {"destroyer": "tab:blue", "frigate": "tab:green", "carrier": "tab:purple"}
@@ -95,10 +97,10 @@ def batch_figure(rows, stem):
                     ax.text(x, 1.0, "cannot be met" if r["outcome"] == "cannot be met" else "failed", rotation=90,
                             ha="center", va="bottom", fontsize=7, color="tab:red")
         ax.set_title(f"time scale {ts:g}" + (" (frequencies x2)" if ts == 0.5 else ""), fontsize=10)
-        ax.set_xlabel("sea state")
         ax.set_xticks(SEA_STATES)
+        engineering_axis(ax, "x", label="sea state")
         ax.grid(True, axis="y", alpha=0.3)
-    axes[0][0].set_ylabel("installed pump power of the verified optimum [kW]")
+    engineering_axis(axes[0][0], "y", label="installed pump power of the verified optimum [kW]")  # shared by all
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colors.values()]
     axes[0][-1].legend(handles, list(colors), fontsize=8)
     fig.suptitle("SMSP co-design across sea states, ships and time scaling", fontsize=11)
@@ -120,7 +122,7 @@ def summary(rows, quick) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m studies.smsp_batch", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="hyde study smsp-batch", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     args = parser.parse_args(argv)
     return run(Path(args.out), quick=args.quick, workers=args.workers, scheduler=args.scheduler,

@@ -110,6 +110,8 @@ def circuit_table(rows: list[CircuitSizing], lower_bound: float, time_scale: flo
 def bar_chart(df: pd.DataFrame, title: str):
     """Horizontal bars of installed power (log scale), values annotated, the lower bound as a
     vertical line and the paper's own figures as markers."""
+    from studies.axes import engineering_axis
+
     fig, ax = plt.subplots(figsize=(11, 0.75 * len(df) + 2.2))
     y = np.arange(len(df))[::-1]
     colours = ["#b2182b" if k.startswith("stewart") else "#2166ac" if "accumulator" in k else "#4d4d4d"
@@ -135,7 +137,7 @@ def bar_chart(df: pd.DataFrame, title: str):
     ax.set_yticklabels([f"{a}\n[{m}]" for a, m in zip(df["architecture"], df["method"])], fontsize=8)
     ax.set_xscale("log")
     ax.set_xlim(bound / 2.0, max(df["installed_power_kw"].max(), PAPER_STEWART_W / 1e3) * 3.0)
-    ax.set_xlabel("installed hydraulic pump power [kW] (log scale)")
+    engineering_axis(ax, "x", label="installed hydraulic pump power [kW] (log scale)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, axis="x", which="both", lw=0.3)
     ax.legend(loc="lower right", fontsize=8)
@@ -342,7 +344,7 @@ def run(out_dir: Path, time_scale: float = 0.5, quick: bool = False) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m studies.smsp_circuits", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="hyde study smsp-circuits", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     parser.add_argument("--time-scale", type=float, default=0.5,
                         help="time scaling of the sea-state record, 0.1-2 (default 0.5, the paper's 0.4 g case; "

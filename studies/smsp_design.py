@@ -218,6 +218,8 @@ def designs_figure(paper, best, catalogue, robust, stem):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from studies.axes import engineering_axis
+
     entries = [("paper (seeds/000)", paper)]
     entries += [("best continuous", best)] if best else []
     entries += [("best catalogue", catalogue)] if catalogue else []
@@ -233,7 +235,7 @@ def designs_figure(paper, best, catalogue, robust, stem):
             ax.text(i, val, f"{val:.0f}" + ("" if e.get("verified") else "\nnot verified"), ha="center", va="bottom",
                     fontsize=8)
         ax.set_xticks(range(len(values)), names, rotation=20, fontsize=8)
-        ax.set_ylabel(label)
+        engineering_axis(ax, "y", label=label)
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("SMSP designs: the paper's against hyde's (blue: verified, red: not verified)", fontsize=11)
     save_figure_atomic(fig, stem)
@@ -274,7 +276,7 @@ def summary(rows, ms, best, catalogue, sens, dofs, paper, duty, quick) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m studies.smsp_design", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="hyde study smsp-design", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     parser.add_argument("--starts", type=int, default=4, help="multi-start: number of starting points (default 4)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the multi-start draws")

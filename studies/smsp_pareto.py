@@ -234,7 +234,7 @@ def summary(rows: list[dict], quick: bool) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_parser(prog="python -m studies.smsp_pareto") -> argparse.ArgumentParser:
+def build_parser(prog="hyde study smsp-pareto") -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     return parser
