@@ -42,6 +42,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from design.components.accumulator import GasAccumulator
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures
 
 SECONDS_PER_HOUR = 3600.0
@@ -492,10 +493,10 @@ def three_way_paper_hardware(p: SMSPParams, rules: SizingRules, motion: Motion) 
 # --- three-way masts with an accumulator: the quasi-static bound ------------------------------
 def usable_fraction(p_low_pa: float, p_high_pa: float, polytropic_index: float, precharge_fraction: float = 0.9) -> float:
     """Oil delivered between p_high and p_low per unit of accumulator volume (REFERENCE.md:
-    dV = V0 [(p0/p1)^(1/n) - (p0/p2)^(1/n)]) with the pre-charge at ``precharge_fraction`` x p_low."""
-    p0 = precharge_fraction * p_low_pa
-    n = polytropic_index
-    return (p0 / p_low_pa) ** (1.0 / n) - (p0 / p_high_pa) ** (1.0 / n)
+    dV = V0 [(p0/p1)^(1/n) - (p0/p2)^(1/n)]) with the pre-charge at ``precharge_fraction`` x p_low;
+    the gas law is :class:`GasAccumulator`'s."""
+    unit = GasAccumulator(1.0, precharge_fraction * p_low_pa, polytropic_index)
+    return float(unit.usable_volume_m3(p_low_pa, p_high_pa))
 
 
 def max_drawdown_m3(demand_m3_s: np.ndarray, pump_m3_s: float, dt_s: float) -> float:

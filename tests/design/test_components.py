@@ -353,6 +353,65 @@ def test_accumulator_fuzz():
         assert low * dv * (1 - 1e-9) <= energy <= high * dv * (1 + 1e-9)
 
 
+# --- GasAccumulator past empty --------------------------------------------------------------
+def _plain_gas_law(acc, oil):
+    """The gas law as it was written before the empty accumulator had its own law."""
+    return acc.precharge_pa * (acc.volume_m3 / (acc.volume_m3 - oil)) ** acc.polytropic_index
+
+
+def _plain_oil_volume(acc, pressure):
+    return acc.volume_m3 * (1.0 - (acc.precharge_pa / pressure) ** (1.0 / acc.polytropic_index))
+
+
+def test_accumulator_with_oil_is_the_plain_gas_law_bit_for_bit():
+    """The optimiser's results rest on the gas law: for oil >= 0 (and pressure >= p0) the
+    accumulator gives exactly the plain formula's numbers, on floats and on SX alike."""
+    rng = np.random.default_rng(1)
+    x = ca.SX.sym("x")
+    for _ in range(N_FUZZ):
+        acc = GasAccumulator(rng.uniform(1e-3, 0.2), rng.uniform(1e5, 20e6), rng.uniform(1.0, 1.67))
+        oil = float(rng.uniform(0.0, 0.9)) * acc.volume_m3
+        pressure = acc.precharge_pa * float(rng.uniform(1.0, 4.0))
+        assert acc.pressure_pa(oil) == _plain_gas_law(acc, oil)
+        assert acc.oil_volume_m3(pressure) == _plain_oil_volume(acc, pressure)
+        symbolic = ca.Function("f", [x], [acc.pressure_pa(x), acc.oil_volume_m3(x)])
+        assert float(symbolic(oil)[0]) == _plain_gas_law(acc, oil)
+        assert float(symbolic(pressure)[1]) == _plain_oil_volume(acc, pressure)
+    assert ACC.pressure_pa(0.0) == ACC.precharge_pa and ACC.oil_volume_m3(ACC.precharge_pa) == 0.0
+
+
+def test_empty_accumulator_decompresses_the_supply_line():
+    """Past empty (oil < 0) the line oil decompresses, p0 + oil K / V_line, down to the floor:
+    continuous at 0, falling ~1000 times as steeply as the gas law there, never below the floor,
+    and ``oil_volume_m3`` inverts it above the floor."""
+    slope_line = ACC.line_bulk_modulus_pa / ACC.line_volume_m3
+    slope_gas = ACC.polytropic_index * ACC.precharge_pa / ACC.volume_m3
+    assert slope_line > 500 * slope_gas
+    for oil in (-1e-7, -1e-6, -1e-5):
+        assert float(ACC.pressure_pa(oil)) == pytest.approx(ACC.precharge_pa + oil * slope_line, rel=1e-12)
+        assert float(ACC.oil_volume_m3(ACC.pressure_pa(oil))) == pytest.approx(oil, rel=1e-9)
+    for h in (1e-9, 1e-12, 1e-15):  # continuous at 0: within the line's slope times the step
+        assert abs(float(ACC.pressure_pa(-h)) - ACC.precharge_pa) <= 1.001 * slope_line * h + 1e-9
+    for oil in (-0.01, -0.1, -10.0):  # the extrapolated gas law gave 6.2 MPa at -10 L
+        assert float(ACC.pressure_pa(oil)) == ACC.empty_floor_pa
+    emptied = (ACC.empty_floor_pa - ACC.precharge_pa) / slope_line  # where the floor is reached
+    oil = np.concatenate([np.linspace(2.0 * emptied, 0.0, 200, endpoint=False), np.linspace(0.0, 0.9 * ACC.volume_m3, 200)])
+    pressure = np.array([float(ACC.pressure_pa(v)) for v in oil])
+    assert np.all(pressure > 0.0) and np.all(np.diff(pressure) >= 0.0)
+    assert np.all(np.diff(pressure[oil > emptied]) > 0.0)  # strictly above the floor
+
+
+@pytest.mark.parametrize("width", [0.0, 1e4])
+def test_empty_accumulator_is_symbolic_and_stays_positive(width):
+    """Float and SX give the same pressure on both sides of empty, the Jacobian is the line's
+    slope past empty, and the smoothed floor stays above zero however deep the deficit."""
+    for oil in (-1e-3, -2e-5, -1e-6, 0.0, 0.03):
+        assert_float_equals_sx(lambda v: [GasAccumulator(v[0], v[1], 1.4).pressure_pa(v[2], width)], [0.114, 7e6, oil])
+    assert_jacobian_matches_fd(lambda v: [GasAccumulator(v[0], v[1], 1.4).pressure_pa(v[2], width)], [0.114, 7e6, -1e-6])
+    for oil in (-1e-4, -1.0, -1e3):
+        assert 0.0 < float(ACC.pressure_pa(oil, width)) <= ACC.empty_floor_pa * (1.0 + 1e-9) + width
+
+
 # --- CompensatedPump -----------------------------------------------------------------------
 PUMP = CompensatedPump(90e3, 13.8e6, compensator_band_pa=0.3e6, corner_fraction=0.5)
 
