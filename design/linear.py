@@ -58,19 +58,23 @@ def polyval_jw(coeffs, omega):
 
 
 def cmul(x, y):
+    """x y of two (Re, Im) pairs."""
     return (x[0] * y[0] - x[1] * y[1], x[0] * y[1] + x[1] * y[0])
 
 
 def cdiv(x, y):
+    """x / y of two (Re, Im) pairs (no guard: y = 0 divides by zero)."""
     den = y[0] * y[0] + y[1] * y[1]
     return ((x[0] * y[0] + x[1] * y[1]) / den, (x[1] * y[0] - x[0] * y[1]) / den)
 
 
 def cadd(x, y):
+    """x + y of two (Re, Im) pairs."""
     return (x[0] + y[0], x[1] + y[1])
 
 
 def cabs2(x):
+    """|x|^2 of a (Re, Im) pair: squared, so smooth for the optimiser at x = 0."""
     return x[0] * x[0] + x[1] * x[1]
 
 

@@ -262,6 +262,11 @@ def split_values(values: dict, base: CabinParams, req: CabinRequirements, kind: 
 
 
 def design_values(design: CabinDesign) -> dict[str, float]:
+    """The design's decision values {name: value} [SI], the inverse of :func:`split_values`.
+
+    Gains are in pole-placement units (:func:`gain_values`); the predictor's horizon and filter
+    appear only for a ``"feedforward"`` compensator.
+    """
     p, comp = design.params, design.compensator
     out = {"bore_m": p.bore_m, "rod_m": p.rod_m, "valve_rated_flow_m3_s": p.valve_rated_flow_m3_s,
            "supply_pressure_pa": design.supply_pressure_pa, **gain_values(p, design.gains)}
@@ -321,6 +326,7 @@ def drift_offset_m(design: CabinDesign, values: dict, asymmetry_rate):
 
 
 def damping_label(frequency_hz: float, target: float) -> str:
+    """Name of the damping requirement at one roll test, shared by the constraint and its check."""
     return f"roll damping at {frequency_hz:g} Hz (target {100 * target:.0f} %)"
 
 
@@ -342,6 +348,11 @@ class CabinProblem:
     bounds: dict = field(default_factory=dict)
 
     def variables(self) -> list[Variable]:
+        """The decision variables of ``compensator``, narrowed by ``bounds``.
+
+        ValueError for an unknown objective, or for a ``"damping"`` objective at a frequency that
+        is not one of the tests.
+        """
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective = {self.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
         if self.objective == "damping" and self.objective_frequency_hz not in self.requirements.frequencies_hz:
@@ -350,10 +361,17 @@ class CabinProblem:
         return narrowed(decision_variables(self.requirements, self.compensator), self.bounds)
 
     def design_function(self) -> ca.Function:
+        """The linear roll responses the constraints read, at the test frequencies and the |S| grid
+        (:func:`design.systems.cabin_linear.roll_design_function`)."""
         return lin.roll_design_function(self.requirements.frequencies_hz, SENSITIVITY_GRID_HZ, PADE_ORDER,
                                         self.compensator)
 
     def build(self):
+        """(VariableSet, objective, ConstraintSet) of the NLP, for :func:`optimize.codesign.run_codesign`.
+
+        One plant per delay of the family; also sets ``outputs`` (hydraulic power [kW], valve rating
+        [L/min], linear and design damping per test frequency at the nominal delay).
+        """
         req, kind = self.requirements, self.compensator
         check_tests(req, self.params)
         variables = VariableSet(self.variables())
@@ -464,6 +482,8 @@ class CabinProblem:
 
 @dataclass
 class CabinOutcome:
+    """A cabin co-design run: the problem, Ipopt's outcome, the design it found and the outputs there."""
+
     problem: CabinProblem
     solve: SolveOutcome
     design: CabinDesign
@@ -472,6 +492,7 @@ class CabinOutcome:
 
     @property
     def success(self) -> bool:
+        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
         return self.solve.success
 
     @property
@@ -490,4 +511,5 @@ def optimize(problem: CabinProblem, options: SolverOptions | None = None, initia
 
 
 def requirements_dict(req: CabinRequirements) -> dict:
+    """``req`` as a JSON-ready dict (tuples as lists), for result files."""
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(req).items()}

@@ -97,6 +97,8 @@ def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: floa
 
 
 def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
+    """Checks on the design itself, no simulation: valve rating and supply pressure within their
+    limits and, for the feedforward predictor, its noise gain."""
     checks = []
     comp = design.compensator
     if comp.kind == ctl.FEEDFORWARD:

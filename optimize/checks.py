@@ -17,6 +17,8 @@ class Check:
     frequency_hz: float | None = None  # where in frequency a frequency-domain check is measured
 
     def line(self) -> str:
+        """One line for the console and reports: PASS/FAIL, the measured value against the limit in
+        ``unit``, and where (and at what frequency [Hz]) it was measured."""
         flag = "PASS" if self.passed else "FAIL"
         at = f"  at {self.where}" if self.where else ""
         if self.frequency_hz is not None:
@@ -26,16 +28,21 @@ class Check:
 
 @dataclass
 class Verification:
+    """The checks of one verification, and the sampled responses behind them (``traces``, for figures)."""
+
     checks: list[Check]
     traces: dict = field(default_factory=dict)  # label -> the system's sampled response, for figures
 
     @property
     def passed(self) -> bool:
+        """True when every check passes (so also when there are no checks)."""
         return all(c.passed for c in self.checks)
 
     @property
     def failed(self) -> list[Check]:
+        """The checks that did not pass, in order."""
         return [c for c in self.checks if not c.passed]
 
     def as_dict(self) -> dict:
+        """The verdict and every check as plain values, for result.json; the traces are left out."""
         return {"passed": self.passed, "checks": [asdict(c) for c in self.checks]}

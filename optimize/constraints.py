@@ -26,14 +26,21 @@ class ConstraintGroup:
 
     @property
     def size(self) -> int:
+        """Number of rows."""
         return int(self.expr.numel())
 
 
 class ConstraintSet:
+    """The NLP's constraints as named groups, in the order they were added."""
+
     def __init__(self):
         self.groups: list[ConstraintGroup] = []
 
     def add(self, name, expr, lower=-np.inf, upper=np.inf, unit="", scale=1.0, labels=None, description=""):
+        """Append group ``name``: ``lower <= expr <= upper`` in ``unit``, seen by the NLP as expr / ``scale``.
+
+        Bounds broadcast to every row; ``labels`` (default: row numbers) must name each row.
+        """
         expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
         n = int(expr.numel())
         lower = np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy()
@@ -44,14 +51,17 @@ class ConstraintSet:
         self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description))
 
     def vector(self) -> ca.MX:
+        """Every group's expression divided by its scale, stacked: the NLP's g."""
         return ca.vertcat(*[g.expr / g.scale for g in self.groups])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of :meth:`vector`'s rows, scaled the same way."""
         lo = np.concatenate([g.lower / g.scale for g in self.groups])
         hi = np.concatenate([g.upper / g.scale for g in self.groups])
         return lo, hi
 
     def slices(self):
+        """(group, slice of its rows in :meth:`vector`) for each group, in order."""
         start = 0
         for g in self.groups:
             yield g, slice(start, start + g.size)

@@ -136,6 +136,7 @@ class LeadInverseCompensator(VectorForm):
         return cls()
 
     def inverse(self) -> InverseCompensator:
+        """The inverse factor alone, (tau s + 1) / (K (s + eps)), lead left out."""
         return InverseCompensator(self.gain_s, self.time_constant_s, self.pole_rad_s)
 
     def law(self):
@@ -370,6 +371,7 @@ class FlexJointRequirements:
         return tuple(sorted(inside | {float(self.min_frequency_hz), float(self.max_frequency_hz)}))
 
     def design_dampings(self) -> tuple[float, ...]:
+        """The family's damping ratios in the NLP: ``damping_low`` and ``damping_high``."""
         return tuple(sorted({float(self.damping_low), float(self.damping_high)}))
 
     def verification_dampings(self) -> tuple[float, ...]:
@@ -382,9 +384,11 @@ class FlexJointRequirements:
         return [(f, z) for f in self.frequencies_hz() for z in (dampings or self.design_dampings())]
 
     def band_grid_rad_s(self, n: int | None = None) -> np.ndarray:
+        """Log-spaced tracking rows [rad/s] over the band, ``n`` of them (default ``n_band_points``)."""
         return flexjoint_tracking.band_grid_rad_s(self.min_frequency_hz, self.max_frequency_hz, n or self.n_band_points)
 
     def signal(self) -> PulsePair:
+        """The generator's pulse pair with this torque [N m] and width [s], the thesis's timing (sec. 2.2)."""
         return PulsePair(self.pulse_torque_nm, self.pulse_width_s, THESIS_SIGNAL.period_s,
                          THESIS_SIGNAL.second_pulse_delay_s)
 
@@ -471,6 +475,7 @@ def split_values(values: dict, base: SimulatorParams, rule: ValveSizeRule):
 
 
 def design_values(sim: SimulatorParams, comp: LeadInverseCompensator) -> dict[str, float]:
+    """The design's decision values {name: value} [SI], the inverse of :func:`split_values`."""
     out = {k: float(getattr(sim, k)) for k in HARDWARE_VARIABLES}
     out.update({k: float(getattr(comp, f)) for k, f in COMPENSATOR_VARIABLES.items()})
     return out
@@ -498,6 +503,8 @@ PEAK_ROWS = (
 
 
 def peak_limits(sim: SimulatorParams, req: FlexJointRequirements) -> dict:
+    """{limit key of PEAK_ROWS: limit}: motor and valve rated pressures [Pa], D/A range [V],
+    supply pressure [Pa], accelerometer A/D range [V]."""
     return {"motor": sim.motor_rated_pressure_pa, "valve": sim.valve_rated_pressure_pa, "command": sim.command_limit_v,
             "supply": sim.supply_pressure_pa, "accelerometer": req.accelerometer_range_v}
 
@@ -553,9 +560,16 @@ class FlexJointProblem:
     bounds: dict = field(default_factory=dict)
 
     def variables(self) -> list[Variable]:
+        """The decision variables, narrowed by ``bounds``."""
         return narrowed(decision_variables(self.requirements), self.bounds)
 
     def build(self):
+        """(VariableSet, objective, ConstraintSet) of the NLP, for :func:`optimize.codesign.run_codesign`.
+
+        Also sets ``outputs``: hydraulic power [W], valve bandwidth [Hz], droop [bar per cm^3/s] and
+        the compensator's high-frequency gain [-].  ValueError when the dead zone's loss leaves no
+        amplitude band.
+        """
         req, mar = self.requirements, self.margins
         variables = VariableSet(self.variables())
         sim, comp = split_values(variables.symbols(), self.params, self.rule)
@@ -612,6 +626,9 @@ class FlexJointProblem:
 
 @dataclass
 class CodesignOutcome:
+    """A flexible-joint co-design run: the problem, Ipopt's outcome, the simulator and compensator
+    it found and the outputs there."""
+
     problem: FlexJointProblem
     solve: SolveOutcome
     params: SimulatorParams
@@ -621,6 +638,7 @@ class CodesignOutcome:
 
     @property
     def success(self) -> bool:
+        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
         return self.solve.success
 
 

@@ -29,12 +29,16 @@ class ChildFailed(RuntimeError):
 
 @dataclass
 class LimitedResult:
+    """What :func:`call_with_hard_limit` gives back: the call's value, whether the child was killed,
+    and the wall time [s]."""
+
     value: Any
     killed: bool  # the child overran the limit and was killed; ``value`` is None
     wall_time_s: float
 
 
 def can_fork() -> bool:
+    """Whether this platform has ``os.fork``; without it the hard limit is not enforced."""
     return hasattr(os, "fork") and sys.platform != "win32"
 
 

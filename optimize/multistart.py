@@ -41,6 +41,9 @@ def starting_point(problem: SMSPProblem, start: int, seed: int = 0) -> dict[str,
 
 @dataclass(frozen=True)
 class MultiStartVerdict:
+    """Verdict over the starts of a multi-start: the best verified start and the spread of the
+    verified objectives."""
+
     best_index: int | None  # index of the best verified start (None: none verified)
     n_starts: int
     n_verified: int
@@ -49,6 +52,7 @@ class MultiStartVerdict:
     distinct_optima: int  # verified optima differing by more than the tolerance in objective
 
     def line(self, unit: str = "kW") -> str:
+        """One-line summary for the console and reports; ``unit`` is the objective's."""
         if self.best_index is None:
             return f"multi-start: none of {self.n_starts} starts gave a verified optimum"
         return (f"multi-start: {self.n_verified} of {self.n_starts} starts verified; objective {self.objective_min:.4g} to "

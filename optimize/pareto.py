@@ -74,9 +74,11 @@ class Front:
         return out + [(v, "anchor" if i == 0 and below else "previous") for i, v in enumerate(above)]
 
     def point_key(self, index: int, value: float) -> str:
+        """Key of the front's point ``index`` at epsilon ``value``: ``<name>-<index>-<epsilon>=<value>``."""
         return f"{self.name}-{index:02d}-{self.epsilon}={value:g}"
 
     def end_key(self) -> str:
+        """Key of the solve that finds the front's end (``end_objective``)."""
         return f"{self.name}-end-least-{self.epsilon}"
 
 

@@ -27,6 +27,8 @@ class Perturbation:
     relative_step: float
 
     def base_value(self, params: SMSPParams, req: SMSPRequirements) -> float:
+        """The datum's value in the base problem, in ``unit``: the heaviest payload's weight [kN], the
+        bulk modulus [MPa] or the heave tolerance [mm]."""
         if self.name == "payload":
             return max(req.payloads_kg) * GRAVITY_M_S2 / 1e3
         if self.name == "bulk modulus":
@@ -48,6 +50,7 @@ class Perturbation:
         raise ValueError(f"perturbation = {self.name!r} is not known; choose one of: {', '.join(p.name for p in PERTURBATIONS)}")
 
     def step(self, params: SMSPParams, req: SMSPRequirements) -> float:
+        """The forward-difference step in ``unit``: base value times ``relative_step``."""
         return self.base_value(params, req) * self.relative_step
 
 
@@ -59,6 +62,7 @@ PERTURBATIONS = (
 
 
 def forward_difference(base_objective: float, perturbed_objective: float, step: float) -> float:
+    """(J(p + h) - J(p)) / h, in objective unit per unit of the datum; ValueError for h = 0."""
     if step == 0.0:
         raise ValueError("step = 0 is not allowed; a forward difference needs a non-zero step")
     return (perturbed_objective - base_objective) / step

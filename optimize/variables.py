@@ -55,6 +55,7 @@ class VariableSet:
 
     @property
     def names(self) -> list[str]:
+        """Variable names in NLP order."""
         return [v.name for v in self.variables]
 
     def symbols(self) -> dict[str, ca.MX]:
@@ -62,9 +63,11 @@ class VariableSet:
         return {v.name: self.scaled[i] * v.nominal for i, v in enumerate(self.variables)}
 
     def nominal(self) -> np.ndarray:
+        """Each variable's nominal value [SI], in NLP order: the scaled vector is value / nominal."""
         return np.array([v.nominal for v in self.variables])
 
     def bounds_scaled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of the scaled vector."""
         nom = self.nominal()
         return np.array([v.lower for v in self.variables]) / nom, np.array([v.upper for v in self.variables]) / nom
 
@@ -76,6 +79,7 @@ class VariableSet:
         return np.array(out)
 
     def unscale(self, y) -> dict[str, float]:
+        """{name: physical value [SI]} from a scaled vector; no clipping (unlike :meth:`scale`)."""
         y = np.asarray(y, dtype=float).ravel()
         return {v.name: float(y[i] * v.nominal) for i, v in enumerate(self.variables)}
 

@@ -35,6 +35,7 @@ DESCRIPTION = "forwarder cabin active damping rig: cylinders, valves, supply, ve
 
 
 def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
+    """The options of ``hyde optimize cabin`` (``prog`` names the command in usage lines)."""
     opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     opt.add_argument("--out", default="results/cabin", help="output directory")
     opt.add_argument("--compensator", default=ctl.NO_COMPENSATOR,
@@ -54,6 +55,7 @@ def requirements_from_args(args) -> CabinRequirements:
 
 
 def print_design(design: CabinDesign):
+    """Print a cabin design in three lines: hardware and installed power, loop gains, compensator."""
     p, g, comp = design.params, design.gains, design.compensator
     say(f"  bore {p.bore_m * 1e3:.1f} mm, rod {p.rod_m * 1e3:.1f} mm | valve {p.valve_rated_flow_m3_s / LPM:.1f} L/min | "
         f"supply {design.supply_pressure_pa / 1e6:.2f} MPa | installed {design.hydraulic_power_w / 1e3:.1f} kW")
@@ -81,6 +83,11 @@ def result_data(design: CabinDesign, req: CabinRequirements, base: CabinParams, 
 
 
 def run_optimize(args) -> int:
+    """``hyde optimize cabin``: co-design, verify, write ``--out``/result.json.
+
+    Exit code 0 when Ipopt solved and the verification passed, 1 otherwise (the file is written
+    either way); ValueError for an unknown compensator or objective.
+    """
     ctl.check_compensator_kind(args.compensator)
     if args.objective not in OBJECTIVES:
         raise ValueError(f"objective = {args.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
@@ -141,6 +148,7 @@ def load_result(path) -> tuple[CabinDesign, CabinRequirements, CabinParams]:
 
 
 def run_verify(path) -> int:
+    """``hyde verify`` of a cabin result file: exit code 0 when every requirement passes, 1 otherwise."""
     design, req, _ = load_result(path)
     say(f"hyde: verifying {path} ({design.compensator.kind} compensator, delay {req.command_delay_s * 1e3:g} ms)")
     print_design(design)

@@ -23,6 +23,7 @@ BAR, CM3 = 1e5, 1e-6
 
 
 def build_parser(prog: str = "hyde optimize flexjoint") -> argparse.ArgumentParser:
+    """The options of ``hyde optimize flexjoint`` (``prog`` names the command in usage lines)."""
     opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     defaults = FlexJointRequirements()
     opt.add_argument("--min-frequency-hz", type=float, default=defaults.min_frequency_hz,
@@ -43,6 +44,8 @@ def build_parser(prog: str = "hyde optimize flexjoint") -> argparse.ArgumentPars
 
 
 def requirements_from_args(args) -> FlexJointRequirements:
+    """FlexJointRequirements from the command line (band, dampings, tolerances, dead band [bar]);
+    its own checks reject bad values."""
     return FlexJointRequirements(min_frequency_hz=args.min_frequency_hz, max_frequency_hz=args.max_frequency_hz,
                                  damping_low=args.damping_low, damping_high=args.damping_high,
                                  amplitude_tolerance_db=args.amplitude_tolerance_db,
@@ -121,6 +124,8 @@ def load_result(path):
 
 
 def print_design(sim: SimulatorParams, comp: LeadInverseCompensator, indent: str = "  "):
+    """Print a design in two lines: hardware (valve, supply, motor; power beside the thesis's) and
+    compensator."""
     say(f"{indent}valve {sim.valve_no_load_flow_m3_s / CM3:.0f} cm^3/s ({sim.valve_no_load_flow_m3_s * 6e4:.1f} L/min), "
         f"rated {sim.valve_rated_pressure_pa / BAR:.1f} bar, bandwidth {float(sim.valve_natural_frequency_hz):.0f} Hz | "
         f"supply {sim.supply_pressure_pa / BAR:.1f} bar | motor {sim.motor_displacement_m3_rad / CM3:.2f} cm^3/rad | "
@@ -131,6 +136,11 @@ def print_design(sim: SimulatorParams, comp: LeadInverseCompensator, indent: str
 
 
 def run_optimize(args) -> int:
+    """``hyde optimize flexjoint``: co-design, verify, write ``--out``/result.json.
+
+    Exit code 0 when Ipopt solved and the verification passed, 1 otherwise (the file is written
+    either way).
+    """
     req = requirements_from_args(args)
     problem = FlexJointProblem(requirements=req)
     settings = VerificationSettings()
@@ -155,6 +165,7 @@ def run_optimize(args) -> int:
 
 
 def run_verify(path) -> int:
+    """``hyde verify`` of a flexjoint result file: exit code 0 when every requirement passes, 1 otherwise."""
     problem, values, settings, _ = load_result(path)
     req = problem.requirements
     sim, comp = split_values(values, problem.params, problem.rule)

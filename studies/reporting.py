@@ -7,6 +7,7 @@ from optimize.result_file import write_bytes_atomic
 
 
 def write_text_atomic(path: Path, text: str):
+    """Write ``text`` as UTF-8 to ``path`` atomically (:func:`optimize.result_file.write_bytes_atomic`)."""
     write_bytes_atomic(path, text.encode("utf-8"))
 
 

@@ -56,16 +56,20 @@ class RSTGains:
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
+        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
         return tuple(f.name for f in fields(cls))
 
     def to_list(self) -> list:
+        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
         return [getattr(self, n) for n in self.names()]
 
     @classmethod
     def from_vector(cls, vec) -> RSTGains:
+        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
         return cls(*[vec[i] for i in range(len(cls.names()))])
 
     def with_values(self, **values) -> RSTGains:
+        """Copy with the given fields replaced (``dataclasses.replace``)."""
         return replace(self, **values)
 
     def scaled(self, factor) -> RSTGains:
@@ -121,6 +125,7 @@ def velocity_control(gains: RSTGains, reference, measured, integral, width=0.0, 
 
 # --- the damping measure --------------------------------------------------------------------
 def peak_to_peak(x) -> float:
+    """max(x) - min(x) of a sampled signal, in the signal's unit."""
     x = np.asarray(x, dtype=float)
     return float(x.max() - x.min())
 
@@ -149,6 +154,7 @@ COMPENSATORS = (NO_COMPENSATOR, SMITH, FEEDFORWARD)
 
 
 def check_compensator_kind(kind):
+    """``kind`` itself if it is one of ``COMPENSATORS``; ValueError naming the allowed kinds otherwise."""
     if kind not in COMPENSATORS:
         raise ValueError(f"compensator = {kind!r} is not allowed; choose one of: {', '.join(COMPENSATORS)}")
     return kind
@@ -193,13 +199,16 @@ class DelayCompensator:
         return tuple(f.name for f in fields(cls) if f.name != "kind")
 
     def to_list(self) -> list:
+        """The numeric fields' values in ``names()`` order (``kind`` is not in the vector)."""
         return [getattr(self, n) for n in self.names()]
 
     @classmethod
     def from_vector(cls, kind: str, vec) -> DelayCompensator:
+        """Compensator of structure ``kind`` with its numeric fields from a vector in ``names()`` order."""
         return cls(kind, *[vec[i] for i in range(len(cls.names()))])
 
     def with_values(self, **values) -> DelayCompensator:
+        """Copy with the given fields replaced (``dataclasses.replace``; ``kind`` is checked again)."""
         return replace(self, **values)
 
     @property

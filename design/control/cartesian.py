@@ -60,6 +60,8 @@ class AxisGains:
 
 @dataclass(frozen=True)
 class CartesianGains:
+    """Gains of the two Cartesian axes: heave [m] and pitch [rad] (eq. 11 per axis, ``AxisGains``)."""
+
     heave: AxisGains
     pitch: AxisGains
 

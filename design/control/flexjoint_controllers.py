@@ -43,9 +43,11 @@ class FirstOrderLaw:
         return [self.direct_gain, self.direct_gain * self.leak_rad_s + self.integral_gain_1_s], [1.0, self.leak_rad_s]
 
     def state_derivative(self, x, e):
+        """dx/dt = i e - leak x of the law's state ``x`` for input ``e`` [V/s]."""
         return self.integral_gain_1_s * e - self.leak_rad_s * x
 
     def output(self, x, e):
+        """Command v_e = d e + x [V] for state ``x`` and input ``e``."""
         return self.direct_gain * e + x
 
     def vector(self) -> list:
@@ -72,6 +74,7 @@ class FeedforwardGain(_Controller):
     gain: float = 1.0
 
     def law(self) -> FirstOrderLaw:
+        """The pure gain g as a first-order law, open loop (e is the reference)."""
         return FirstOrderLaw(self.gain)
 
 
@@ -85,6 +88,7 @@ class ProportionalController(_Controller):
         check_range("ProportionalController", "kp", self.kp, low=0.0)
 
     def law(self) -> FirstOrderLaw:
+        """The gain K_p as a first-order law on the tracking error."""
         return FirstOrderLaw(self.kp, feedback=True)
 
 
@@ -103,6 +107,7 @@ class PIController(_Controller):
         check_range("PIController", "ki_1_s", self.ki_1_s, low=0.0)
 
     def law(self) -> FirstOrderLaw:
+        """K_p + K_I / s as a first-order law on the tracking error (no leak)."""
         return FirstOrderLaw(self.kp, self.ki_1_s, 0.0, feedback=True)
 
 
@@ -135,12 +140,17 @@ class InverseCompensator(_Controller):
         return cls.of_model(denominator_gain, zero_rad_s)
 
     def law(self) -> FirstOrderLaw:
+        """(tau_o s + 1) / (K_OL (s + eps)) as d + i / (s + eps), open loop.
+
+        d = tau_o / K_OL and i = (1 - tau_o eps) / K_OL.
+        """
         tau, k, eps = self.time_constant_s, self.gain_s, self.pole_rad_s
         return FirstOrderLaw(tau / k, (1.0 - tau * eps) / k, eps)
 
 
 # --- polynomial algebra (coefficients highest power first; numbers or CasADi symbols) -----------
 def polymul(p, q):
+    """Coefficients of the product p q (the convolution of the two coefficient lists)."""
     out = [0.0] * (len(p) + len(q) - 1)
     for i, a in enumerate(p):
         for j, b in enumerate(q):
@@ -149,6 +159,7 @@ def polymul(p, q):
 
 
 def polyadd(p, q):
+    """Coefficients of the sum p + q, the shorter one padded with leading zeros."""
     n = max(len(p), len(q))
     p = [0.0] * (n - len(p)) + list(p)
     q = [0.0] * (n - len(q)) + list(q)

@@ -1,0 +1,1 @@
+"""The three published systems (SMSP, flexible joint, forwarder cabin): models and simulations."""

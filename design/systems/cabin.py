@@ -123,14 +123,17 @@ class CabinParams:
 
     # --- derived quantities -----------------------------------------------------------
     def fluid(self) -> Fluid:
+        """The oil, with this rig's effective bulk modulus (hose compliance included)."""
         return Fluid(bulk_modulus_pa=self.bulk_modulus_pa)
 
     @property
     def piston_area_m2(self):
+        """Piston-side area A_a = pi bore^2 / 4 [m^2], the extending side."""
         return hyd.piston_area_m2(self)
 
     @property
     def annulus_area_m2(self):
+        """Rod-side area A_b = pi (bore^2 - rod^2) / 4 [m^2], the retracting side."""
         return hyd.annulus_area_m2(self)
 
     def mass_matrix(self):
@@ -141,16 +144,20 @@ class CabinParams:
     # --- vector form for CasADi -------------------------------------------------------
     @classmethod
     def names(cls) -> tuple[str, ...]:
+        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
         return tuple(f.name for f in fields(cls))
 
     def to_list(self) -> list:
+        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
         return [getattr(self, n) for n in self.names()]
 
     @classmethod
     def from_vector(cls, vec) -> CabinParams:
+        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
         return cls(*[vec[i] for i in range(len(cls.names()))])
 
     def with_values(self, **values) -> CabinParams:
+        """Copy with the given fields replaced (``dataclasses.replace``; the range checks run on the copy)."""
         return replace(self, **values)
 
 

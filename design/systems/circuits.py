@@ -126,10 +126,12 @@ class Motion:
 
     @property
     def dt_s(self) -> float:
+        """Sample step [s] (the record is sampled uniformly)."""
         return float(self.t_s[1] - self.t_s[0])
 
     @property
     def duration_s(self) -> float:
+        """Length of the record [s], last sample minus first."""
         return float(self.t_s[-1] - self.t_s[0])
 
     def masts(self, mast_spacing_m: float):
@@ -357,16 +359,20 @@ class ThreeWayDuty:
 
     @classmethod
     def of(cls, p: SMSPParams, rules: SizingRules, motion: Motion) -> "ThreeWayDuty":
+        """Duty of design ``p`` on ``motion``: mast forces at the rules' heavy and light payloads,
+        and mast velocities."""
         _, vel, _ = motion.masts(p.mast_spacing_m)
         return cls(mast_forces_n(p, motion, rules.payload_kg), mast_forces_n(p, motion, rules.light_payload_kg),
                    np.vstack(vel))
 
     @property
     def up_m_s(self):
+        """Upward mast velocity, zero going down (2, n) [m/s]: the supply-metered stroke."""
         return np.maximum(self.velocity_m_s, 0.0)
 
     @property
     def down_m_s(self):
+        """Downward mast speed, zero going up (2, n) [m/s]: the tank-metered stroke."""
         return np.maximum(-self.velocity_m_s, 0.0)
 
     def supply_velocity_m_s(self) -> np.ndarray:
@@ -676,6 +682,7 @@ class StewartGeometry:
 
     @property
     def stroke_m(self) -> float:
+        """Cylinder stroke the workspace needs: longest minus shortest leg [m]."""
         lo, hi = self.workspace_lengths_m()
         return hi - lo
 

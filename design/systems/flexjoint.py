@@ -61,16 +61,20 @@ class VectorForm:
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
+        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
         return tuple(f.name for f in fields(cls))
 
     def to_list(self) -> list:
+        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
         return [getattr(self, n) for n in self.names()]
 
     @classmethod
     def from_vector(cls, vec):
+        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
         return cls(*[vec[i] for i in range(len(cls.names()))])
 
     def with_values(self, **values):
+        """Copy with the given fields replaced (``dataclasses.replace``)."""
         return replace(self, **values)
 
 
@@ -119,6 +123,7 @@ class FlexJointParams(VectorForm):
 
     @property
     def natural_frequency_hz(self):
+        """omega_n / (2 pi) [Hz]."""
         return self.natural_frequency_rad_s / (2.0 * math.pi)
 
     @property

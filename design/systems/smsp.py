@@ -90,27 +90,38 @@ class SMSPParams:
 
     # --- components -------------------------------------------------------------------
     def fluid(self) -> Fluid:
+        """The oil: bulk modulus and density of this design."""
         return Fluid(self.bulk_modulus_pa, self.density_kg_m3)
 
     def cylinder(self) -> TensionCylinder:
+        """One mast's tension cylinder: bore, rod (bore times ``rod_to_bore``), stroke, dead volume."""
         return TensionCylinder(self.bore_m, self.rod_to_bore * self.bore_m, self.stroke_m, self.dead_volume_m3)
 
     def valve(self) -> ThreeWayServoValve:
+        """One mast's three-way servo valve.
+
+        Its time constant is 1 / (2 pi f_b) at the reference rating and grows with the square root of
+        the rated flow over ``valve_reference_flow_m3_s`` (larger valves are slower).
+        """
         tau = (self.valve_rated_flow_m3_s / self.valve_reference_flow_m3_s) ** 0.5 / (2 * math.pi * self.valve_bandwidth_hz)
         return ThreeWayServoValve(self.valve_rated_flow_m3_s, self.valve_rated_drop_pa, tau, self.valve_leakage_m3_s_pa)
 
     def accumulator(self) -> GasAccumulator:
+        """The supply-line accumulator: volume, precharge and polytropic index."""
         return GasAccumulator(self.accumulator_volume_m3, self.accumulator_precharge_pa, self.polytropic_index)
 
     def pump(self) -> CompensatedPump:
+        """The pressure-compensated, power-limited pump set to the design's supply pressure."""
         return CompensatedPump(self.pump_power_w, self.supply_pressure_pa, self.compensator_band_pa)
 
     @property
     def area_m2(self):
+        """A mast's effective (annulus) area A [m^2]."""
         return self.cylinder().area_m2
 
     @property
     def mid_position_m(self):
+        """Mid-stroke cylinder position [m], where the plant family's heave offsets are measured from."""
         return self.stroke_m / 2.0
 
     def masses(self, payload_kg):
@@ -121,16 +132,20 @@ class SMSPParams:
     # --- vector form for CasADi -------------------------------------------------------
     @classmethod
     def names(cls) -> tuple[str, ...]:
+        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
         return tuple(f.name for f in fields(cls))
 
     def to_list(self) -> list:
+        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
         return [getattr(self, n) for n in self.names()]
 
     @classmethod
     def from_vector(cls, vec) -> "SMSPParams":
+        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
         return cls(*[vec[i] for i in range(len(cls.names()))])
 
     def with_values(self, **values) -> "SMSPParams":
+        """Copy with the given fields replaced (``dataclasses.replace``)."""
         return replace(self, **values)
 
 
@@ -243,6 +258,7 @@ def scheduled_commands(p: SMSPParams, z, velocity_command, branch=None, land_wid
 
 
 def supply_pressure(p: SMSPParams, z):
+    """Supply pressure [Pa] of state ``z``: the accumulator's, at its oil volume z[8]."""
     return p.accumulator().pressure_pa(z[8])
 
 
@@ -386,6 +402,8 @@ class Plant:
 
     @property
     def name(self) -> str:
+        """Label for reports: payload weight [kN], position (mid, high or low, offset [m]),
+        direction, and the oil and friction factor when they are not the design's."""
         where = {True: "mid"}.get(abs(self.heave_offset_m) < 1e-9, "high" if self.heave_offset_m > 0 else "low")
         out = f"payload {self.payload_kg * GRAVITY_M_S2 / 1e3:.0f} kN, {where} ({self.heave_offset_m:+.2f} m), {self.direction}"
         if self.bulk_modulus_pa is not None:
@@ -396,6 +414,7 @@ class Plant:
 
     @property
     def branch(self) -> float:
+        """Metering land as a number for the linearisation: 1.0 supply (up), 0.0 tank (down)."""
         return 1.0 if self.direction == UP else 0.0
 
     def plant_params(self, p: SMSPParams) -> SMSPParams:

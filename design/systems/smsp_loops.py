@@ -59,6 +59,11 @@ def loop_at(num, den, gains: AxisGains, kq_ratio, omega):
 
 # --- numeric analysis (verification, reports) ----------------------------------------------
 def numeric_coefficients(p: SMSPParams, plant: Plant, scheduled: bool = False):
+    """{axis: (num, den, w_h, zeta_h, kq_ratio)} of ``plant`` for design ``p``, as plain floats.
+
+    :func:`axis_coefficients` at the plant's payload, position and land, with its oil and friction
+    overrides applied; for verification and reports.
+    """
     out = {}
     for axis, (num, den, w, z, r) in axis_coefficients(plant.plant_params(p), plant.payload_kg, plant.heave_offset_m,
                                                        plant.branch, scheduled).items():
