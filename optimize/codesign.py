@@ -16,29 +16,43 @@ from dataclasses import dataclass, field, replace
 
 import casadi as ca
 
-from optimize.solve import SolveOutcome, SolverOptions, solve
+from optimize.solve import KILLED_STATUS, SolveOutcome, SolverOptions, solve
 
 
 @dataclass
 class CodesignRun:
+    """What :func:`run_codesign` gives back: Ipopt's outcome (the exact-Hessian retry's when there was
+    one, iterations and wall time summed over both), the problem's ``outputs`` evaluated at its
+    design, and one line per Ipopt run."""
+
     solve: SolveOutcome
     outputs: dict = field(default_factory=dict)
     attempts: list = field(default_factory=list)  # one line per Ipopt run
 
     @property
     def success(self) -> bool:
+        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
         return self.solve.success
+
+
+WALL_TIME_STATUSES = ("Maximum_WallTime_Exceeded", KILLED_STATUS)
+"""Ipopt stopped by the clock: the run is reported as failed, never retried, so that no answer
+depends on how fast or how loaded the machine was (an iteration limit or a tolerance decides)."""
 
 
 def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
                  fallback_exact: bool = True, objective_scale: float = 1.0) -> CodesignRun:
-    """With the limited-memory Hessian (about three times faster per SMSP solve) a failed run is
-    retried from the same start with exact second derivatives when ``fallback_exact``."""
+    """With the limited-memory Hessian (about three times faster per SMSP solve) a run that
+    failed on its own terms (not on the clock: :data:`WALL_TIME_STATUSES`) is retried from the
+    same start with exact second derivatives when ``fallback_exact``."""
     variables, objective, cons = problem.build()
     start = initial or problem.initial_guess()
     outcome = solve(variables, objective, cons, start, options, objective_scale=objective_scale)
     attempts = [f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian: {outcome.status}, {outcome.iterations} it"]
-    if not outcome.success and not options.exact_hessian and fallback_exact:
+    on_the_clock = outcome.status in WALL_TIME_STATUSES
+    if on_the_clock:
+        attempts.append(f"stopped by the wall-time limit ({options.max_wall_time_s:g} s): a failure, not retried")
+    if not outcome.success and not options.exact_hessian and fallback_exact and not on_the_clock:
         retry = solve(variables, objective, cons, start, replace(options, exact_hessian=True),
                       objective_scale=objective_scale)
         attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")

@@ -10,6 +10,7 @@ import numpy as np
 from optimize.constraints import ConstraintSet
 from optimize.diagnose import diagnose_solve
 from optimize.hard_limit import call_with_hard_limit
+from optimize.limits import SAFETY_WALL_TIME_S  # noqa: F401  (re-exported)
 from optimize.variables import VariableSet
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -33,7 +34,7 @@ class SolverOptions:
     """
 
     max_iterations: int = 400
-    max_wall_time_s: float = 120.0
+    max_wall_time_s: float = SAFETY_WALL_TIME_S
     exact_hessian: bool = False
     tolerance: float = 1e-6
     verbose: bool = False
@@ -42,6 +43,8 @@ class SolverOptions:
     hard_limit_extra_s: float = 10.0
 
     def hard_limit_s(self) -> float | None:
+        """Wall time [s] at which the Ipopt child process is killed; None without a hard limit (Ipopt
+        runs in this process)."""
         if self.hard_limit_grace is None:
             return None
         return float(self.max_wall_time_s) * (1.0 + self.hard_limit_grace) + self.hard_limit_extra_s
@@ -52,6 +55,10 @@ KILLED_STATUS = "Killed_At_Hard_Time_Limit"
 
 @dataclass
 class ConstraintReport:
+    """One named constraint group at Ipopt's final point: its worst row's margin, whether it binds
+    (scaled margin at most 1e-4, nonzero multiplier) or is violated (scaled margin below -10 x
+    the feasibility tolerance), and what moving its bound would gain."""
+
     name: str
     unit: str
     worst_margin: float  # distance to the nearest bound at the worst row [unit]; < 0 = violated
@@ -65,6 +72,13 @@ class ConstraintReport:
 
 @dataclass
 class SolveOutcome:
+    """One Ipopt solve in engineering terms: status, the design in SI units (clipped into its bounds),
+    the objective in its own unit, and per constraint group and variable bound what holds the optimum.
+
+    ``success`` is a success status of Ipopt with no constraint group violated; a run killed at the
+    hard limit reports its starting point (``diagnosis`` says so).
+    """
+
     status: str
     success: bool
     iterations: int
