@@ -18,6 +18,8 @@ from optimize.result_file import (  # noqa: F401  (re-exported: the SMSP's calle
 
 
 def loops_table(p: SMSPParams, gains, structure: str, req: SMSPRequirements) -> list:
+    """One row per plant of the family and axis: the open loop L(s), broken at the valve command, as
+    numerator and denominator coefficients (highest power first), for result.json."""
     rows = []
     for plant in req.plants():
         for axis, lp in plant_loops(p, gains, structure, plant).items():
@@ -28,12 +30,16 @@ def loops_table(p: SMSPParams, gains, structure: str, req: SMSPRequirements) -> 
 
 
 def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure: str, req: SMSPRequirements,
-                duty: SMSPDuty, verification: Verification | None, label: str = "") -> dict:
+                duty: SMSPDuty, verification: Verification | None, label: str = "", certification=None) -> dict:
+    """The SMSP result file's contents: the design, Ipopt's report (when ``outcome`` is given), the
+    verification and the certification, and the sections :func:`load_result` rebuilds the case
+    from (structure, duty, requirements, params), with the objective (pump kW, accumulator L) and
+    :func:`loops_table`."""
     from optimize.smsp import design_values as smsp_values
 
     return base_result(
         "smsp", label, decision_variables(req, structure), smsp_values(p, gains),
-        outcome.solve if outcome is not None else None, verification,
+        outcome.solve if outcome is not None else None, verification, certification,
         structure=structure, duty=asdict(duty), requirements=asdict(req), params=asdict(p),
         objective={"pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3},
         loops=loops_table(p, gains, structure, req))
@@ -52,6 +58,11 @@ _TUPLE_FIELDS = {
 }
 
 
+# tables a result file must state in full: a verification against a default the file never
+# named would pass or fail a requirement nobody set
+_COMPLETE_TABLES = {"requirements": "requirement"}  # table: what one of its fields is
+
+
 def _check_table(raw: dict, section: str, cls, where: str) -> dict:
     """The values of one of the tables 'params', 'requirements', 'duty', checked.
 
@@ -59,7 +70,8 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
     field (type, finiteness, range, choices: :data:`studies.smsp_config.SCHEMA`), the
     requirements' tuples as lists of finite numbers, each element in the range of the
     schema field it comes from.  A ``None`` is accepted where the dataclass's default is
-    ``None`` (the duty's durations).  Missing keys take the dataclass's default.
+    ``None`` (the duty's durations).  A key missing from 'requirements' is an error
+    (:data:`_COMPLETE_TABLES`); missing keys of 'params' and 'duty' take the dataclass's default.
     """
     from dataclasses import fields
 
@@ -88,6 +100,11 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
         if problem is not None:
             raise ResultFileError(f"{where}: field '{name}' = {_json_value(value)} {problem}")
         out[key] = converted
+    if section in _COMPLETE_TABLES:
+        for key in defaults:
+            if key not in raw:
+                raise ResultFileError(f"{where}: field '{section}.{key}' is missing; a result file must state every "
+                                      f"{_COMPLETE_TABLES[section]}")
     return out
 
 

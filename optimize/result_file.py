@@ -84,11 +84,16 @@ def solver_sections(solve) -> dict:
             "constraints": [asdict(c) for c in solve.constraints]}
 
 
-def base_result(system: str, label: str, variables, values: dict, solve=None, verification=None, **sections) -> dict:
+def base_result(system: str, label: str, variables, values: dict, solve=None, verification=None, certification=None,
+                **sections) -> dict:
+    """The result file's common sections; ``certification`` (an ``optimize.certify.Certification``)
+    is the verdict over unseen records, ``verification`` the checks behind its worst record."""
     data = {"format": FORMAT, "system": system, "label": label, **sections,
             "design": design_table(variables, values), **solver_sections(solve)}
     if verification is not None:
         data["verification"] = verification.as_dict()
+    if certification is not None:
+        data["certification"] = certification.as_dict()
     return data
 
 
@@ -125,6 +130,8 @@ def read_result_file(path) -> tuple[dict, str]:
 
 
 def require(data, key, kind, where):
+    """``data[key]``, which must be an instance of ``kind``; otherwise a ResultFileError naming
+    ``where`` and the field."""
     if key not in data:
         raise ResultFileError(f"{where}: missing field '{key}'")
     if not isinstance(data[key], kind):

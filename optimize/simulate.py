@@ -37,13 +37,17 @@ class Trace:
     supply_pressure_pa: np.ndarray
     spool_command: np.ndarray  # (2, n) before saturation
     pump_flow_m3_s: np.ndarray
+    accumulator_oil_m3: np.ndarray  # oil held by the accumulator; < 0: emptied, the supply line decompresses
+    valve_supply_flow_m3_s: np.ndarray  # what the two valves draw from the supply, land leakage included
 
     @property
     def heave_error_m(self):
+        """Heave tracking error, measured minus reference [m]."""
         return self.heave_m - self.heave_ref_m
 
     @property
     def pitch_error_rad(self):
+        """Pitch tracking error, measured minus reference [rad]."""
         return self.pitch_rad - self.pitch_ref_rad
 
 
@@ -89,8 +93,10 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     state = ca.vertcat(z, lag)
     rhs = ca.vertcat(zdot, ca.vertcat(*dlag))
     pump = p.pump().flow_m3_s(ps, 0.0)
+    # the plant's supply balance, d oil / dt = pump - valves (supply_oil_rate), solved for the valves
+    valves = pump - zdot[8]
     outputs = ca.vertcat(refs["heave"][0], measured["heave"][0], refs["pitch"][0], measured["pitch"][0],
-                         z[0] - mid, z[1] - mid, z[4], z[5], ps, u, pump)
+                         z[0] - mid, z[1] - mid, z[4], z[5], ps, u, pump, z[8], valves)
     return t, state, rhs, outputs
 
 
@@ -181,4 +187,5 @@ def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaS
     xs_traj = np.hstack(columns)
     out_fn = ca.Function("smsp_outputs", [t, xs], [sub(outputs)])
     out = np.asarray(out_fn.map(len(grid))(grid.reshape(1, -1), xs_traj))
-    return Trace(grid, out[0], out[1], out[2], out[3], out[4:6], out[6:8], out[8], out[9:11], out[11])
+    return Trace(grid, out[0], out[1], out[2], out[3], out[4:6], out[6:8], out[8], out[9:11], out[11], out[12],
+                 out[13])

@@ -72,33 +72,69 @@ class SMSPRequirements:
     friction_factors: tuple = (1.0,)
 
     def plants(self) -> tuple[Plant, ...]:
+        """The linear plant family: payloads x table positions x stroke directions (x bulk moduli x friction)."""
         return plant_family(self.payloads_kg, self.plant_offsets_m, bulk_moduli_pa=tuple(self.bulk_moduli_pa) or (None,),
                             friction_factors=tuple(self.friction_factors) or (1.0,))
 
 
+MAX_DESIGN_RECORDS = 8
+
+
 @dataclass(frozen=True)
 class SMSPDuty:
-    """The sea-state duty: which motion, and which record the optimiser and the verification see.
+    """The sea-state duty: which motion, which records the optimiser designs on and which
+    unseen records certify the design.
 
-    Durations are in (time-scaled) simulation time; ``None`` picks 300 s and 120 s of ship
-    time times the time scale.  The verification uses a different seed from the design.
+    The duty is the sea state, not a record: a record is one draw of Table 1's motion
+    (``design.profiles.seastate``), and a design must hold on the records it never saw.  The
+    optimiser sees ``design_records`` records, seeds ``design_seed, design_seed + 1, ...``;
+    the certification (``optimize.certify``) runs records ``verify_seed, verify_seed + 1, ...``,
+    which must not overlap them.  Every record has the same length, so design and verification
+    records are draws of one duty: each record is scaled to its own peaks, so a shorter record
+    is a more intense one (docs/sea_state_records.md).  Durations are in (time-scaled)
+    simulation time; ``None`` picks 300 s of ship time times the time scale for both.
     """
 
     sea_state: int = 5
     ship: str = "destroyer"
     time_scale: float = 0.5
     design_seed: int = 1
-    verify_seed: int = 2
+    verify_seed: int = 1001
     design_duration_s: float | None = None
     verify_duration_s: float | None = None
     n_components: int = 40
+    design_records: int = 1
 
-    def profile(self, which: str = "design") -> SeaStateProfile:
-        seed = self.design_seed if which == "design" else self.verify_seed
-        base = 300.0 if which == "design" else 120.0
-        duration = (self.design_duration_s if which == "design" else self.verify_duration_s) or base * self.time_scale
+    def __post_init__(self):
+        if not (isinstance(self.design_records, int) and 1 <= self.design_records <= MAX_DESIGN_RECORDS):
+            raise ValueError(f"design_records = {self.design_records!r} must be an integer from 1 to "
+                             f"{MAX_DESIGN_RECORDS}")
+
+    def profile(self, which: str = "design", seed: int | None = None) -> SeaStateProfile:
+        """The first design record, the first verification record, or ``which``'s record of ``seed``."""
+        if which not in ("design", "verify"):
+            raise ValueError(f"which = {which!r} is not allowed; choose 'design' or 'verify'")
+        if seed is None:
+            seed = self.design_seed if which == "design" else self.verify_seed
+        explicit = self.design_duration_s if which == "design" else self.verify_duration_s
+        duration = explicit or 300.0 * self.time_scale
         return sea_state_profile(self.sea_state, self.ship, self.time_scale, seed=seed, duration_s=duration,
                                  n_components=self.n_components)
+
+    def design_profiles(self) -> tuple[SeaStateProfile, ...]:
+        """Every record the optimiser designs on."""
+        return tuple(self.profile("design", self.design_seed + i) for i in range(self.design_records))
+
+    def verify_seeds(self, records: int) -> list[int]:
+        """Seeds of ``records`` unseen records; refuses any the optimiser designed on."""
+        seeds = list(range(self.verify_seed, self.verify_seed + records))
+        design = set(range(self.design_seed, self.design_seed + self.design_records))
+        seen = sorted(design.intersection(seeds))
+        if seen:
+            raise ValueError(f"verify_seed = {self.verify_seed} with {records} records includes design record "
+                             f"seed {seen[0]} (design_seed = {self.design_seed}, design_records = "
+                             f"{self.design_records}); allowed: verification seeds disjoint from the design seeds")
+        return seeds
 
     @property
     def duty_dt_s(self) -> float:
@@ -124,6 +160,7 @@ class DesignMargins:
     margin_grid_refined_at_hz: tuple[float, ...] = ()  # where verification found a margin short (MARGIN_REFINEMENT)
 
     def spool_headroom(self, req: "SMSPRequirements") -> float:
+        """Spool fraction the duty's feedforward may use: the requirement's headroom less the reserve."""
         return req.spool_headroom - self.spool_reserve
 
     def margin_grid_rad_s(self) -> np.ndarray:
@@ -182,6 +219,7 @@ def split_values(values: dict, params: SMSPParams, structure: str) -> tuple[SMSP
 
 
 def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]:
+    """Decision values {name: SI value} of a physical design (params and gains)."""
     out = {k: float(getattr(params, k)) for k in HARDWARE_VARIABLES}
     for axis in AXES:
         g = getattr(gains, axis)
@@ -225,12 +263,13 @@ def _gains_from_vector(v):
     return AxisGains(*[v[i] for i in range(len(AXIS_GAIN_FIELDS))])
 
 
-def loop_function(req: SMSPRequirements, profile: SeaStateProfile, scheduled: bool, grid=MARGIN_GRID_RAD_S) -> ca.Function:
+def loop_function(req: SMSPRequirements, profile, scheduled: bool, grid=MARGIN_GRID_RAD_S) -> ca.Function:
     """One plant's frequency-domain constraints as a CasADi Function (built once, mapped).
 
     Inputs: params, payload, offset, branch, heave gains, pitch gains.  Outputs per axis:
     sensitivity and complementary-sensitivity rows on the grid (>= 0 is satisfied), the
-    error response E(j w) at the design record's component frequencies, and eq. 1's damping.  ``scheduled``: the command
+    error response E(j w) at the component frequencies of the design record (``profile``), or of
+    each record in turn (a tuple of profiles), and eq. 1's damping.  ``scheduled``: the command
     passes through the inverse of each mast's actual flow gain, so every plant sees K_q0.
     """
     pv = ca.SX.sym("params", N_PARAMS)
@@ -248,8 +287,9 @@ def loop_function(req: SMSPRequirements, profile: SeaStateProfile, scheduled: bo
         mag = cabs2(loop)
         sens = (ms * ms * one_plus - 1.0) / (1.0 + mag)
         comp = (mt * mt * one_plus - mag) / (1.0 + mag)
-        comps = profile.components(axis)
-        _, err = loop_at(num, den, gains, ratio, ca.DM(comps.omega_rad_s))
+        records = profile if isinstance(profile, (tuple, list)) else (profile,)
+        omega = np.concatenate([r.components(axis).omega_rad_s for r in records])
+        _, err = loop_at(num, den, gains, ratio, ca.DM(omega))
         damping = effective_damping(zeta_h, w_h, ratio, gains)
         outputs += [sens, comp, err[0], err[1], damping]
         names += [f"{axis}_sensitivity", f"{axis}_complementary", f"{axis}_error_re", f"{axis}_error_im", f"{axis}_damping"]
@@ -269,6 +309,7 @@ class DutySamples:
 
     @classmethod
     def from_profile(cls, profile: SeaStateProfile, dt_s: float, mast_spacing_m: float) -> "DutySamples":
+        """Mast positions, velocities and accelerations of a record sampled every dt_s."""
         t = np.arange(0.0, profile.duration_s + 0.5 * dt_s, dt_s)
         hx, hv, ha = profile.derivatives("heave", t)
         px, pv, pa = profile.derivatives("pitch", t)
@@ -323,7 +364,9 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
 
 
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
-                         reserve_pa: float = 0.0, spool_headroom: float | None = None):
+                         reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = ""):
+    """The duty's pressure, pre-charge and pump rows over one record; ``record`` tags their
+    labels when the problem has several.  Returns the supply pressure along the record."""
     light, heavy = min(req.payloads_kg), max(req.payloads_kg)
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
@@ -335,7 +378,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     p_light = load_pressures(p, acc, vel, light)
     # the lightest payload leaks most (largest drop across the supply land)
     ps = accumulator_trajectory(p, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
-    labels = [f"t = {t:.2f} s" for t in duty.t_s]
+    labels = [f"{record}t = {t:.2f} s" for t in duty.t_s]
     h = req.spool_headroom if spool_headroom is None else spool_headroom
     for i in range(2):
         need = valve.drop_needed(area * ca.DM(up[i]), h)
@@ -348,12 +391,12 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     cons.add("pre-charge below working pressure", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf, "Pa", 1e6, labels,
              "bladder must not bottom: p0 <= 0.9 p_min")
     cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
-             ["setting"], "p_max <= 4 p0 for a bladder accumulator")
+             [f"{record}setting"], "p_max <= 4 p0 for a bladder accumulator")
     capacity = p.pump().capacity_m3_s(ps, SMOOTH.pump)
     leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - p_light[0] - p_light[1])
     cons.add("pump capacity over the record",
              ca.sum1(capacity - leakage) / capacity.numel() - area * float(np.mean(supply_flow_per_area)),
-             0.0, np.inf, "m^3/s", 1e-3, ["mean"], "mean full-power pump flow >= mean supply demand (sustainable duty)")
+             0.0, np.inf, "m^3/s", 1e-3, [f"{record}mean"], "mean full-power pump flow >= mean supply demand (sustainable duty)")
     return ps
 
 
@@ -371,11 +414,19 @@ def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySample
 
 
 # --- problem ---------------------------------------------------------------------------
+def _smooth_min(values_mpa):
+    """Kreisselmeier-Steinhauser min of a column [MPa], shifted by its min so exp stays finite."""
+    low = ca.mmin(values_mpa)
+    rho = SUPPLY_MIN_SHARPNESS_PER_MPA
+    return low - ca.log(ca.sum1(ca.exp(-rho * (values_mpa - low)))) / rho
+
+
 class InfeasibleRequirements(ValueError):
     """The requirements cannot be met whatever the design (e.g. the motion exceeds the travel)."""
 
 
 def check_travel(req: SMSPRequirements, duty: DutySamples):
+    """Raise InfeasibleRequirements when the record moves a mast beyond half the heave travel; returns the largest excursion [m]."""
     worst = max(float(np.max(np.abs(x))) for x in duty.position)
     if worst > req.heave_travel_m / 2.0:
         raise InfeasibleRequirements(
@@ -418,6 +469,13 @@ def check_plant_family(params: SMSPParams, req: SMSPRequirements):
 OBJECTIVES = ("pump_power", "energy", "accumulator_volume", "supply_pressure")
 ENERGY_TIE_BREAK_KWH_PER_KW = 0.01
 EXTREME_TIE_BREAK_PER_KW = 0.01  # litre or MPa per kW of pump: the extremes' tie-break
+SUPPLY_TIE_BREAK_KW_PER_MPA = 0.01
+"""The least pump leaves the accumulator free: above some size it costs no pump power, and the
+optimiser stopped at the smallest that held on its design record (13.8 L), whose supply sagged
+from 21 to 13.7 MPa and starved the valves on 34 of 50 unseen records.  Of the designs with
+the least pump, the pump-power objective therefore takes the one whose lowest supply pressure on
+the design records is highest: 1 MPa of it is worth 0.01 kW of pump."""
+SUPPLY_MIN_SHARPNESS_PER_MPA = 20.0  # smooth min over the samples: within log(N) / 20 MPa of the true min
 
 
 @dataclass
@@ -425,7 +483,8 @@ class SMSPProblem:
     """The co-design NLP.
 
     ``objective``: "pump_power" minimises installed pump power [kW] plus
-    ``accumulator_weight_kw_per_l`` per litre; "energy" minimises the hydraulic energy drawn
+    ``accumulator_weight_kw_per_l`` per litre, less ``supply_tie_break_kw_per_mpa`` per MPa of the
+    lowest supply pressure on the design records (:data:`SUPPLY_TIE_BREAK_KW_PER_MPA`); "energy" minimises the hydraulic energy drawn
     per hour of the duty [kWh], with ``ENERGY_TIE_BREAK_KWH_PER_KW`` per kW of installed pump
     so that the pump, which the energy does not see, is not left anywhere in its range.
     "accumulator_volume" [L] and "supply_pressure" [MPa] find the smallest accumulator or supply
@@ -441,33 +500,56 @@ class SMSPProblem:
     margins: DesignMargins = field(default_factory=DesignMargins)
     objective: str = "pump_power"
     bounds: dict = field(default_factory=dict)
+    supply_tie_break_kw_per_mpa: float = SUPPLY_TIE_BREAK_KW_PER_MPA
 
     def variables(self) -> list[Variable]:
+        """The decision variables, narrowed by bounds; refuses an unknown objective."""
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective = {self.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
         return narrowed(decision_variables(self.requirements, self.structure), self.bounds)
 
     @cached_property
+    def profiles(self) -> tuple[SeaStateProfile, ...]:
+        """The design records (scenarios): every requirement is imposed on each."""
+        return self.duty.design_profiles()
+
+    @property
     def profile(self) -> SeaStateProfile:
-        return self.duty.profile("design")
+        """The first design record."""
+        return self.profiles[0]
 
     @cached_property
+    def all_samples(self) -> tuple[DutySamples, ...]:
+        """Every design record sampled at the duty's rate, mast coordinates."""
+        return tuple(DutySamples.from_profile(r, self.duty.duty_dt_s, self.params.mast_spacing_m) for r in self.profiles)
+
+    @property
     def samples(self) -> DutySamples:
-        return DutySamples.from_profile(self.profile, self.duty.duty_dt_s, self.params.mast_spacing_m)
+        """The first design record's samples."""
+        return self.all_samples[0]
+
+    def _record_tag(self, k: int) -> str:
+        return f"record {self.profiles[k].seed}, " if len(self.profiles) > 1 else ""
 
     def build(self):
+        """(variables, objective, constraints) of the NLP, CasADi expressions of the scaled decision vector."""
         req = self.requirements
         check_plant_family(self.params, req)
-        check_travel(req, self.samples)
+        for samples in self.all_samples:
+            check_travel(req, samples)
         variables = VariableSet(self.variables())
         sym = variables.symbols()
         values = {**design_values(self.params, CartesianGains(AxisGains(0, 1, 0), AxisGains(0, 1, 0))), **sym}
         p, gains = split_values(values, self.params, self.structure)
         cons = ConstraintSet()
         self._add_loop_constraints(cons, p, gains)
-        ps = add_duty_constraints(cons, p, req, self.samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa,
-                                  self.margins.spool_headroom(req))
-        self.outputs = {"energy_kwh_per_h": duty_energy_kwh_per_h(p, req, self.samples, ps),
+        energy, supply = 0.0, []
+        for k, samples in enumerate(self.all_samples):
+            ps = add_duty_constraints(cons, p, req, samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa,
+                                      self.margins.spool_headroom(req), self._record_tag(k))
+            energy = energy + duty_energy_kwh_per_h(p, req, samples, ps) / len(self.all_samples)
+            supply.append(ps)
+        self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),
                         "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
         if self.objective == "energy":
             objective = self.outputs["energy_kwh_per_h"] + ENERGY_TIE_BREAK_KWH_PER_KW * p.pump_power_w / 1e3
@@ -475,14 +557,15 @@ class SMSPProblem:
             least = p.accumulator_volume_m3 * 1e3 if self.objective == "accumulator_volume" else p.supply_pressure_pa / 1e6
             objective = least + EXTREME_TIE_BREAK_PER_KW * p.pump_power_w / 1e3
         else:
-            objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
+            objective = (p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
+                         - self.supply_tie_break_kw_per_mpa * self.outputs["lowest_supply_pressure_mpa"])
         return variables, objective, cons
 
     def _add_loop_constraints(self, cons, p, gains):
         req, plants = self.requirements, self.requirements.plants()
         design_req = replace(req, gain_margin_db=req.gain_margin_db + self.margins.gain_margin_reserve_db)
         grid = self.margins.margin_grid_rad_s()
-        fn = loop_function(design_req, self.profile, self.structure == WITH_FEEDFORWARD, grid).map(len(plants))
+        fn = loop_function(design_req, self.profiles, self.structure == WITH_FEEDFORWARD, grid).map(len(plants))
         n = len(plants)
         if all(pl.plant_params(p) is p for pl in plants):
             pvec = ca.repmat(ca.vertcat(*p.to_list()), 1, n)
@@ -506,25 +589,31 @@ class SMSPProblem:
             cons.add(f"{axis} phase margin (|T| <= {mt:.3f})", comp, 0.0, np.inf, "-", 1.0, grid_labels,
                      f"guarantees PM >= {design_req.phase_margin_deg:g} deg")
             cons.add(f"{axis} tracking error on the design record", bound, -np.inf, tol[axis][0], tol[axis][1], tol[axis][0],
-                     names, "peak |e(t)| of the linear loop over the design record (smooth max, per plant)")
+                     names, "peak |e(t)| of the linear loop over the design records (smooth max, per plant)")
             cons.add(f"{axis} damping (eq. 1)", damp, req.damping + dm.damping_reserve, np.inf, "-", 1.0, names,
                      "hydraulic-mode damping with acceleration feedback")
 
     TRACKING_SHARPNESS = 100.0
 
     def _peak_error(self, axis, err_re, err_im, tolerance):
-        """Smooth max over the record of |e(t)| / tolerance for each plant (columns).
+        """Smooth max over the design records' samples of |e(t)| / tolerance for each plant (columns).
 
         e(t_k) = sum_i a_i [Re E_i cos(w_i t_k + phi_i) - Im E_i sin(w_i t_k + phi_i)] is the
-        linear loop's exact error on the design record; the Kreisselmeier-Steinhauser max
-        over the samples overestimates the true max by at most log(2 N) / sharpness.
+        linear loop's exact error on a record (rows of ``err_re``, ``err_im``: the records'
+        components in turn); the Kreisselmeier-Steinhauser max over the samples overestimates
+        the true max by at most log(2 N) / sharpness.
         """
-        comps = self.profile.components(axis)
-        t = np.arange(0.0, self.profile.duration_s, self.duty.duty_dt_s)
-        phase = np.outer(t, comps.omega_rad_s) + comps.phase_rad
-        c_cos = ca.DM(np.cos(phase) * comps.amplitude / tolerance)
-        c_sin = ca.DM(np.sin(phase) * comps.amplitude / tolerance)
-        e = ca.mtimes(c_cos, err_re) - ca.mtimes(c_sin, err_im)  # samples x plants
+        errors, row = [], 0
+        for record in self.profiles:
+            comps = record.components(axis)
+            n = len(comps.omega_rad_s)
+            t = np.arange(0.0, record.duration_s, self.duty.duty_dt_s)
+            phase = np.outer(t, comps.omega_rad_s) + comps.phase_rad
+            c_cos = ca.DM(np.cos(phase) * comps.amplitude / tolerance)
+            c_sin = ca.DM(np.sin(phase) * comps.amplitude / tolerance)
+            errors.append(ca.mtimes(c_cos, err_re[row:row + n, :]) - ca.mtimes(c_sin, err_im[row:row + n, :]))
+            row += n
+        e = ca.vertcat(*errors)  # samples x plants
         both = ca.vertcat(e, -e)
         rho = self.TRACKING_SHARPNESS
         peaks = []
@@ -551,9 +640,8 @@ class SMSPProblem:
     def _valve_for_duty(self, p: SMSPParams) -> float:
         """Smallest rating whose tank land lowers the lightest load at the spool headroom."""
         light = min(self.requirements.payloads_kg)
-        s = self.samples
         need = 0.0
-        for i in range(2):
+        for s, i in ((s, i) for s in self.all_samples for i in range(2)):
             pr = np.asarray(load_pressures(p, s.acceleration, s.velocity, light)[i], dtype=float)
             q = p.area_m2 * np.maximum(-s.velocity[i], 0.0)
             drop = np.maximum(pr - self.margins.pressure_reserve_pa, 0.05 * pr)
@@ -573,6 +661,7 @@ class SMSPProblem:
 
 @dataclass
 class CodesignOutcome:
+    """An SMSP co-design solve: the solver's outcome and the optimum split into parameters and gains."""
     problem: SMSPProblem
     solve: SolveOutcome
     params: SMSPParams
@@ -582,6 +671,7 @@ class CodesignOutcome:
 
     @property
     def success(self) -> bool:
+        """True when Ipopt converged and no constraint is violated."""
         return self.solve.success
 
 

@@ -11,7 +11,8 @@ from design.systems.smsp import SMSPParams
 from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
                            decision_variables, optimize)
 from optimize.solve import SolverOptions
-from optimize.verify import verify
+from optimize.certify import DEFAULT_RECORDS
+from optimize.smsp_certify import certify_design
 
 DESIGN_PREFIX = "x."  # design values in a row: "x.bore_m", ... (SI)
 
@@ -32,16 +33,20 @@ MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed verificati
 def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *, structure: str = WITH_FEEDFORWARD,
                    objective: str = "pump_power", bounds: dict | None = None, initial: dict | None = None,
                    options: SolverOptions | None = None, run_verification: bool = True,
-                   margins: DesignMargins | None = None, margin_retries: int = MARGIN_RETRIES) -> dict:
-    """Solve and verify one design point; never raises for an infeasible or failed design,
+                   margins: DesignMargins | None = None, margin_retries: int = MARGIN_RETRIES,
+                   records: int = DEFAULT_RECORDS) -> dict:
+    """Solve and certify one design point; never raises for an infeasible or failed design,
     the row says what happened (``status``, ``reason``, ``verified``, ``failed_checks``).
 
-    A solved design that fails verification is solved again, from itself, with the margins
-    its failed checks call for (:func:`tightened_margins`), at most ``margin_retries`` times;
-    the row is the last attempt's and ``margin_retries`` / ``margins`` say what was used.
+    ``verified`` means certified on ``records`` unseen records (``optimize.certify``); the row
+    carries the records passed, the bound and the worst record.  A solved design that fails is
+    solved again, from itself, with the margins the failed checks of its worst record call for
+    (:func:`tightened_margins`), at most ``margin_retries`` times; the row is the last
+    attempt's and ``margin_retries`` / ``margins`` say what was used.
     """
     margins = margins or DesignMargins()
-    row = _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification, margins)
+    row = _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification, margins,
+                            records)
     history = [row.get("failed_checks", "")]
     for attempt in range(1, margin_retries + 1):
         if row["verified"] or not row["solved"] or not run_verification:
@@ -50,7 +55,7 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
         if margins is None:
             break
         retry = _solve_and_verify(params, req, duty, structure, objective, bounds, design_from_row(row), options, True,
-                                  margins)
+                                  margins, records)
         retry["_wall_time_s"] += row["_wall_time_s"]
         history.append(retry.get("failed_checks", "") if retry["solved"] else f"not solved ({retry['status']})")
         summary = " | ".join(f"attempt {i + 1}: {h or 'verified'}" for i, h in enumerate(history))
@@ -104,6 +109,9 @@ def _not_refined(refined: list[float], frequency_hz: float | None) -> bool:
 
 
 def describe_margins(m: DesignMargins) -> str:
+    """The design margins in one line, for a row's ``margins`` column: tracking fraction, pressure
+    reserve [MPa], spool, damping and gain-margin [dB] reserves, and where the margin grid is
+    refined [Hz]."""
     return (f"tracking fraction {m.tracking_fraction:.3g}, pressure reserve {m.pressure_reserve_pa / 1e6:.3g} MPa, "
             f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
             f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB"
@@ -111,8 +119,8 @@ def describe_margins(m: DesignMargins) -> str:
 
 
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
-                      margins: DesignMargins) -> dict:
-    options = options or SolverOptions(max_wall_time_s=300.0)
+                      margins: DesignMargins, records: int = DEFAULT_RECORDS) -> dict:
+    options = options or SolverOptions()
     problem = SMSPProblem(params, req, duty, structure, margins=margins, objective=objective,
                           bounds=dict(bounds or {}))
     row: dict = {"status": "", "solved": False, "verified": False, "reason": "", "margin_retries": 0,
@@ -148,17 +156,20 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     if not s.success:
         row["reason"] = f"solver: {s.status}" + (f"; violated: {row['violated']}" if row["violated"] else "")
     if run_verification:
-        v = verify(outcome.params, outcome.gains, structure, req, duty)
-        row["verified"] = bool(v.passed)
+        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records)
+        failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]
+        row["verified"] = bool(cert.passed)
+        row.update(records=len(cert.seeds), records_passed=cert.every.passed,
+                   pass_probability_lower_bound=cert.every.lower_bound, worst_record_seed=cert.worst_seed)
         row["failed_checks"] = "; ".join(f"{c.requirement} ({c.measured:.4g} {c.unit}{_at_frequency(c)}, limit {c.limit:.4g})"
-                                         for c in v.failed)
-        for c in v.checks:
-            if c.requirement.startswith("heave tracking error"):
-                row["verified_heave_error_mm"] = max(row.get("verified_heave_error_mm", 0.0), c.measured)
-            if c.requirement.startswith("pitch tracking error"):
-                row["verified_pitch_error_deg"] = max(row.get("verified_pitch_error_deg", 0.0), c.measured)
-        row["_failed"] = list(v.failed)
-        if not v.passed and not row["reason"]:
+                                         for c in failed)
+        for t in cert.tallies:
+            if t.requirement.startswith("heave tracking error"):
+                row["verified_heave_error_mm"] = max(row.get("verified_heave_error_mm", 0.0), t.worst_value)
+            if t.requirement.startswith("pitch tracking error"):
+                row["verified_pitch_error_deg"] = max(row.get("verified_pitch_error_deg", 0.0), t.worst_value)
+        row["_failed"] = failed
+        if not cert.passed and not row["reason"]:
             row["reason"] = "verification: " + row["failed_checks"]
     row["_wall_time_s"] = time.perf_counter() - start
     return row
@@ -179,6 +190,8 @@ def margin_note(row: dict) -> str:
 
 
 def hardware_summary(row: dict) -> str:
+    """A row's hardware in one line (pump kW, accumulator L, supply MPa, bore mm, valve L/min); "-"
+    for a row with no solve (no status, or infeasible requirements)."""
     if not row.get("status") or row.get("status") == "infeasible requirements":
         return "-"
     return (f"{row['pump_power_kw']:.1f} kW, {row['accumulator_volume_l']:.1f} L, {row['supply_pressure_mpa']:.1f} MPa, "

@@ -24,6 +24,7 @@ interrupted study resumes and gives the same CSV.
 """
 from __future__ import annotations
 
+from optimize.limits import SAFETY_WALL_TIME_S
 import argparse
 import math
 import sys
@@ -81,6 +82,10 @@ def _trace(run) -> dict:
 
 
 def evaluate_reproduction(spec: dict) -> dict:
+    """One reproduction test: the thesis's design at the spec's delay, simulated and linear damping [-].
+
+    Also the pure-delay cap 1 - sin(w tau), with w tau capped at pi / 2 (the cap is 0 beyond).
+    """
     from design.control import cabin_controllers as ctl
     from design.systems import cabin_sim as sim
     from optimize.cabin import thesis_design
@@ -166,6 +171,7 @@ def _multiplier(solve, name: str):
 
 
 def evaluate(spec: dict, previous: dict | None) -> dict:
+    """The runner's task: a reproduction test or a design solve, as ``spec['task']`` says."""
     if spec["task"] == "reproduction":
         return evaluate_reproduction(spec)
     return evaluate_design(spec, previous)
@@ -175,7 +181,7 @@ def evaluate(spec: dict, previous: dict | None) -> dict:
 def _design_spec(name, compensator, objective, min_damping, delay_ms=80, quick=False, **extra) -> dict:
     return {"task": "design", "name": name, "compensator": compensator, "objective": objective,
             "min_damping": list(min_damping), "delay_ms": delay_ms, "max_iterations": 150 if quick else 400,
-            "max_time_s": 30.0 if quick else 180.0, "exact_retry": not quick, **extra}
+            "max_time_s": SAFETY_WALL_TIME_S, "exact_retry": not quick, **extra}
 
 
 def chains(quick: bool) -> list[Chain]:
@@ -286,6 +292,10 @@ def write_design_files(out: Path, rows: list[dict], specs: list[dict]):
 
 
 def run(out: Path, quick: bool = False, workers: int = 1, scheduler: str | None = None) -> int:
+    """Run the study into ``out`` (resuming stored points), write CSVs, result files, figures and summary.md.
+
+    Returns 0: failed solves and failed verifications are reported in the outputs, not by the exit code.
+    """
     out = Path(out)
     study = chains(quick)
     rows = run_study(out, study, evaluate, workers=workers, scheduler=scheduler, label=NAME)
@@ -311,6 +321,7 @@ def run(out: Path, quick: bool = False, workers: int = 1, scheduler: str | None 
 
 # --------------------------------------------------------------------------- figures and summary
 def figures(out: Path, repro, designs, flow, delay):
+    """Write damping_vs_frequency, front_flow, front_delay and roll_rate_traces (PNG and SVG) into ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -401,6 +412,7 @@ def _pct(v) -> str:
 
 
 def summary(repro, designs, flow, delay, quick) -> str:
+    """summary.md: the reproduction, design and front tables with the verdicts in words."""
     lines = ["# Forwarder cabin active damping: hyde study", "",
              "Source: seeds/003_151758862a67d8c1.txt (KTH MSc thesis MMK 2016:13). Damping is the thesis's "
              "peak-to-peak roll-rate measure (sec. 4.2), hyde's values from the nonlinear simulation (exact delay, "
@@ -457,6 +469,7 @@ def summary(repro, designs, flow, delay, quick) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The options of ``hyde study cabin``."""
     ap = argparse.ArgumentParser(prog="hyde study cabin", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="results/cabin", help="output directory")
     ap.add_argument("--quick", action="store_true", help="fewer points, no Smith predictor (about 2 minutes)")
@@ -466,6 +479,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """``hyde study cabin``: parse ``argv`` and :func:`run`; ValueError for fewer than one worker."""
     args = build_parser().parse_args(argv)
     if args.workers < 1:
         raise ValueError(f"workers = {args.workers!r} must be at least 1")

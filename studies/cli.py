@@ -6,14 +6,20 @@ Each system is a module (``SYSTEMS``) with its own options (``build_parser``),
 """
 from __future__ import annotations
 
+from optimize.limits import SAFETY_WALL_TIME_S
 import argparse
+import ast
 import importlib
+import importlib.util
+import shutil
 import sys
+import textwrap
 from pathlib import Path
 
 from optimize.result_file import ResultFileError, read_result_file
 from studies.config import ConfigError
-from studies.console import EXIT_FAILED, EXIT_USAGE
+from optimize.certify import DEFAULT_RECORDS
+from studies.console import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_certification_arguments
 
 SYSTEMS = {
     "smsp": "studies.smsp_app",
@@ -30,53 +36,126 @@ STUDIES = {
 }
 
 
+def describe(module_name: str) -> str:
+    """One line on a system or a study: the module's ``DESCRIPTION``, else its docstring's first
+    line, read from the source without importing it (the SMSP modules take a second or more to
+    import, and ``--help`` should not wait for casadi)."""
+    spec = importlib.util.find_spec(module_name)
+    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "DESCRIPTION" for t in node.targets):
+            return str(ast.literal_eval(node.value))
+    doc = (ast.get_docstring(tree) or "").strip()
+    return doc.splitlines()[0] if doc else ""
+
+
+def _columns() -> int:
+    return max(60, shutil.get_terminal_size().columns - 2)  # argparse's own width
+
+
+def choices_text(title: str, table: dict[str, str]) -> str:
+    """``title:`` then one row per choice, its description wrapped under itself (argparse's layout)."""
+    width = max(len(name) for name in table) + 2
+    rows = [f"{title}:"]
+    for name, module in table.items():
+        rows.append(textwrap.fill(describe(module), width=_columns(), initial_indent=f"  {name:<{width}}",
+                                  subsequent_indent=" " * (width + 2), break_on_hyphens=False))
+    return "\n".join(rows)
+
+
 def system_module(name: str):
+    """The module of a system's command line (build_parser, run_optimize, run_verify)."""
     if name not in SYSTEMS:
         raise ValueError(f"system = {name!r} is not available; choose one of: {', '.join(SYSTEMS)}")
     return importlib.import_module(SYSTEMS[name])
 
 
+def missing_choice(args, what: str, title: str, table: dict[str, str]) -> int:
+    """``hyde optimize`` / ``hyde study`` without a name: usage, one error line, the choices; exit 2."""
+    args.parser.print_usage(sys.stderr)
+    print(f"hyde: error: name the {what}; choose one of: {', '.join(table)}", file=sys.stderr)
+    print(f"\n{choices_text(title, table)}", file=sys.stderr)
+    return EXIT_USAGE
+
+
 def run_optimize(args) -> int:
+    """hyde optimize SYSTEM ...: hand the options to the system's own parser."""
+    if args.system is None:
+        return missing_choice(args, "system to optimize", "systems", SYSTEMS)
     app = system_module(args.system)
     return app.run_optimize(app.build_parser(f"hyde optimize {args.system}").parse_args(args.system_args))
 
 
 def run_verify(args) -> int:
+    """hyde verify FILE: certify (smsp) or verify the stored design of any system."""
     data, _ = read_result_file(args.result)
     system = data.get("system", "smsp")
     if not isinstance(system, str) or system not in SYSTEMS:
         raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
+    if system == "smsp":
+        return system_module(system).run_verify(args.result, args)
+    if args.records != DEFAULT_RECORDS or args.scheduler is not None or args.workers is not None:
+        raise ValueError(f"records = {args.records}: certification over unseen records is available for smsp only; "
+                         f"{system} verifies on its own record (leave out --records, --workers, --scheduler)")
     return system_module(system).run_verify(args.result)
 
 
 def run_study_command(args) -> int:
+    """hyde study NAME ...: run a study script with its own options."""
+    if args.name is None:
+        return missing_choice(args, "study to run", "studies", STUDIES)
     if args.name not in STUDIES:
         raise ValueError(f"study = {args.name!r} is not known; choose one of: {', '.join(STUDIES)}")
     return importlib.import_module(STUDIES[args.name]).main(args.study_args)
 
 
 def run_demo(args) -> int:
+    """hyde demo: the paper's SMSP design against the co-designed optimum."""
     from studies.demo import main as demo_main
 
-    return demo_main(Path(args.out), max_time_s=args.max_time)
+    return demo_main(Path(args.out), max_time_s=args.max_time, records=args.records, workers=args.workers)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems")
-    sub = parser.add_subparsers(dest="command", required=True)
+    """The top-level parser: optimize, verify, study, demo."""
+    parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems",
+                                     epilog="hyde COMMAND --help describes a command.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
+    raw = argparse.RawDescriptionHelpFormatter  # keeps the list of choices one row each (descriptions filled here)
     opt = sub.add_parser("optimize", help=f"co-design hardware and controller of a system ({', '.join(SYSTEMS)})",
-                         add_help=False)
-    opt.add_argument("system", help=f"one of: {', '.join(SYSTEMS)} (hyde optimize SYSTEM --help lists its options)")
-    opt.add_argument("system_args", nargs=argparse.REMAINDER, help="the system's own options")
-    ver = sub.add_parser("verify", help="re-run the verification of a stored result (any system)")
+                         description=textwrap.fill("Co-design the hardware and the controller of one system, "
+                                                   "verify the optimum in the nonlinear closed loop and write "
+                                                   "result.json.", _columns(), break_on_hyphens=False),
+                         epilog=f"{choices_text('systems', SYSTEMS)}\n\nhyde optimize SYSTEM --help lists its options.",
+                         formatter_class=raw)
+    opt.add_argument("system", nargs="?", metavar="SYSTEM", help=f"one of: {', '.join(SYSTEMS)}")
+    opt.add_argument("system_args", nargs=argparse.REMAINDER, metavar="...",
+                     help="the system's own options (hyde optimize SYSTEM --help)")
+    opt.set_defaults(parser=opt)
+    ver = sub.add_parser("verify", help="re-run the verification of a stored result (any system)",
+                         description="Re-run the verification of a stored result.json (the file names its system): "
+                                     "exit 0 if it passes, 1 if it fails, 2 if the file is unusable.")
     ver.add_argument("result", help="path to result.json")
-    study = sub.add_parser("study", help=f"run a study script ({', '.join(STUDIES)}); options after the name go to it",
-                           add_help=False)
-    study.add_argument("name", help=f"one of: {', '.join(STUDIES)}")
-    study.add_argument("study_args", nargs=argparse.REMAINDER, help="the study's own options (try: hyde study NAME --help)")
-    demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum")
-    demo.add_argument("--out", default="results/demo")
-    demo.add_argument("--max-time", type=float, default=120.0, help="solver wall-time limit [s]")
+    add_certification_arguments(ver)
+    study = sub.add_parser("study", help=f"run a study ({', '.join(STUDIES)}); options after the name go to it",
+                           description=textwrap.fill("Run a study: many verified co-design solves, stored as "
+                                                     "they finish (resumable), with tables, figures and "
+                                                     "summary.md.", _columns(), break_on_hyphens=False),
+                           epilog=f"{choices_text('studies', STUDIES)}\n\nhyde study NAME --help lists its options.",
+                           formatter_class=raw)
+    study.add_argument("name", nargs="?", metavar="NAME", help=f"one of: {', '.join(STUDIES)}")
+    study.add_argument("study_args", nargs=argparse.REMAINDER, metavar="...",
+                       help="the study's own options (hyde study NAME --help)")
+    study.set_defaults(parser=study)
+    demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum",
+                          description="The SMSP paper's design (seeds/000) verified beside hyde's co-designed optimum, "
+                                      "sea state 5, destroyer, time scale 0.5.")
+    demo.add_argument("--out", default="results/demo", help="output directory (default results/demo)")
+    demo.add_argument("--records", type=int, default=DEFAULT_RECORDS,
+                      help=f"unseen records each design is certified on; default {DEFAULT_RECORDS}")
+    demo.add_argument("--workers", type=int, default=None, help="local worker processes; default one per core, at most 4")
+    demo.add_argument("--max-time", type=float, default=SAFETY_WALL_TIME_S,
+                      help=f"solver wall-time safety limit [s] (default {SAFETY_WALL_TIME_S:g}); an overrun is a failure")
     return parser
 
 
@@ -84,9 +163,12 @@ COMMANDS = {"optimize": run_optimize, "verify": run_verify, "study": run_study_c
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run one hyde command; the exit code is returned (argparse's --help and errors too)."""
     try:
+        args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
+    except SystemExit as exc:  # --help (0) and argparse's usage errors (2) of any level
+        return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_USAGE)
     except (ConfigError, ResultFileError, ValueError) as exc:
         print(f"hyde: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -1,20 +1,24 @@
 """What every ``hyde`` command prints and returns, and the solver options every system takes."""
 from __future__ import annotations
 
+from optimize.limits import SAFETY_WALL_TIME_S
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
 def say(msg: str = ""):
+    """Print a line at once (progress must show while long work runs)."""
     print(msg, flush=True)
 
 
 def print_verification(v, indent="  "):
+    """Each check's line and the verdict of one verification."""
     for c in v.checks:
         say(indent + c.line())
     say(f"{indent}verification: {'PASSED' if v.passed else 'FAILED (' + str(len(v.failed)) + ' requirements)'}")
 
 
-def add_solver_arguments(parser, max_time_s: float = 120.0, max_iterations: int = 400):
+def add_solver_arguments(parser, max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 400):
     """--max-time, --max-iterations, --exact-hessian, --verbose: the same for every system."""
     parser.add_argument("--max-time", type=float, default=max_time_s, help=f"solver wall-time limit [s]; default {max_time_s:g} (a run past 1.25x + 10 s is killed)")
     parser.add_argument("--max-iterations", type=int, default=max_iterations,
@@ -25,6 +29,7 @@ def add_solver_arguments(parser, max_time_s: float = 120.0, max_iterations: int 
 
 
 def solver_options(args):
+    """SolverOptions from the parsed --max-time, --max-iterations, --exact-hessian, --verbose."""
     from optimize.solve import SolverOptions
 
     return SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
@@ -48,3 +53,34 @@ def print_constraints(constraints, indent="  "):
         for c in binding:
             state = "VIOLATED" if c.violated else "binding"
             say(f"{indent}  {state:8s} {c.name}: margin {c.worst_margin:.4g} {c.unit} at {c.worst_label}")
+
+
+def add_certification_arguments(parser):
+    """--records, --target, --workers, --scheduler: the certification over unseen records."""
+    from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET
+
+    parser.add_argument("--records", type=int, default=DEFAULT_RECORDS,
+                        help=f"unseen records the design is certified on; default {DEFAULT_RECORDS}")
+    parser.add_argument("--target", type=float, default=DEFAULT_TARGET,
+                        help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g}")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local worker processes for the records; default one per core, at most 4")
+    parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler (tcp://HOST:PORT)")
+
+
+def certification_workers(args) -> int:
+    """Worker processes for the records: --workers, or one per core, at most 4."""
+    import os
+
+    workers = args.workers if args.workers is not None else min(4, os.cpu_count() or 1)
+    if workers < 1:
+        raise ValueError(f"workers = {workers} must be at least 1")
+    return workers
+
+
+def print_certification(cert, indent="  "):
+    """The verdict first, then each requirement's count, bound and worst record."""
+    lines = cert.lines()
+    say(indent + lines[0])
+    for line in lines[1:]:
+        say(indent + "  " + line)

@@ -34,7 +34,7 @@ from optimize.flexjoint import (
 )
 from optimize.flexjoint_verify import VerificationSettings, simulate, verify
 from optimize.pareto import Front, dominated
-from optimize.solve import SolverOptions
+from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 
@@ -67,6 +67,8 @@ THESIS_COMPENSATOR = InverseCompensator.tuned()
 
 # --- (a) the front ------------------------------------------------------------------------------
 def point_requirements(spec: dict) -> FlexJointRequirements:
+    """Requirements of a front point: the band's upper edge ``max_frequency_hz`` = epsilon [Hz],
+    plus its front's changes (FRONT_REQUIREMENTS)."""
     return FlexJointRequirements(max_frequency_hz=spec["epsilon"], **spec.get("requirements", {}))
 
 
@@ -104,6 +106,7 @@ def short_check_name(requirement: str) -> str:
 
 
 def design_columns(sim, comp) -> dict:
+    """The design's CSV columns in display units (cm^3/s, bar, Hz, cm^3/rad, ms, rad/s)."""
     return {"valve_flow_cm3_s": sim.valve_no_load_flow_m3_s / CM3, "valve_rated_pressure_bar":
             sim.valve_rated_pressure_pa / BAR, "valve_bandwidth_hz": float(sim.valve_natural_frequency_hz),
             "supply_pressure_bar": sim.supply_pressure_pa / BAR,
@@ -114,6 +117,8 @@ def design_columns(sim, comp) -> dict:
 
 
 def design_from_row(row: dict | None) -> dict | None:
+    """The decision values [SI] a stored row carries (its ``x.*`` columns), to warm-start from;
+    None when there are none or one is not finite."""
     if not row:
         return None
     values = {k[2:]: number(v) for k, v in row.items() if k.startswith("x.")}
@@ -121,6 +126,8 @@ def design_from_row(row: dict | None) -> dict | None:
 
 
 def chains(quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
+    """One chain per front, its points in :meth:`optimize.pareto.Front.sequence` order, each
+    warm-started as its ``start`` says."""
     settings = QUICK_SETTINGS if quick else {}
     out = []
     for front in FRONTS:
@@ -171,6 +178,7 @@ def chosen_rows(rows: list[dict]) -> dict[str, dict]:
 
 
 def design_label(front: str, row: dict) -> str:
+    """Legend and table name of a chosen design: its front's motor and band, 5 Hz to epsilon."""
     what = "dead-zone-tolerant" if front == "dead_zone" else "ideal-motor"
     return f"hyde {what} design (5-{number(row['epsilon']):g} Hz)"
 
@@ -204,6 +212,7 @@ def table_5_1(chosen: dict[str, dict], dead_band_pa: float, settings: Verificati
 
 
 def hardware_text(row: dict) -> str:
+    """One-phrase hardware of a stored row: valve flow and rating, supply, motor displacement."""
     return (f"valve {number(row['valve_flow_cm3_s']):.0f} cm^3/s / {number(row['valve_rated_pressure_bar']):.0f} bar, "
             f"{number(row['supply_pressure_bar']):.1f} bar supply, motor {number(row['motor_displacement_cm3_rad']):.1f} "
             f"cm^3/rad")
@@ -240,6 +249,8 @@ def _pyplot():
 
 
 def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path):
+    """Bode plot of the linearised tracking T(jw), 1-40 Hz, inside the tolerance bands: the thesis's
+    hardware uncompensated and with (s + 15.71)/(0.8 s), and the chosen designs."""
     from studies.axes import engineering_axis
     from studies.reporting import save_figure_atomic
 
@@ -273,6 +284,8 @@ def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path)
 
 
 def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_band_pa: float, stem: Path):
+    """Reference and reproduced acceleration [V] in Table 5.1's window at 5, 10 and 15 Hz: the
+    nonlinear loop with the dead zone at ``dead_band_pa``, the thesis's rig and the chosen designs."""
     from studies.axes import engineering_axis
     from studies.reporting import save_figure_atomic
 
@@ -308,6 +321,7 @@ def _f(v, fmt=".3g"):
 
 
 def summary(rows, table, chosen, thesis_edge, quick: bool) -> str:
+    """summary.md: the fronts' tables, hyde's designs beside the thesis's, Table 5.1, and what differs."""
     thesis_kw = hydraulic_power_w(THESIS_HARDWARE) / 1e3
     edge = ("fails the +-1 dB / 20 deg spec already at 5 Hz" if thesis_edge is None
             else f"meets the spec from 5 Hz up to {thesis_edge:g} Hz (linearised)")
@@ -373,7 +387,11 @@ def summary(rows, table, chosen, thesis_edge, quick: bool) -> str:
 
 # --- entry point --------------------------------------------------------------------------------
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None,
-        max_time_s: float = 180.0, max_iterations: int = 400) -> int:
+        max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 400) -> int:
+    """Run the study into ``out_dir`` (resuming stored points), write CSVs, figures and summary.md.
+
+    Returns 0: failed points are marked in the outputs, not reported by the exit code.
+    """
     from studies.pareto_plots import front_figure
 
     out_dir = Path(out_dir)
@@ -403,17 +421,20 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 
 
 def build_parser(prog="hyde study flexjoint") -> argparse.ArgumentParser:
+    """The options of ``hyde study flexjoint``."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
     parser.add_argument("--out", default=f"results/{NAME}", help="output directory (points are stored as they finish)")
     parser.add_argument("--quick", action="store_true", help="a short smoke run: one point a front, short records")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--max-time", type=float, default=180.0, help="solver wall-time limit per point [s]")
+    parser.add_argument("--max-time", type=float, default=SAFETY_WALL_TIME_S,
+                        help="solver wall-time safety limit per point [s]; an overrun is a failure")
     parser.add_argument("--max-iterations", type=int, default=400, help="solver iteration limit per point")
     return parser
 
 
 def main(argv=None) -> int:
+    """``hyde study flexjoint``: parse ``argv`` and :func:`run`."""
     args = build_parser().parse_args(argv)
     return run(Path(args.out), quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                max_time_s=args.max_time, max_iterations=args.max_iterations)

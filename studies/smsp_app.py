@@ -9,9 +9,10 @@ from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
 from design.profiles.seastate import ship_response
 from optimize.result import load_result, result_dict, write_json_atomic
 from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, optimize
-from optimize.verify import verify
-from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
-                             say,
+from optimize.checks import Verification
+from optimize.smsp_certify import certify_design
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
+                             certification_workers, print_certification, print_constraints, print_solve, say,
                              solver_options)
 from studies.plots import tracking_figure
 from studies.smsp_config import load_smsp_config
@@ -21,6 +22,7 @@ DESCRIPTION = "ship motion simulation platform: heave/pitch masts, accumulator, 
 
 
 def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
+    """The options of hyde optimize smsp."""
     opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     opt.add_argument("--sea-state", type=int, default=None, help="sea state of Table 1 (4, 5, 6); default 5")
     opt.add_argument("--ship", default=None, help="destroyer, frigate or carrier; default destroyer")
@@ -29,6 +31,7 @@ def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
     opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     opt.add_argument("--out", default="results/smsp", help="output directory")
     add_solver_arguments(opt)
+    add_certification_arguments(opt)
     return opt
 
 
@@ -47,6 +50,7 @@ def _duty_from_args(args, duty: SMSPDuty) -> SMSPDuty:
 
 
 def run_optimize(args) -> int:
+    """hyde optimize smsp: solve, certify on unseen records, write result.json and the worst record's figure."""
     if args.structure not in STRUCTURES:
         raise ValueError(f"structure = {args.structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
     params, req, duty = load_smsp_config(args.config) if args.config else load_smsp_config_defaults()
@@ -68,37 +72,61 @@ def run_optimize(args) -> int:
     print_solve(s, outcome.attempts)
     print_design(outcome.params, req)
     print_constraints(s.constraints)
-    say("  verifying in the nonlinear closed loop (unseen record) ...")
-    v = verify(outcome.params, outcome.gains, args.structure, req, duty)
-    print_verification(v, "    ")
-    data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty, v, "co-designed optimum")
+    cert = certify_and_report(outcome.params, outcome.gains, args.structure, req, duty, args)
+    data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty,
+                       worst_record_verification(cert), "co-designed optimum", certification=cert)
     write_json_atomic(out / "result.json", data)
-    if v.traces:
-        worst = max(v.traces)
-        tracking_figure({"optimum": v.traces[worst]}, req.heave_tolerance_m, req.pitch_tolerance_rad,
-                        out / "tracking.png", f"SMSP optimum, verification record ({worst})")
-    say(f"  wrote {out / 'result.json'}" + (f" and {out / 'tracking.png'}" if v.traces else ""))
-    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
+    figure = worst_record_figure(cert, req, out / "tracking.png", "SMSP optimum")
+    say(f"  wrote {out / 'result.json'}" + (f" and {figure}" if figure else ""))
+    return EXIT_OK if (s.success and cert.passed) else EXIT_FAILED
+
+
+def certify_and_report(p, gains, structure, req, duty, args):
+    """Certify over ``args.records`` unseen records, with progress lines, and print the verdict."""
+    workers = certification_workers(args)
+    say(f"  certifying in the nonlinear closed loop on {args.records} unseen records "
+        f"(seeds {duty.verify_seed}-{duty.verify_seed + args.records - 1}, {workers} worker(s)) ...")
+    cert = certify_design(p, gains, structure, req, duty, args.records, target=args.target, workers=workers,
+                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
+    print_certification(cert, "  ")
+    return cert
+
+
+def worst_record_verification(cert) -> Verification:
+    """The static checks and the worst record's checks, as one verification (for the result file)."""
+    return Verification(list(cert.static) + list(cert.worst_checks), cert.traces)
+
+
+def worst_record_figure(cert, req, path, title: str):
+    """Tracking figure of the certification's worst record (None when no record was simulated)."""
+    if not cert.traces:
+        return None
+    label = max(cert.traces)
+    return tracking_figure({title: cert.traces[label]}, req.heave_tolerance_m, req.pitch_tolerance_rad, path,
+                           f"{title}: worst of {len(cert.seeds)} unseen records (seed {cert.worst_seed}, {label})")
 
 
 def load_smsp_config_defaults():
+    """(params, requirements, duty) with no configuration file."""
     from studies.smsp_config import apply_config
 
     return apply_config({})
 
 
 def print_design(p, req):
+    """The hardware of a design in one line, display units."""
     say(f"  pump {p.pump_power_w / 1e3:.1f} kW | accumulator {p.accumulator_volume_m3 * 1e3:.1f} L, pre-charge "
         f"{p.accumulator_precharge_pa / 1e6:.2f} MPa | supply {p.supply_pressure_pa / 1e6:.2f} MPa | bore "
         f"{p.bore_m * 1e3:.1f} mm, rod {p.bore_m * p.rod_to_bore * 1e3:.1f} mm | valve "
         f"{p.valve_rated_flow_m3_s * 6e4:.0f} L/min")
 
 
-def run_verify(path) -> int:
+def run_verify(path, args=None) -> int:
+    """Certify a stored design again; ``args`` carries --records, --target, --workers, --scheduler."""
+    args = args or build_parser().parse_args([])
     p, gains, structure, req, duty, _ = load_result(path)
     say(f"hyde: verifying {path} ({structure} controller, sea state {duty.sea_state}, {duty.ship}, "
         f"time scale {duty.time_scale:g})")
     print_design(p, req)
-    v = verify(p, gains, structure, req, duty)
-    print_verification(v, "  ")
-    return EXIT_OK if v.passed else EXIT_FAILED
+    cert = certify_and_report(p, gains, structure, req, duty, args)
+    return EXIT_OK if cert.passed else EXIT_FAILED

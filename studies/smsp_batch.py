@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from optimize.smsp_point import codesign_point, hardware_summary, margin_note
-from optimize.solve import SolverOptions
+from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from studies.smsp_config import apply_config
@@ -29,12 +29,16 @@ QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter one
 
 
 def cases(quick: bool):
+    """The (ship, sea state, time scale) of every case: all 18, or the two :data:`QUICK_CASES`."""
     if quick:
         return list(QUICK_CASES)
     return [(ship, ss, ts) for ts in TIME_SCALES for ss in SEA_STATES for ship in SHIPS]
 
 
 def evaluate_case(spec: dict, previous: dict | None) -> dict:
+    """One case (a runner task; ``previous`` unused): the configuration with the case's duty,
+    co-designed and certified by :func:`codesign_point`.  The row adds ship, sea state, time scale
+    and ``outcome``: "verified", "cannot be met" (infeasible requirements) or "failed"."""
     config = spec["config"]
     config = {**config, "duty": {**config.get("duty", {}), "sea_state": spec["sea_state"], "ship": spec["ship"],
                                  "time_scale": spec["time_scale"]}}
@@ -53,7 +57,13 @@ COLUMNS = ["ship", "sea_state", "time_scale", "outcome", "pump_power_kw", "accum
 
 
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,
-        structure: str = "feedforward", max_time_s: float = 300.0, max_iterations: int = 600) -> int:
+        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+    """Run the batch into ``out_dir`` (resuming stored points), write batch.csv, batch.png/.svg and summary.md.
+
+    ``quick``: the two quick cases on a 30 s verification record (unless the config sets one);
+    ``max_time_s`` is the solver's wall-time limit per case [s].  Returns 0: failed cases and cases
+    that cannot be met are rows of the outputs, not reported by the exit code.
+    """
     out_dir = Path(out_dir)
     config = dict(config or {})
     if quick:
@@ -74,6 +84,8 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 
 
 def batch_figure(rows, stem):
+    """``stem``.png/.svg: the verified optimum's installed pump power [kW] per sea state and ship, one
+    panel per time scale; a case that failed or cannot be met is labelled so instead of a bar."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,6 +121,8 @@ def batch_figure(rows, stem):
 
 
 def summary(rows, quick) -> str:
+    """summary.md: the figure and one table row per case (outcome, hardware, verified heave error
+    [mm], reason, reserves used)."""
     lines = [f"# SMSP batch{' (quick run)' if quick else ''}", "", "![batch](batch.png)", "",
              "A case that fails verification is solved again with the reserves its failed checks call for (at most "
              "twice); the reserves column says what was used.", "",
@@ -122,6 +136,7 @@ def summary(rows, quick) -> str:
 
 
 def main(argv=None) -> int:
+    """``hyde study smsp-batch``: parse ``argv`` and :func:`run`."""
     parser = argparse.ArgumentParser(prog="hyde study smsp-batch", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     args = parser.parse_args(argv)

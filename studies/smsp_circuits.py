@@ -36,7 +36,7 @@ from design.systems.smsp import LPM, SMSPParams  # noqa: E402
 from studies.reporting import save_figure_atomic, write_text_atomic  # noqa: E402
 from optimize.result_file import write_bytes_atomic  # noqa: E402
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, accumulator_trajectory, optimize  # noqa: E402
-from optimize.solve import SolverOptions  # noqa: E402
+from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions  # noqa: E402
 
 DEFAULT_OUT = Path("results/smsp-circuits")
 
@@ -58,13 +58,14 @@ COLUMNS = [
 
 
 def say(msg: str = ""):
+    """Print a line at once (progress must show while the co-design solve runs)."""
     print(msg, flush=True)
 
 
 # --- the rows ---------------------------------------------------------------------------------
 # the studies' limit per solve: the default problem took 94 s in a fresh-clone demo (2026-12-17),
 # and the 120 s default was overrun (and the run killed) with the machine shared three ways
-CODESIGN_WALL_TIME_S = 300.0
+CODESIGN_WALL_TIME_S = SAFETY_WALL_TIME_S
 
 
 def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rules: SizingRules,
@@ -155,6 +156,7 @@ SUMMARY_COLUMNS = [("architecture", "architecture", "{}"), ("method", "method", 
 
 
 def markdown_table(df: pd.DataFrame) -> str:
+    """The summary's table: the :data:`SUMMARY_COLUMNS` of each architecture, formatted, NaN as "-"."""
     head = "| " + " | ".join(h for _, h, _ in SUMMARY_COLUMNS) + " |"
     rule = "|" + "|".join("---" if i < 2 else "---:" for i in range(len(SUMMARY_COLUMNS))) + "|"
     lines = [head, rule]
@@ -165,6 +167,12 @@ def markdown_table(df: pd.DataFrame) -> str:
 
 
 def summary_markdown(df: pd.DataFrame, context: dict) -> str:
+    """summary.md: the table, the paper's steps from 1.22 MW to under 100 kW and its 174 kW with this
+    run's numbers, and the assumptions.
+
+    ``df`` must hold every architecture :func:`run` sizes (looked up by ``key``); ``context`` is
+    the duty, geometry and run figures :func:`run` collects.
+    """
     by = df.set_index("key")
     kw = by["installed_power_kw"]
     acc_key = "three_way_accumulator_codesign" if "three_way_accumulator_codesign" in by.index else "three_way_accumulator"
@@ -344,6 +352,7 @@ def run(out_dir: Path, time_scale: float = 0.5, quick: bool = False) -> int:
 
 
 def main(argv=None) -> int:
+    """``hyde study smsp-circuits``: parse ``argv`` and :func:`run`; the exit code is run's."""
     parser = argparse.ArgumentParser(prog="hyde study smsp-circuits", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     parser.add_argument("--time-scale", type=float, default=0.5,

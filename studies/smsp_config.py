@@ -5,7 +5,7 @@ from dataclasses import replace
 
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
-from optimize.smsp import SMSPDuty, SMSPRequirements
+from optimize.smsp import MAX_DESIGN_RECORDS, SMSPDuty, SMSPRequirements
 from studies.config import Field, Schema, load_config
 
 _PARAMS = {
@@ -67,8 +67,11 @@ SCHEMA: Schema = {
         **_fields(_DUTY),
         "sea_state": Field("sea_state", "", int, choices=tuple(SEA_STATES), description="sea state of Table 1"),
         "ship": Field("ship", "", str, choices=tuple(sorted(SHIPS)), description="ship preset"),
-        "design_seed": Field("design_seed", "", int, 0, 2**31 - 1, description="seed of the design record"),
-        "verify_seed": Field("verify_seed", "", int, 0, 2**31 - 1, description="seed of the verification record"),
+        "design_seed": Field("design_seed", "", int, 0, 2**31 - 1, description="seed of the first design record"),
+        "design_records": Field("design_records", "", int, 1, MAX_DESIGN_RECORDS,
+                                description="records the optimiser designs on at once (scenarios)"),
+        "verify_seed": Field("verify_seed", "", int, 0, 2**31 - 1,
+                             description="seed of the first unseen record of the certification"),
         "n_components": Field("n_components", "", int, 4, 400, description="components per axis of the record"),
     },
 }
@@ -92,6 +95,8 @@ def apply_config(values: dict, params=None, req=None, duty=None):
 
 
 def load_smsp_config(path):
+    """(params, requirements, duty) of a TOML file checked against :data:`SCHEMA`, over the defaults;
+    ``studies.config.ConfigError`` names what is wrong."""
     return apply_config(load_config(path, SCHEMA))
 
 

@@ -33,7 +33,7 @@ from optimize.result import result_dict, write_json_atomic
 from optimize.sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPProblem, split_values
 from optimize.smsp_point import codesign_point, design_from_row, hardware_summary
-from optimize.solve import SolverOptions
+from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.verify import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -93,7 +93,14 @@ def _spec(stage, case, base, **extra):
 
 def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, workers: int = 1,
         scheduler: str | None = None, config: dict | None = None, structure: str = WITH_FEEDFORWARD,
-        max_time_s: float = 300.0, max_iterations: int = 600) -> int:
+        max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+    """Run the stages into ``out_dir`` (resuming stored points) and write the CSVs, figures, result
+    files and summary.md.
+
+    ``quick``: one start, the two catalogue neighbours nearest the optimum, a narrower robust family
+    and a 30 s verification record.  Returns 0, or 1 when no start gave a verified optimum (the
+    later stages are then skipped); ValueError for ``starts`` < 1.
+    """
     out_dir = Path(out_dir)
     config = dict(config or {})
     if quick:
@@ -144,6 +151,9 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
 
 
 def sensitivity_rows(best, rows, params, req) -> list[dict]:
+    """One row per perturbation: d objective / d datum [kW per the datum's unit] by forward difference
+    of the warm-started re-solve against ``best``, and for the heave tolerance also from the
+    tracking constraint's multiplier; NaN where the re-solve failed."""
     out = []
     for r in rows:
         pert = next(p for p in PERTURBATIONS if p.name == r["case"])
@@ -213,6 +223,8 @@ def paper_design(params: SMSPParams, req, duty) -> dict:
 
 
 def designs_figure(paper, best, catalogue, robust, stem):
+    """``stem``.png/.svg: installed pump power [kW] and accumulator volume [L] of the paper's hardware,
+    the best continuous and catalogue designs and each solved robust point, coloured by verdict."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -243,6 +255,8 @@ def designs_figure(paper, best, catalogue, robust, stem):
 
 
 def summary(rows, ms, best, catalogue, sens, dofs, paper, duty, quick) -> str:
+    """summary.md: the multi-start verdict, the paper's hardware against hyde's designs, every solve,
+    the sensitivities and the other degrees of freedom."""
     lines = [f"# SMSP design review: sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}"
              f"{' (quick run)' if quick else ''}", "", "![designs](designs.png)", "", f"- {ms.line()}",
              f"- paper's hardware with hyde's feedforward: {paper['pump_power_kw']:.0f} kW, "
@@ -276,6 +290,7 @@ def summary(rows, ms, best, catalogue, sens, dofs, paper, duty, quick) -> str:
 
 
 def main(argv=None) -> int:
+    """``hyde study smsp-design``: parse ``argv`` and :func:`run`."""
     parser = argparse.ArgumentParser(prog="hyde study smsp-design", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     parser.add_argument("--starts", type=int, default=4, help="multi-start: number of starting points (default 4)")

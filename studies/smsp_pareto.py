@@ -25,7 +25,7 @@ from pathlib import Path
 from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
 from optimize.smsp_point import codesign_point, design_from_row, hardware_summary, margin_note
-from optimize.solve import SolverOptions
+from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from studies.smsp_config import apply_config
@@ -136,6 +136,9 @@ def front_x(front: str, row: dict) -> float:
 
 
 def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
+    """One chain per front, its points in :meth:`optimize.pareto.Front.sequence` order and, for a front
+    with an ``end_objective``, its end point last; ``quick`` keeps the first :data:`QUICK_POINTS`
+    (no end point) on a 30 s verification record."""
     if quick:
         config = {**config, "duty": {**QUICK_DUTY, **config.get("duty", {})}}
     out = []
@@ -160,6 +163,9 @@ def front_end(front: Front, rows: list[dict]) -> float | None:
 
 
 def mark_fronts(rows: list[dict]) -> list[dict]:
+    """Per front: each row's x, y, ``dominated`` and ``point`` ('on front', 'dominated', 'failed' or
+    :data:`BEYOND_END`, which blanks y and the slope and says why in ``reason``); the rows, changed
+    in place."""
     for front in FRONTS:
         idx = [i for i, r in enumerate(rows) if r["front"] == front.name]
         ok = [bool(rows[i].get("solved")) and bool(rows[i].get("verified")) for i in idx]
@@ -191,7 +197,13 @@ COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_u
 
 
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,
-        structure: str = "feedforward", max_time_s: float = 300.0, max_iterations: int = 600) -> int:
+        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+    """Run the three fronts into ``out_dir`` (resuming stored points), write pareto.csv, the figures
+    and summary.md.
+
+    ``max_time_s`` is the solver's wall-time limit per point [s].  Returns 0: failed points and
+    points beyond a front's end are marked in the outputs, not reported by the exit code.
+    """
     out_dir = Path(out_dir)
     rows = run_study(out_dir, chains(config or {}, structure, quick, max_time_s, max_iterations), evaluate_point,
                      workers=workers, scheduler=scheduler, label=NAME)
@@ -213,6 +225,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 
 
 def summary(rows: list[dict], quick: bool) -> str:
+    """summary.md: how each point is made, then per front its figure and one table row per point."""
     lines = [f"# SMSP Pareto fronts{' (quick run: two points a front, short verification record)' if quick else ''}", "",
              "Each point is a full co-design optimum (Ipopt, exact derivatives), warm-started from the previous point "
              "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
@@ -235,28 +248,35 @@ def summary(rows: list[dict], quick: bool) -> str:
 
 
 def build_parser(prog="hyde study smsp-pareto") -> argparse.ArgumentParser:
+    """The options of ``hyde study smsp-pareto`` (``prog`` names the command in usage lines)."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     return parser
 
 
 def default_workers() -> int:
+    """Local worker processes by default: one per core, at most 4."""
     import os
 
     return max(1, min(4, os.cpu_count() or 1))
 
 
 def add_study_arguments(parser, default_out):
+    """Add the options every SMSP study takes to ``parser``: --out, --quick, --workers, --scheduler,
+    --config and --max-time [s]."""
     parser.add_argument("--out", default=default_out, help="output directory (points are stored there as they finish)")
     parser.add_argument("--quick", action="store_true", help="a short smoke run: short records, two points per front")
     parser.add_argument("--workers", type=int, default=default_workers(),
                         help=f"local worker processes (default {default_workers()}: one per core, at most 4)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
-    parser.add_argument("--max-time", type=float, default=300.0, help="solver wall-time limit per point [s]")
+    parser.add_argument("--max-time", type=float, default=SAFETY_WALL_TIME_S,
+                        help="solver wall-time safety limit per point [s]; an overrun is a failure")
 
 
 def load_config_dict(path) -> dict:
+    """The values of a TOML configuration checked against :data:`studies.smsp_config.SCHEMA`, as
+    section -> key -> value; {} without a path."""
     if not path:
         return {}
     from studies.config import load_config
@@ -266,6 +286,7 @@ def load_config_dict(path) -> dict:
 
 
 def main(argv=None) -> int:
+    """``hyde study smsp-pareto``: parse ``argv`` and :func:`run`."""
     args = build_parser().parse_args(argv)
     return run(Path(args.out), quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                config=load_config_dict(args.config), max_time_s=args.max_time)

@@ -142,15 +142,17 @@ def test_smsp_starting_point_is_finite(smsp_nlp):
 
 def test_smsp_negative_precharge_names_the_supply_pressure_margin(smsp_nlp):
     """A point outside the bounds (pre-charge -1 MPa: (p0/p)^(1/n) of a negative number) makes the
-    accumulator trajectory NaN; the report reads as the issue asks, group, row label, and the
-    decision values in SI, flagging the one outside its bounds."""
+    accumulator trajectory's derivatives NaN (its values stay finite: an empty accumulator is held
+    at the line's floor, design.components.accumulator); the report reads as the issue asks,
+    group, row label, the variable, and the decision values in SI, flagging the one outside its
+    bounds."""
     problem, variables, objective, cons = smsp_nlp
     x = variables.scale(problem.initial_guess())
     x[variables.names.index("accumulator_precharge_pa")] = -0.1  # scaled: -1 MPa
     text = nonfinite_report(variables, cons, objective, x)
-    line = next(l for l in text.splitlines() if l.startswith("constraint 'supply pressure margin, mast 1'"))
-    assert line.startswith("constraint 'supply pressure margin, mast 1' is NaN at t = 0.00 s, and in ")
-    assert "accumulator_precharge_pa" in line.split("it depends on ")[1]
+    line = next(l for l in text.splitlines()
+                if l.startswith("the derivative of constraint 'supply pressure margin, mast 1' at t = 0.00 s"))
+    assert " is NaN (" in line and "accumulator_precharge_pa" in line.split("with respect to ", 2)[2]
     values = text.splitlines()[-1]
     assert values.startswith("decision values: bore_m = ")
     assert "accumulator_precharge_pa = -1e+06 (outside its bounds 1e+06 to 2e+07)" in values
@@ -209,7 +211,7 @@ def test_cli_prints_and_stores_the_diagnosis(tmp_path, capsys):
     from unittest import mock
 
     from design.systems.smsp import SMSPParams, paper_style_gains
-    from optimize.verify import Verification
+    from optimize.certify import tally
     from studies import cli, smsp_app
 
     p = SMSPParams()
@@ -218,8 +220,9 @@ def test_cli_prints_and_stores_the_diagnosis(tmp_path, capsys):
     solve_outcome = SimpleNamespace(status="Invalid_Number_Detected", success=False, iterations=0, wall_time_s=0.1,
                                     objective=0.0, at_bounds=[], constraints=[], diagnosis=diagnosis)
     outcome = SimpleNamespace(solve=solve_outcome, params=p, gains=paper_style_gains(p), attempts=["stub"])
+    certification = tally([], [], 0.9, 0.95, 50)
     with mock.patch.object(smsp_app, "optimize", lambda problem, options: outcome), \
-            mock.patch.object(smsp_app, "verify", lambda *a, **k: Verification([], {})):
+            mock.patch.object(smsp_app, "certify_design", lambda *a, **k: certification):
         code = cli.main(["optimize", "smsp", "--ship", " Frigate ", "--structure", "feedback", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert code == 1

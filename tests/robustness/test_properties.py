@@ -379,7 +379,7 @@ def run_cli(argv):
     """(exit code, stdout, stderr) of ``studies.cli.main(argv)`` with the solver and the
     verification replaced by tripwires."""
     out, err = io.StringIO(), io.StringIO()
-    with mock.patch.object(smsp_app, "optimize", _tripwire), mock.patch.object(smsp_app, "verify", _tripwire), \
+    with mock.patch.object(smsp_app, "optimize", _tripwire), mock.patch.object(smsp_app, "certify_design", _tripwire), \
             contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             code = cli.main(argv)

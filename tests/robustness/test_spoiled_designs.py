@@ -39,10 +39,15 @@ def linear_names(axis):
     return {f"{axis} {what}" for what in LINEAR}
 
 
+DESIGN_RULES = {"bladder pressure ratio (p_max <= 4 p0)", "pre-charge below the supply setting (p0 <= 0.9 Ps)"}
+
+
 def simulation_names(label):
     return {f"heave tracking error ({label})", f"pitch tracking error ({label})",
             f"load pressure above Ps/6 ({label}), smallest margin", f"load pressure below Ps ({label}), smallest margin",
-            f"valve within rating, largest spool command ({label})", f"mast within travel ({label})"}
+            f"valve within rating, largest spool command ({label})", f"mast within travel ({label})",
+            f"accumulator never empty ({label})", f"pre-charge below the lowest working pressure ({label})",
+            f"pump capacity over the record ({label})"}
 
 
 LIGHT, HEAVY = "payload 0 kN", "payload 22 kN"
@@ -83,8 +88,8 @@ def test_baseline_passes_the_full_verification(baseline):
     assert p.accumulator_volume_m3 == pytest.approx(31.92e-3, rel=1e-3)
     v = verify(p, gains, structure, req, duty)
     assert v.passed, "\n".join(c.line() for c in v.failed)
-    assert {c.requirement for c in v.checks} == linear_names("heave") | linear_names("pitch") | simulation_names(
-        LIGHT) | simulation_names(HEAVY)
+    assert {c.requirement for c in v.checks} == linear_names("heave") | linear_names("pitch") | DESIGN_RULES | \
+        simulation_names(LIGHT) | simulation_names(HEAVY)
 
 
 def test_baseline_passes_the_short_record(baseline_short):

@@ -59,12 +59,14 @@ def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
     p = SMSPParams()
     path = tmp_path / "result.json"
     write_json_atomic(path, result_dict(None, p, paper_style_gains(p), FEEDBACK_ONLY, SMSPRequirements(), SMSPDuty(), None))
-    code, out, _ = _run(capsys, "verify", str(path))
+    code, out, _ = _run(capsys, "verify", str(path), "--workers", "1")
     assert code == 1
-    assert "FAIL  heave tracking error (payload 22 kN)" in out
-    assert "verification: FAILED" in out
+    assert "FAIL  heave tracking error (payload 22 kN): 0/" in out
+    # 49 of 50 records must pass to show P(pass) >= 0.9; the second failure decides, and it stops
+    assert "NOT CERTIFIED: 0/2 unseen records pass every requirement (stopped after 2 of 50" in out
 
 
+@pytest.mark.slow  # a full co-design solve and two certifications
 def test_optimize_then_verify_round_trip(capsys, tmp_path):
     """Issue 2's command: hyde optimize smsp --sea-state 5 --ship destroyer --time-scale 0.5,
     then hyde verify on the result it wrote; both exit 0 and the result names its units."""
