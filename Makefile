@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test test-slow bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,8 +15,13 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/hyde demo --out results/demo
 
+# the fast suite, about 10 minutes on a 2-core machine: every unit, regression and robustness test
 test: $(STAMP)
-	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q
+	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
+
+# the end-to-end runs (whole studies, full co-design solves and their certification): about 50 minutes
+test-slow: $(STAMP)
+	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m slow
 
 bench: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python benchmarks/run_all.py --write-md

@@ -2,7 +2,8 @@
 
 Issue 2's target: a design that meets the paper's tracking specification (6.4 mm, 0.1 deg,
 seeds/000 sec. 2.1) with clearly less installed pump power than the paper's 90 kW
-(sec. 2.4), at sea state 5, destroyer, time scaling 0.5, on a record the optimiser never saw.
+(sec. 2.4), at sea state 5, destroyer, time scaling 0.5, certified on 50 records the optimiser
+never saw.
 """
 from dataclasses import replace
 
@@ -12,30 +13,35 @@ from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize
 from optimize.solve import SolverOptions
-from optimize.verify import linear_checks, verify
+from optimize.smsp_certify import certify_design
+from optimize.verify import linear_checks
 
 
 @pytest.fixture(scope="module")
 def outcome():
-    return optimize(SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty()), SolverOptions(max_wall_time_s=200.0))
+    return optimize(SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty()), SolverOptions())
 
 
+@pytest.mark.slow  # shares the full co-design solve of the module fixture
 def test_ipopt_converges(outcome):
     assert outcome.solve.success, outcome.solve.status
     assert not outcome.solve.violated
 
 
+@pytest.mark.slow  # shares the full co-design solve of the module fixture
 def test_optimum_uses_clearly_less_pump_than_the_paper(outcome):
     # "clearly less": at most two thirds of the paper's 90 kW, and no larger accumulator
     assert outcome.params.pump_power_w <= 60e3
     assert outcome.params.accumulator_volume_m3 <= 0.114 + 1e-9
 
 
+@pytest.mark.slow  # shares the full co-design solve of the module fixture
 def test_optimum_passes_verification(outcome):
-    v = verify(outcome.params, outcome.gains, WITH_FEEDFORWARD, SMSPRequirements(), SMSPDuty())
-    assert v.passed, "\n".join(c.line() for c in v.failed)
+    cert = certify_design(outcome.params, outcome.gains, WITH_FEEDFORWARD, SMSPRequirements(), SMSPDuty(), 50, workers=2)
+    assert cert.passed, "\n".join(cert.lines())
 
 
+@pytest.mark.slow  # shares the full co-design solve of the module fixture
 def test_binding_constraints_are_named(outcome):
     names = [c.name for c in outcome.solve.constraints if c.binding]
     assert names and all(isinstance(n, str) and n for n in names)

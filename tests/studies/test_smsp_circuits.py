@@ -67,6 +67,7 @@ def test_a_time_scale_outside_the_profiles_range_is_refused(tmp_path):
         main(["--out", str(tmp_path), "--time-scale", "5", "--quick"])
 
 
+@pytest.mark.slow  # one full co-design solve
 def test_full_study_with_the_co_designed_optimum(tmp_path, capsys):
     """One real co-design solve (optimize.smsp, one to two minutes).  The table's chain of the paper
     (abstract, sec. 2.2-2.4) holds with the optimum as the last step, the optimum is under the

@@ -10,6 +10,8 @@ import pytest
 from notebook_runner import execute_notebook, images
 from studies import smsp_batch, smsp_design, smsp_pareto
 
+pytestmark = pytest.mark.slow  # the quick Pareto, design and batch studies: about 40 minutes
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
