@@ -1,6 +1,7 @@
 """Figures a reviewer reads without the code."""
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -9,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from optimize.result_file import write_bytes_atomic  # noqa: E402
 from optimize.simulate import Trace  # noqa: E402
 from studies.axes import engineering_axis  # noqa: E402
 
@@ -39,9 +41,8 @@ def tracking_figure(designs: dict[str, Trace], heave_tol_m: float, pitch_tol_rad
         fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=110)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=110)
     plt.close(fig)
-    tmp.replace(path)
+    write_bytes_atomic(path, buf.getvalue())
     return path

@@ -25,7 +25,6 @@ import numbers
 import os
 import pickle
 import re
-import secrets
 import signal
 import sys
 import threading
@@ -630,27 +629,18 @@ def _cell(value, column: str, index: int) -> str:
 
 
 def _write_text_atomic(path: Path, text: str):
-    """Write text so that a reader never sees a half-written file; remove temps a killed writer left."""
+    """Write text atomically (optimize.result_file.write_bytes_atomic, fsync included), after
+    removing the temps a killed writer of the same file left beside it."""
+    from optimize.result_file import write_bytes_atomic
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    prefix = f".{path.name}."
-    for stale in path.parent.iterdir():
-        if stale.name.startswith(prefix) and stale.name.endswith(".tmp"):
-            stale.unlink(missing_ok=True)
-    tmp = path.parent / f"{prefix}{secrets.token_hex(6)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(text.encode("utf-8"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    for stale in path.parent.glob(f".{path.name}.*"):
+        stale.unlink(missing_ok=True)
+    write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def write_csv_atomic(path: Path, rows: list[dict], columns: list[str] | None = None) -> None:
-    """Write rows as a deterministic CSV, atomically (temp file in the same directory + os.replace).
+    """Write rows as a deterministic CSV, atomically (optimize.result_file.write_bytes_atomic).
 
     Columns: ``columns`` in that order if given (keys missing from a row give empty cells, other keys
     are left out), else every key in first-seen order.  Keys starting with ``_`` (timings etc.) are
