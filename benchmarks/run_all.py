@@ -160,6 +160,16 @@ def print_summary(entries: list[dict]):
 # --------------------------------------------------------------------------- BENCHMARKS.md
 
 
+KEPT_MARKER = "<!-- sections below are written by their own benchmark scripts; run_all.py keeps them -->"
+
+
+def kept_sections(path: Path) -> str:
+    """The part of BENCHMARKS.md after KEPT_MARKER (figures of benchmarks run_all.py does not run,
+    e.g. benchmarks/robustness.py), the marker included; empty when there is none."""
+    text = path.read_text() if path.exists() else ""
+    return "\n" + text[text.index(KEPT_MARKER):] if KEPT_MARKER in text else ""
+
+
 def markdown(entries: list[dict], meta: dict) -> str:
     m = meta["machine"]
     load = meta.get("load_during_run") or {}
@@ -344,7 +354,7 @@ def main(argv=None) -> int:
     print(f"wrote {summary_path}")
     if args.write_md:
         path = ROOT / "BENCHMARKS.md"
-        write_text_atomic(path, markdown(entries, meta))
+        write_text_atomic(path, markdown(entries, meta) + kept_sections(path))
         print(f"wrote {path}")
     failed = [n for n, r in runs.items() if r and r["returncode"] != 0 and (not args.only or n in args.only)]
     return 1 if failed else 0

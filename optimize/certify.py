@@ -24,6 +24,7 @@ from typing import Callable, Sequence
 from optimize.checks import Check
 
 DEFAULT_RECORDS = 50
+QUICK_RECORDS = 29  # the fewest that can show 0.9 at 95 % (records_needed(0.9)): the studies' --quick runs
 DEFAULT_TARGET = 0.90
 DEFAULT_CONFIDENCE = 0.95
 EVERY_REQUIREMENT = "every requirement on the same record"

@@ -27,6 +27,7 @@ from design.profiles.seastate import SeaStateProfile, sea_state_profile
 from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
 from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
+from optimize.certify import DEFAULT_RECORDS
 from optimize.codesign import run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
@@ -78,6 +79,7 @@ class SMSPRequirements:
 
 
 MAX_DESIGN_RECORDS = 8
+MAX_VERIFY_RECORDS = 10_000
 
 
 @dataclass(frozen=True)
@@ -88,8 +90,8 @@ class SMSPDuty:
     The duty is the sea state, not a record: a record is one draw of Table 1's motion
     (``design.profiles.seastate``), and a design must hold on the records it never saw.  The
     optimiser sees ``design_records`` records, seeds ``design_seed, design_seed + 1, ...``;
-    the certification (``optimize.certify``) runs records ``verify_seed, verify_seed + 1, ...``,
-    which must not overlap them.  Every record has the same length, so design and verification
+    the certification (``optimize.certify``) runs ``verify_records`` records ``verify_seed,
+    verify_seed + 1, ...``, which must not overlap them.  Every record has the same length, so design and verification
     records are draws of one duty: each record is scaled to its own peaks, so a shorter record
     is a more intense one (docs/sea_state_records.md).  Durations are in (time-scaled)
     simulation time; ``None`` picks 300 s of ship time times the time scale for both.
@@ -104,11 +106,15 @@ class SMSPDuty:
     verify_duration_s: float | None = None
     n_components: int = 40
     design_records: int = 1
+    verify_records: int = DEFAULT_RECORDS
 
     def __post_init__(self):
         if not (isinstance(self.design_records, int) and 1 <= self.design_records <= MAX_DESIGN_RECORDS):
             raise ValueError(f"design_records = {self.design_records!r} must be an integer from 1 to "
                              f"{MAX_DESIGN_RECORDS}")
+        if not (isinstance(self.verify_records, int) and 1 <= self.verify_records <= MAX_VERIFY_RECORDS):
+            raise ValueError(f"verify_records = {self.verify_records!r} must be an integer from 1 to "
+                             f"{MAX_VERIFY_RECORDS}")
 
     def profile(self, which: str = "design", seed: int | None = None) -> SeaStateProfile:
         """The first design record, the first verification record, or ``which``'s record of ``seed``."""
@@ -158,6 +164,7 @@ class DesignMargins:
     gain_margin_reserve_db: float = 0.5
     spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
     margin_grid_refined_at_hz: tuple[float, ...] = ()  # where verification found a margin short (MARGIN_REFINEMENT)
+    coincident_peaks: bool = False  # hold the supply above the record's highest load at every sample
 
     def spool_headroom(self, req: "SMSPRequirements") -> float:
         """Spool fraction the duty's feedforward may use: the requirement's headroom less the reserve."""
@@ -363,10 +370,28 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
     return p.accumulator().pressure_pa(oil)
 
 
+COINCIDENT_PEAK_NOTE = ("Ps(t) >= the record's highest load pressure (heaviest payload): on another record "
+                        "the peak load can meet the lowest supply")
+
+
+def smooth_peak(values_pa, sharpness_per_mpa: float = 20.0):
+    """Kreisselmeier-Steinhauser max of a column [Pa], within log(N) / sharpness MPa above the max."""
+    x = values_pa / 1e6
+    top = ca.mmax(x)
+    return (top + ca.log(ca.sum1(ca.exp(sharpness_per_mpa * (x - top)))) / sharpness_per_mpa) * 1e6
+
+
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
-                         reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = ""):
+                         reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = "",
+                         coincident: bool = False):
     """The duty's pressure, pre-charge and pump rows over one record; ``record`` tags their
-    labels when the problem has several.  Returns the supply pressure along the record."""
+    labels when the problem has several.  ``coincident`` adds the rows that hold the supply,
+    at every sample, above the record's highest load pressure, and the light load above the
+    cavitation fraction of the record's highest supply: a record is one draw of the sea state,
+    and on the next one its peak load (the trough's upward acceleration) can come when the
+    accumulator is lowest (record 1030 of the default duty: 0.15 MPa of valve drop left, 135 mm
+    of heave error), or its lightest load when the accumulator is full.  Returns the supply
+    pressure along the record."""
     light, heavy = min(req.payloads_kg), max(req.payloads_kg)
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
@@ -384,10 +409,17 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
         need = valve.drop_needed(area * ca.DM(up[i]), h)
         cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, reserve_pa, np.inf, "Pa", 1e6, labels,
                  "Ps - load pressure - valve drop needed at the spool headroom (heaviest payload)")
+        if coincident:
+            cons.add(f"supply above the record's highest load pressure, mast {i + 1}", ps - smooth_peak(p_heavy[i]),
+                     reserve_pa, np.inf, "Pa", 1e6, labels, COINCIDENT_PEAK_NOTE)
         cons.add(f"tank-side pressure margin, mast {i + 1}", p_light[i] - valve.drop_needed(area * ca.DM(down[i]), h),
                  reserve_pa, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
         cons.add(f"load pressure above Ps fraction, mast {i + 1}", p_light[i] - req.min_load_pressure_fraction * ps,
                  reserve_pa, np.inf, "Pa", 1e6, labels, "cavitation guard of sec. 4 (lightest payload)")
+        if coincident:
+            cons.add(f"load pressure above the record's highest Ps fraction, mast {i + 1}",
+                     p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps), reserve_pa, np.inf, "Pa", 1e6,
+                     labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
     cons.add("pre-charge below working pressure", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf, "Pa", 1e6, labels,
              "bladder must not bottom: p0 <= 0.9 p_min")
     cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
@@ -546,7 +578,8 @@ class SMSPProblem:
         energy, supply = 0.0, []
         for k, samples in enumerate(self.all_samples):
             ps = add_duty_constraints(cons, p, req, samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa,
-                                      self.margins.spool_headroom(req), self._record_tag(k))
+                                      self.margins.spool_headroom(req), self._record_tag(k),
+                                      self.margins.coincident_peaks)
             energy = energy + duty_energy_kwh_per_h(p, req, samples, ps) / len(self.all_samples)
             supply.append(ps)
         self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),

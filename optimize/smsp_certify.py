@@ -4,7 +4,7 @@ from __future__ import annotations
 from functools import partial
 
 from design.systems.smsp import SMSPParams
-from optimize.certify import DEFAULT_CONFIDENCE, DEFAULT_RECORDS, DEFAULT_TARGET, Certification, certify
+from optimize.certify import DEFAULT_CONFIDENCE, DEFAULT_TARGET, Certification, certify
 from optimize.verify import record_checks, static_checks
 
 
@@ -13,13 +13,14 @@ def _checks_of_record(p: SMSPParams, gains, structure: str, req, duty, seed: int
     return checks
 
 
-def certify_design(p: SMSPParams, gains, structure: str, req, duty, records: int = DEFAULT_RECORDS, *,
+def certify_design(p: SMSPParams, gains, structure: str, req, duty, records: int | None = None, *,
                    target: float = DEFAULT_TARGET, confidence: float = DEFAULT_CONFIDENCE, workers: int = 1,
                    scheduler: str | None = None, progress=None, stop_early: bool = True) -> Certification:
-    """Static checks once, then every unseen record (``duty.verify_seeds(records)``) in the
-    nonlinear closed loop at the lightest and heaviest payload; the worst record is simulated
-    once more for its traces (``Certification.traces``, for the figure)."""
-    seeds = duty.verify_seeds(records)
+    """Static checks once, then every unseen record (``duty.verify_seeds(records)``, by default
+    ``duty.verify_records`` of them) in the nonlinear closed loop at the lightest and heaviest
+    payload; the worst record is simulated once more for its traces (``Certification.traces``,
+    for the figure)."""
+    seeds = duty.verify_seeds(duty.verify_records if records is None else records)
     cert = certify(static_checks(p, gains, structure, req), partial(_checks_of_record, p, gains, structure, req, duty),
                    seeds, target=target, confidence=confidence, workers=workers, scheduler=scheduler,
                    progress=progress, stop_early=stop_early)

@@ -11,7 +11,6 @@ from design.systems.smsp import SMSPParams
 from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
                            decision_variables, optimize)
 from optimize.solve import SolverOptions
-from optimize.certify import DEFAULT_RECORDS
 from optimize.smsp_certify import certify_design
 
 DESIGN_PREFIX = "x."  # design values in a row: "x.bore_m", ... (SI)
@@ -34,11 +33,12 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
                    objective: str = "pump_power", bounds: dict | None = None, initial: dict | None = None,
                    options: SolverOptions | None = None, run_verification: bool = True,
                    margins: DesignMargins | None = None, margin_retries: int = MARGIN_RETRIES,
-                   records: int = DEFAULT_RECORDS) -> dict:
+                   records: int | None = None) -> dict:
     """Solve and certify one design point; never raises for an infeasible or failed design,
     the row says what happened (``status``, ``reason``, ``verified``, ``failed_checks``).
 
-    ``verified`` means certified on ``records`` unseen records (``optimize.certify``); the row
+    ``verified`` means certified on ``records`` unseen records (default: the duty's
+    ``verify_records``; ``optimize.certify``); the row
     carries the records passed, the bound and the worst record.  A solved design that fails is
     solved again, from itself, with the margins the failed checks of its worst record call for
     (:func:`tightened_margins`), at most ``margin_retries`` times; the row is the last
@@ -119,7 +119,7 @@ def describe_margins(m: DesignMargins) -> str:
 
 
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
-                      margins: DesignMargins, records: int = DEFAULT_RECORDS) -> dict:
+                      margins: DesignMargins, records: int | None = None) -> dict:
     options = options or SolverOptions()
     problem = SMSPProblem(params, req, duty, structure, margins=margins, objective=objective,
                           bounds=dict(bounds or {}))

@@ -94,7 +94,7 @@ def run_verify(args) -> int:
         raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
     if system == "smsp":
         return system_module(system).run_verify(args.result, args)
-    if args.records != DEFAULT_RECORDS or args.scheduler is not None or args.workers is not None:
+    if args.records is not None or args.scheduler is not None or args.workers is not None:
         raise ValueError(f"records = {args.records}: certification over unseen records is available for smsp only; "
                          f"{system} verifies on its own record (leave out --records, --workers, --scheduler)")
     return system_module(system).run_verify(args.result)

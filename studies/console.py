@@ -59,8 +59,9 @@ def add_certification_arguments(parser):
     """--records, --target, --workers, --scheduler: the certification over unseen records."""
     from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET
 
-    parser.add_argument("--records", type=int, default=DEFAULT_RECORDS,
-                        help=f"unseen records the design is certified on; default {DEFAULT_RECORDS}")
+    parser.add_argument("--records", type=int, default=None,
+                        help=f"unseen records the design is certified on; default the duty's verify_records "
+                             f"({DEFAULT_RECORDS})")
     parser.add_argument("--target", type=float, default=DEFAULT_TARGET,
                         help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g}")
     parser.add_argument("--workers", type=int, default=None,

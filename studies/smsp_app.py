@@ -82,11 +82,13 @@ def run_optimize(args) -> int:
 
 
 def certify_and_report(p, gains, structure, req, duty, args):
-    """Certify over ``args.records`` unseen records, with progress lines, and print the verdict."""
+    """Certify over ``args.records`` (default: the duty's) unseen records, with progress lines, and
+    print the verdict."""
     workers = certification_workers(args)
-    say(f"  certifying in the nonlinear closed loop on {args.records} unseen records "
-        f"(seeds {duty.verify_seed}-{duty.verify_seed + args.records - 1}, {workers} worker(s)) ...")
-    cert = certify_design(p, gains, structure, req, duty, args.records, target=args.target, workers=workers,
+    records = duty.verify_records if args.records is None else args.records
+    say(f"  certifying in the nonlinear closed loop on {records} unseen records "
+        f"(seeds {duty.verify_seed}-{duty.verify_seed + records - 1}, {workers} worker(s)) ...")
+    cert = certify_design(p, gains, structure, req, duty, records, target=args.target, workers=workers,
                           scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
     print_certification(cert, "  ")
     return cert

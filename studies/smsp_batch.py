@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from optimize.certify import QUICK_RECORDS
 from optimize.smsp_point import codesign_point, hardware_summary, margin_note
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
@@ -25,7 +26,7 @@ SEA_STATES = (4, 5, 6)
 SHIPS = ("destroyer", "frigate", "carrier")
 TIME_SCALES = (1.0, 0.5)
 QUICK_CASES = (("destroyer", 5, 0.5), ("carrier", 6, 1.0))
-QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
+QUICK_DUTY = {"verify_records": QUICK_RECORDS}  # records as long as the design's: fewer of them
 
 
 def cases(quick: bool):
@@ -60,7 +61,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
         structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
     """Run the batch into ``out_dir`` (resuming stored points), write batch.csv, batch.png/.svg and summary.md.
 
-    ``quick``: the two quick cases on a 30 s verification record (unless the config sets one);
+    ``quick``: the two quick cases, certified on QUICK_RECORDS records (unless the config sets it);
     ``max_time_s`` is the solver's wall-time limit per case [s].  Returns 0: failed cases and cases
     that cannot be met are rows of the outputs, not reported by the exit code.
     """

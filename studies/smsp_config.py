@@ -5,7 +5,7 @@ from dataclasses import replace
 
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
-from optimize.smsp import MAX_DESIGN_RECORDS, SMSPDuty, SMSPRequirements
+from optimize.smsp import MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
 from studies.config import Field, Schema, load_config
 
 _PARAMS = {
@@ -72,6 +72,8 @@ SCHEMA: Schema = {
                                 description="records the optimiser designs on at once (scenarios)"),
         "verify_seed": Field("verify_seed", "", int, 0, 2**31 - 1,
                              description="seed of the first unseen record of the certification"),
+        "verify_records": Field("verify_records", "", int, 1, MAX_VERIFY_RECORDS,
+                                description="unseen records the certification runs"),
         "n_components": Field("n_components", "", int, 4, 400, description="components per axis of the record"),
     },
 }

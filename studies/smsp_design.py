@@ -28,6 +28,7 @@ from pathlib import Path
 
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
+from optimize.certify import QUICK_RECORDS
 from optimize.multistart import starting_point, verdict
 from optimize.result import result_dict, write_json_atomic
 from optimize.sensitivity import PERTURBATIONS, forward_difference
@@ -41,7 +42,7 @@ from studies.smsp_config import apply_config
 from studies.smsp_pareto import add_study_arguments, load_config_dict
 
 NAME = "smsp-design"
-QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
+QUICK_DUTY = {"verify_records": QUICK_RECORDS}  # records as long as the design's: fewer of them
 ROBUST = {"payload_factor": 1.1, "bulk_moduli_pa": [500e6, 1000e6], "friction_factors": [0.5, 1.5]}
 QUICK_ROBUST = {"payload_factor": 1.1, "bulk_moduli_pa": [500e6, 1000e6], "friction_factors": [1.0]}
 QUICK_CANDIDATES = 2
@@ -98,7 +99,7 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
     files and summary.md.
 
     ``quick``: one start, the two catalogue neighbours nearest the optimum, a narrower robust family
-    and a 30 s verification record.  Returns 0, or 1 when no start gave a verified optimum (the
+    and QUICK_RECORDS unseen records.  Returns 0, or 1 when no start gave a verified optimum (the
     later stages are then skipped); ValueError for ``starts`` < 1.
     """
     out_dir = Path(out_dir)

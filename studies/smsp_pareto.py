@@ -22,6 +22,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
 from optimize.smsp_point import codesign_point, design_from_row, hardware_summary, margin_note
@@ -50,7 +51,7 @@ FRONTS = (
           y_column="energy_kwh_per_h", end_objective="supply_pressure"),
 )
 QUICK_POINTS = 2  # --quick: the first points of each front's continuation
-QUICK_DUTY = {"verify_duration_s": 30.0}  # the design record stays: shorter ones converge slower
+QUICK_DUTY = {"verify_records": QUICK_RECORDS}  # records as long as the design's: fewer of them
 
 
 # At 19 MPa the least-pump design used 100.5 % of the spool on the unseen record: with the
@@ -138,7 +139,7 @@ def front_x(front: str, row: dict) -> float:
 def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
     """One chain per front, its points in :meth:`optimize.pareto.Front.sequence` order and, for a front
     with an ``end_objective``, its end point last; ``quick`` keeps the first :data:`QUICK_POINTS`
-    (no end point) on a 30 s verification record."""
+    (no end point), certified on QUICK_RECORDS records."""
     if quick:
         config = {**config, "duty": {**QUICK_DUTY, **config.get("duty", {})}}
     out = []
@@ -226,7 +227,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 
 def summary(rows: list[dict], quick: bool) -> str:
     """summary.md: how each point is made, then per front its figure and one table row per point."""
-    lines = [f"# SMSP Pareto fronts{' (quick run: two points a front, short verification record)' if quick else ''}", "",
+    lines = [f"# SMSP Pareto fronts{f' (quick run: two points a front, certified on {QUICK_RECORDS} records)' if quick else ''}", "",
              "Each point is a full co-design optimum (Ipopt, exact derivatives), warm-started from the previous point "
              "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "

@@ -47,3 +47,32 @@ def test_each_design_record_adds_its_own_duty_rows_and_tracking_samples():
     assert sum(len(g.labels) for g in c2.groups if "tracking" in g.name) == \
         sum(n for name, n in rows1.items() if "tracking" in name)
     assert sum(len(g.labels) for g in c2.groups) > sum(rows1.values()) + 2 * 200
+
+
+def test_the_pump_objective_prefers_the_higher_lowest_supply_at_the_same_pump():
+    """SUPPLY_TIE_BREAK_KW_PER_MPA: of two designs with the same pump, the larger accumulator (less
+    sag on the design record) has the lower objective, by 0.01 kW per MPa of lowest supply."""
+    import casadi as ca
+
+    from optimize.smsp import SUPPLY_TIE_BREAK_KW_PER_MPA
+
+    problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty(design_duration_s=30.0))
+    variables, objective, _ = problem.build()
+    f = ca.Function("f", [variables.scaled], [objective, problem.outputs["lowest_supply_pressure_mpa"]])
+    start = problem.initial_guess()
+    small, large = ({**start, "accumulator_volume_m3": v} for v in (0.014, 0.060))
+    f_small, low_small = (float(v) for v in f(variables.scale(small)))
+    f_large, low_large = (float(v) for v in f(variables.scale(large)))
+    assert low_large > low_small + 0.5  # MPa: the larger accumulator sags less
+    assert f_small - f_large == pytest.approx(SUPPLY_TIE_BREAK_KW_PER_MPA * (low_large - low_small), rel=1e-9)
+
+
+def test_coincident_peaks_add_rows_against_the_records_extremes():
+    from optimize.smsp import DesignMargins
+
+    duty = SMSPDuty(design_duration_s=30.0)
+    plain = SMSPProblem(SMSPParams(), SMSPRequirements(), duty)
+    strict = SMSPProblem(SMSPParams(), SMSPRequirements(), duty, margins=DesignMargins(coincident_peaks=True))
+    names = {g.name for g in strict.build()[2].groups} - {g.name for g in plain.build()[2].groups}
+    assert names == {f"supply above the record's highest load pressure, mast {i}" for i in (1, 2)} | \
+        {f"load pressure above the record's highest Ps fraction, mast {i}" for i in (1, 2)}

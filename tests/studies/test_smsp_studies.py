@@ -79,9 +79,10 @@ def test_design_study_files_and_catalogue(results):
 
 def test_best_design_result_file_verifies_from_the_cli(results):
     proc = subprocess.run([sys.executable, "-m", "studies.cli", "verify", str(results / "smsp-design" / "best.json")],
-                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+                          capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "verification: PASSED" in proc.stdout
+    # the stored duty says how many records (the quick run's QUICK_RECORDS), and they all pass
+    assert "CERTIFIED: 29/29 unseen records pass every requirement" in proc.stdout
 
 
 def test_batch_reports_cases_it_cannot_meet(tmp_path):
