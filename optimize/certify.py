@@ -293,5 +293,5 @@ def _client(workers: int, scheduler: str | None):
         except (OSError, TimeoutError) as exc:
             raise ConnectionError(f"cannot reach the Dask scheduler at scheduler = {scheduler!r}: {exc}") from exc
     cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=40)
+                                       dashboard_address=":0", silence_logs=40)  # a free port: no clash
     return distributed.Client(cluster, set_as_default=False), True

@@ -82,7 +82,7 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
         cert = certs[name]
         say(_row(name, p, cert))
         if cert.traces:
-            traces[name] = cert.traces[max(cert.traces)]
+            traces[f"{name} (record {cert.worst_seed})"] = cert.traces[max(cert.traces)]
         slug = name.split(",")[0].replace(" ", "_") + "_" + structure
         worst = Verification(list(cert.static) + list(cert.worst_checks), cert.traces)
         write_json_atomic(out / f"{slug}.json", result_dict(oc, p, gains, structure, req, duty, worst, name,

@@ -20,6 +20,9 @@ def tracking_figure(designs: dict[str, Trace], heave_tol_m: float, pitch_tol_rad
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     first = next(iter(designs.values()))
     axes[0].plot(first.t_s, first.heave_ref_m, color="0.3", lw=1.0, label="heave reference")
+    for name, tr in list(designs.items())[1:]:  # designs shown on different records: each reference
+        if tr.t_s.shape != first.t_s.shape or not np.allclose(tr.heave_ref_m, first.heave_ref_m):
+            axes[0].plot(tr.t_s, tr.heave_ref_m, lw=0.8, label=f"reference of {name}")
     axes[0].legend(loc="upper right", fontsize=8)
     for name, tr in designs.items():
         axes[1].plot(tr.t_s, tr.heave_error_m * 1e3, lw=0.8, label=name)

@@ -99,8 +99,9 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
     files and summary.md.
 
     ``quick``: one start, the two catalogue neighbours nearest the optimum, a narrower robust family
-    and QUICK_RECORDS unseen records.  Returns 0, or 1 when no start gave a verified optimum (the
-    later stages are then skipped); ValueError for ``starts`` < 1.
+    and QUICK_RECORDS unseen records.  With no certified start, the best solved one is reviewed
+    (the summary says so).  Returns 0, or 1 when no start gave a certified optimum (the later
+    stages are skipped only when no start solved); ValueError for ``starts`` < 1.
     """
     out_dir = Path(out_dir)
     config = dict(config or {})
@@ -119,9 +120,10 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
     ms = verdict(start_rows)
     print(f"[{NAME}] {ms.line()}", flush=True)
     rows = list(start_rows)
-    if ms.best_index is None:
+    best_index = ms.best_index if ms.best_index is not None else _best_solved(start_rows)
+    if best_index is None:
         return _finish(out_dir, rows, ms, None, None, [], params, req, duty, structure, quick)
-    best = start_rows[ms.best_index]
+    best = start_rows[best_index]
     best_values = design_from_row(best)
 
     # 2-4. catalogue neighbours, robust family, sensitivities: all warm-started from the best
@@ -149,6 +151,13 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
     best_catalogue = min(catalogue, key=lambda r: (r["pump_power_kw"], r["accumulator_volume_l"])) if catalogue else None
     sens = sensitivity_rows(best, [r for r in rest if r["stage"] == "sensitivity"], params, req)
     return _finish(out_dir, rows, ms, best, best_catalogue, sens, params, req, duty, structure, quick)
+
+
+def _best_solved(rows: list[dict]) -> int | None:
+    """Index of the solved start with the least objective: the design reviewed when no start was
+    certified (the review then says so), None when none solved."""
+    solved = [(r["objective"], i) for i, r in enumerate(rows) if r.get("solved")]
+    return min(solved)[1] if solved else None
 
 
 def sensitivity_rows(best, rows, params, req) -> list[dict]:
@@ -210,7 +219,7 @@ def _finish(out_dir, rows, ms, best, best_catalogue, sens, params, req, duty, st
     write_text_atomic(out_dir / "summary.md", summary(rows, ms, best, best_catalogue, sens, dofs, paper, duty, quick))
     print(f"[{NAME}] wrote design.csv, sensitivities.csv, other_dofs.csv, designs.png, summary.md"
           f"{' and ' + ', '.join(p.name for p in saved.values()) if saved else ''} in {out_dir}", flush=True)
-    return 0 if best is not None else 1
+    return 0 if best is not None and best.get("verified") else 1
 
 
 def paper_design(params: SMSPParams, req, duty) -> dict:
@@ -263,8 +272,10 @@ def summary(rows, ms, best, catalogue, sens, dofs, paper, duty, quick) -> str:
              f"- paper's hardware with hyde's feedforward: {paper['pump_power_kw']:.0f} kW, "
              f"{paper['accumulator_volume_l']:.0f} L, {'verified' if paper['verified'] else 'fails: ' + paper['failed_checks']}"]
     if best:
-        lines.append(f"- best continuous optimum: {hardware_summary(best)}; heave error "
-                     f"{number(best.get('verified_heave_error_mm')):.2f} mm (verified, `best.json`)")
+        verdict_text = ("certified" if best.get("verified") else
+                        f"NOT certified: {best.get('records_passed')}/{best.get('records')} records pass")
+        lines.append(f"- best continuous optimum: {hardware_summary(best)}; worst heave error "
+                     f"{number(best.get('verified_heave_error_mm')):.2f} mm ({verdict_text}, `best.json`)")
     if catalogue:
         lines.append(f"- best catalogue design: {catalogue['catalogue_parts']}; {hardware_summary(catalogue)} (verified, "
                      "`catalogue.json`)")

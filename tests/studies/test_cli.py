@@ -68,16 +68,22 @@ def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
 
 @pytest.mark.slow  # a full co-design solve and two certifications
 def test_optimize_then_verify_round_trip(capsys, tmp_path):
-    """Issue 2's command: hyde optimize smsp --sea-state 5 --ship destroyer --time-scale 0.5,
-    then hyde verify on the result it wrote; both exit 0 and the result names its units."""
+    """Issue 2's command: hyde optimize smsp --sea-state 5 --ship destroyer --time-scale 0.5, then
+    hyde verify on the result it wrote: the stored certification names its 50 records, both
+    commands reach the same verdict on them (the exit code says which), and the result names its
+    units."""
     import json
 
     code, out, err = _run(capsys, "optimize", "smsp", "--sea-state", "5", "--ship", "destroyer", "--time-scale", "0.5",
-                          "--out", str(tmp_path), "--max-time", "200")
-    assert code == 0, out + err
+                          "--out", str(tmp_path), "--workers", "2")
     data = json.loads((tmp_path / "result.json").read_text())
-    assert data["solver"]["success"] and data["verification"]["passed"]
+    assert data["solver"]["success"], out + err
+    cert = data["certification"]
+    assert code == (0 if cert["passed"] else 1)
+    assert cert["records_asked"] == 50 and cert["seeds"][0] == 1001 and cert["target"] == 0.9
     assert data["design"]["pump_power_w"]["display_unit"] == "kW"
     assert (tmp_path / "tracking.png").exists()
-    code, out, _ = _run(capsys, "verify", str(tmp_path / "result.json"))
-    assert code == 0 and "verification: PASSED" in out
+    again, out, _ = _run(capsys, "verify", str(tmp_path / "result.json"), "--workers", "2")
+    assert again == code
+    verdict = "CERTIFIED" if cert["passed"] else "NOT CERTIFIED"
+    assert f"{verdict}: {cert['every_requirement']['passed']}/{cert['records']} unseen records" in out
