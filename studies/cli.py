@@ -116,37 +116,38 @@ def run_demo(args) -> int:
     return demo_main(Path(args.out), max_time_s=args.max_time, records=args.records, workers=args.workers)
 
 
+def _dispatcher(sub, command: str, choices: dict, metavar: str, plural: str, dest: str, rest: str, short: str,
+                description: str):
+    """A command that hands everything after its first argument to the chosen module's own parser
+    (``hyde optimize SYSTEM ...``, ``hyde study NAME ...``); its help lists the choices."""
+    parser = sub.add_parser(command, help=short, description=textwrap.fill(description, _columns(), break_on_hyphens=False),
+                            epilog=f"{choices_text(plural, choices)}\n\nhyde {command} {metavar} --help lists its options.",
+                            formatter_class=argparse.RawDescriptionHelpFormatter)  # the choices one row each
+    parser.add_argument(dest, nargs="?", metavar=metavar, help=f"one of: {', '.join(choices)}")
+    parser.add_argument(rest, nargs=argparse.REMAINDER, metavar="...",
+                        help=f"the {metavar.lower()}'s own options (hyde {command} {metavar} --help)")
+    parser.set_defaults(parser=parser)
+    return parser
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser: optimize, verify, study, demo."""
     parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems",
                                      epilog="hyde COMMAND --help describes a command.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
-    raw = argparse.RawDescriptionHelpFormatter  # keeps the list of choices one row each (descriptions filled here)
-    opt = sub.add_parser("optimize", help=f"co-design hardware and controller of a system ({', '.join(SYSTEMS)})",
-                         description=textwrap.fill("Co-design the hardware and the controller of one system, "
-                                                   "verify the optimum in the nonlinear closed loop and write "
-                                                   "result.json.", _columns(), break_on_hyphens=False),
-                         epilog=f"{choices_text('systems', SYSTEMS)}\n\nhyde optimize SYSTEM --help lists its options.",
-                         formatter_class=raw)
-    opt.add_argument("system", nargs="?", metavar="SYSTEM", help=f"one of: {', '.join(SYSTEMS)}")
-    opt.add_argument("system_args", nargs=argparse.REMAINDER, metavar="...",
-                     help="the system's own options (hyde optimize SYSTEM --help)")
-    opt.set_defaults(parser=opt)
+    _dispatcher(sub, "optimize", SYSTEMS, "SYSTEM", "systems", "system", "system_args",
+                f"co-design hardware and controller of a system ({', '.join(SYSTEMS)})",
+                "Co-design the hardware and the controller of one system, certify the optimum in the nonlinear "
+                "closed loop and write result.json.")
     ver = sub.add_parser("verify", help="re-run the verification of a stored result (any system)",
                          description="Re-run the verification of a stored result.json (the file names its system): "
                                      "exit 0 if it passes, 1 if it fails, 2 if the file is unusable.")
     ver.add_argument("result", help="path to result.json")
     add_certification_arguments(ver)
-    study = sub.add_parser("study", help=f"run a study ({', '.join(STUDIES)}); options after the name go to it",
-                           description=textwrap.fill("Run a study: many verified co-design solves, stored as "
-                                                     "they finish (resumable), with tables, figures and "
-                                                     "summary.md.", _columns(), break_on_hyphens=False),
-                           epilog=f"{choices_text('studies', STUDIES)}\n\nhyde study NAME --help lists its options.",
-                           formatter_class=raw)
-    study.add_argument("name", nargs="?", metavar="NAME", help=f"one of: {', '.join(STUDIES)}")
-    study.add_argument("study_args", nargs=argparse.REMAINDER, metavar="...",
-                       help="the study's own options (hyde study NAME --help)")
-    study.set_defaults(parser=study)
+    _dispatcher(sub, "study", STUDIES, "NAME", "studies", "name", "study_args",
+                f"run a study ({', '.join(STUDIES)}); options after the name go to it",
+                "Run a study: many certified co-design solves, stored as they finish (resumable), with tables, "
+                "figures and summary.md.")
     demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum",
                           description="The SMSP paper's design (seeds/000) verified beside hyde's co-designed optimum, "
                                       "sea state 5, destroyer, time scale 0.5.")
