@@ -39,7 +39,7 @@ from _common import DEFAULT_OUT, CountedNLP, OutOfTime, fmt, ipopt_counts, print
 from optimize.smsp import SMSPProblem, optimize, split_values
 from optimize.solve import SolverOptions
 from optimize.verify import verify
-from studies.smsp_config import apply_config
+from optimize.smsp_config import apply_config
 
 OBJECTIVE_SCALE = 10.0  # what optimize.smsp.optimize hands run_codesign
 FEASIBLE = 1e-4  # largest scaled constraint violation counted as feasible (Ipopt's constr_viol_tol)

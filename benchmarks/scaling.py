@@ -60,7 +60,7 @@ def run_case(kind: str, value: float, iterations: int) -> dict:
     """One case, in this process: build and a fixed number of Ipopt iterations."""
     from optimize.smsp import SMSPProblem, optimize
     from optimize.solve import SolverOptions
-    from studies.smsp_config import apply_config
+    from optimize.smsp_config import apply_config
 
     params, req, duty = apply_config({})
     if kind == "imports":

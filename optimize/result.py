@@ -48,7 +48,7 @@ def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure
 _require = require
 
 
-# requirements held as tuples, and the schema field (studies/smsp_config.py) whose range
+# requirements held as tuples, and the schema field (optimize/smsp_config.py) whose range
 # each element must satisfy (None: any finite number); empty allowed or not
 _TUPLE_FIELDS = {
     "payloads_kg": ("payload_kg", False),
@@ -67,7 +67,7 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
     """The values of one of the tables 'params', 'requirements', 'duty', checked.
 
     Every key must be a field of ``cls``; scalars are checked against the TOML schema's
-    field (type, finiteness, range, choices: :data:`studies.smsp_config.SCHEMA`), the
+    field (type, finiteness, range, choices: :data:`optimize.smsp_config.SCHEMA`), the
     requirements' tuples as lists of finite numbers, each element in the range of the
     schema field it comes from.  A ``None`` is accepted where the dataclass's default is
     ``None`` (the duty's durations).  A key missing from 'requirements' is an error
@@ -75,10 +75,10 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
     """
     from dataclasses import fields
 
-    # imported here: studies.smsp_config imports optimize.smsp, and the schema lives with
-    # the command line's configuration; the result file reuses its ranges
-    from studies.config import Field, check_value
-    from studies.smsp_config import SCHEMA
+    # imported here: optimize.smsp_config imports optimize.smsp; the result file reuses the
+    # configuration's ranges, so a value is held to the same range wherever it comes from
+    from optimize.schema import Field, check_value
+    from optimize.smsp_config import SCHEMA
 
     schema = SCHEMA[section]
     defaults = {f.name: f.default for f in fields(cls)}
@@ -110,14 +110,14 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
 
 def _json_value(value) -> str:
     """A value as the message shows it: JSON's null, true and false; numbers %g-style; repr otherwise."""
-    from studies.config import format_value
+    from optimize.schema import format_value
 
     text = "null" if value is None else format_value(value)
     return text if len(text) <= 60 else text[:50] + "... (abbreviated)"
 
 
 def _check_tuple(value, name: str, key: str, schema: dict, where: str) -> tuple:
-    from studies.config import Field, check_value
+    from optimize.schema import Field, check_value
 
     schema_key, may_be_empty = _TUPLE_FIELDS[key]
     if not isinstance(value, list):
@@ -140,7 +140,7 @@ def load_result(path) -> tuple[SMSPParams, object, str, SMSPRequirements, SMSPDu
 
     Every failure is a :class:`ResultFileError` whose one-line message names the file and
     the field: the values in 'params', 'requirements' and 'duty' are held to the ranges of
-    the TOML configuration (:data:`studies.smsp_config.SCHEMA`), the design values to the
+    the TOML configuration (:data:`optimize.smsp_config.SCHEMA`), the design values to the
     decision variables' bounds, and the plant family to the cylinder's stroke.
     """
     data, where = read_result_file(path)

@@ -17,7 +17,7 @@ import textwrap
 from pathlib import Path
 
 from optimize.result_file import ResultFileError, read_result_file
-from studies.config import ConfigError
+from optimize.schema import ConfigError
 from optimize.certify import DEFAULT_RECORDS
 from studies.console import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_certification_arguments
 

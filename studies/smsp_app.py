@@ -15,7 +15,7 @@ from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, 
                              certification_workers, print_certification, print_constraints, print_solve, say,
                              solver_options)
 from studies.plots import tracking_figure
-from studies.smsp_config import load_smsp_config
+from optimize.smsp_config import load_smsp_config
 
 NAME = "smsp"
 DESCRIPTION = "ship motion simulation platform: heave/pitch masts, accumulator, Cartesian control (seeds/000)"
@@ -110,7 +110,7 @@ def worst_record_figure(cert, req, path, title: str):
 
 def load_smsp_config_defaults():
     """(params, requirements, duty) with no configuration file."""
-    from studies.smsp_config import apply_config
+    from optimize.smsp_config import apply_config
 
     return apply_config({})
 

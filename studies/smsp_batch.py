@@ -18,7 +18,7 @@ from optimize.smsp_point import codesign_point, hardware_summary, margin_note
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from studies.smsp_config import apply_config
+from optimize.smsp_config import apply_config
 from studies.smsp_pareto import add_study_arguments, load_config_dict
 
 NAME = "smsp-batch"

@@ -38,7 +38,7 @@ from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.verify import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from studies.smsp_config import apply_config
+from optimize.smsp_config import apply_config
 from studies.smsp_pareto import add_study_arguments, load_config_dict
 
 NAME = "smsp-design"

@@ -29,7 +29,7 @@ from optimize.smsp_point import codesign_point, design_from_row, hardware_summar
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from studies.smsp_config import apply_config
+from optimize.smsp_config import apply_config
 
 NAME = "smsp-pareto"
 
@@ -276,12 +276,12 @@ def add_study_arguments(parser, default_out):
 
 
 def load_config_dict(path) -> dict:
-    """The values of a TOML configuration checked against :data:`studies.smsp_config.SCHEMA`, as
+    """The values of a TOML configuration checked against :data:`optimize.smsp_config.SCHEMA`, as
     section -> key -> value; {} without a path."""
     if not path:
         return {}
-    from studies.config import load_config
-    from studies.smsp_config import SCHEMA
+    from optimize.schema import load_config
+    from optimize.smsp_config import SCHEMA
 
     return load_config(path, SCHEMA)
 
