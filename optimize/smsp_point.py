@@ -27,6 +27,7 @@ def design_from_row(row: dict | None) -> dict | None:
 
 
 MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed verification
+QUICK_MARGIN_RETRIES = 0  # a study's --quick run is a smoke run: each retry costs a solve and a certification
 
 
 def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *, structure: str = WITH_FEEDFORWARD,

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from optimize.certify import QUICK_RECORDS
-from optimize.smsp_point import codesign_point, hardware_summary, margin_note
+from optimize.smsp_point import MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, hardware_summary, margin_note
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -45,7 +45,8 @@ def evaluate_case(spec: dict, previous: dict | None) -> dict:
                                  "time_scale": spec["time_scale"]}}
     params, req, duty = apply_config(config)
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
-    row = codesign_point(params, req, duty, structure=spec["structure"], options=options)
+    row = codesign_point(params, req, duty, structure=spec["structure"], options=options,
+                         margin_retries=spec.get("margin_retries", MARGIN_RETRIES))
     ok = bool(row.get("solved")) and bool(row.get("verified"))
     return {"ship": spec["ship"], "sea_state": spec["sea_state"], "time_scale": spec["time_scale"],
             "outcome": "verified" if ok else ("cannot be met" if row["status"] == "infeasible requirements" else "failed"),
@@ -71,7 +72,8 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
         config["duty"] = {**QUICK_DUTY, **config.get("duty", {})}
     chains = [Chain((Point(f"{ship}-ss{ss}-ts{ts:g}", {"ship": ship, "sea_state": ss, "time_scale": ts, "config": config,
                                                        "structure": structure, "max_time_s": max_time_s,
-                                                       "max_iterations": max_iterations}),))
+                                                       "max_iterations": max_iterations,
+                                                       "margin_retries": QUICK_MARGIN_RETRIES if quick else MARGIN_RETRIES}),))
               for ship, ss, ts in cases(quick)]
     rows = run_study(out_dir, chains, evaluate_case, workers=workers, scheduler=scheduler, label=NAME)
     design_columns = sorted({k for r in rows for k in r if k.startswith("x.")})

@@ -33,7 +33,7 @@ from optimize.multistart import starting_point, verdict
 from optimize.result import result_dict, write_json_atomic
 from optimize.sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPProblem, split_values
-from optimize.smsp_point import codesign_point, design_from_row, hardware_summary
+from optimize.smsp_point import MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.verify import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
@@ -54,6 +54,11 @@ def _problem_data(spec):
     return params, req, duty
 
 
+def _retries(spec) -> int:
+    """Re-solves with tightened margins a failed point gets (none in a --quick run)."""
+    return spec.get("margin_retries", MARGIN_RETRIES)
+
+
 def _options(spec) -> SolverOptions:
     return SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
 
@@ -66,23 +71,25 @@ def evaluate(spec: dict, previous: dict | None) -> dict:
     if stage == "start":
         initial = starting_point(SMSPProblem(params, req, duty, spec["structure"]), spec["start"], spec["seed"])
         return {**head, **codesign_point(params, req, duty, structure=spec["structure"], initial=initial,
-                                         options=_options(spec))}
+                                         options=_options(spec), margin_retries=_retries(spec))}
     initial = spec["initial"]
     if stage == "catalogue":
         bounds = {k: (spec["fixed"][k], spec["fixed"][k]) for k in CATALOGUE_FIXED}
         row = codesign_point(params, req, duty, structure=spec["structure"], bounds=bounds, initial=initial,
-                             options=_options(spec))
+                             options=_options(spec), margin_retries=_retries(spec))
         return {**head, "catalogue_parts": spec["parts"], **row}
     if stage == "robust":
         heavy, robust = max(req.payloads_kg), spec["robust"]
         req = replace(req, payloads_kg=tuple(m * robust["payload_factor"] if m == heavy else m for m in req.payloads_kg),
                       bulk_moduli_pa=tuple(robust["bulk_moduli_pa"]), friction_factors=tuple(robust["friction_factors"]))
-        return {**head, "plants": len(req.plants()), **codesign_point(params, req, duty, structure=spec["structure"],
-                                                                      initial=initial, options=_options(spec))}
+        row = codesign_point(params, req, duty, structure=spec["structure"], initial=initial, options=_options(spec),
+                             margin_retries=_retries(spec))
+        return {**head, "plants": len(req.plants()), **row}
     if stage == "sensitivity":
         pert = next(p for p in PERTURBATIONS if p.name == spec["case"])
         params2, req2 = pert.apply(params, req)
         row = codesign_point(params2, req2, duty, structure=spec["structure"], initial=initial, options=_options(spec),
+                             margin_retries=_retries(spec),
                              run_verification=False)
         return {**head, "step": pert.step(params, req), "unit": pert.unit, **row}
     raise ValueError(f"stage = {stage!r} is not known; choose one of: start, catalogue, robust, sensitivity")
@@ -110,7 +117,8 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
         starts = 1
     if starts < 1:
         raise ValueError(f"starts = {starts} is not allowed; allowed 1 or more")
-    base = {"config": config, "structure": structure, "max_time_s": max_time_s, "max_iterations": max_iterations}
+    base = {"config": config, "structure": structure, "max_time_s": max_time_s, "max_iterations": max_iterations,
+            "margin_retries": QUICK_MARGIN_RETRIES if quick else MARGIN_RETRIES}
     params, req, duty = apply_config(config)
     run_kw = dict(workers=workers, scheduler=scheduler, label=NAME)
 

@@ -25,7 +25,8 @@ from pathlib import Path
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
-from optimize.smsp_point import codesign_point, design_from_row, hardware_summary, margin_note
+from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary,
+                                 margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -88,7 +89,8 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     anchor = (previous or {}).get("_anchor")
     initial = warm_start(spec["start"], previous)
     row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
-                         initial=initial, options=options, margins=margins)
+                         initial=initial, options=options, margins=margins,
+                         margin_retries=spec.get("margin_retries", MARGIN_RETRIES))
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
     row["slope"], row["slope_unit"] = trade_off_slope(spec["front"], row, req) if spec["epsilon"] is not None else (
         math.nan, "")
@@ -147,7 +149,8 @@ def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_ite
         sequence = front.sequence()[:QUICK_POINTS] if quick else front.sequence()
         pts = [Point(front.point_key(i, eps), {"front": front.name, "epsilon": eps, "start": start,
                                                "objective": front.objective, "config": config, "structure": structure,
-                                               "max_time_s": max_time_s, "max_iterations": max_iterations})
+                                               "max_time_s": max_time_s, "max_iterations": max_iterations,
+                                               "margin_retries": QUICK_MARGIN_RETRIES if quick else MARGIN_RETRIES})
                for i, (eps, start) in enumerate(sequence)]
         if front.end_objective and not quick:  # last, so the grid's stored points keep their keys
             pts.append(Point(front.end_key(), {**pts[0].spec, "epsilon": None, "start": "previous",
