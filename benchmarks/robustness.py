@@ -12,7 +12,6 @@ criterion, measured in the same run.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from dataclasses import replace
