@@ -15,11 +15,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/hyde demo --out results/demo
 
-# the fast suite, about 10 minutes on a 2-core machine: every unit, regression and robustness test
+# the fast suite, 5-6 minutes on a 2-core machine: every unit, regression, robustness and notebook test
+# but the end-to-end runs
 test: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
 
-# the end-to-end runs (whole studies, full co-design solves and their certification): about 50 minutes
+# the end-to-end runs (whole studies, full co-design solves and their certification, the demo): about an hour
 test-slow: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m slow
 
