@@ -20,7 +20,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
 
-# the end-to-end runs (whole studies, full co-design solves and their certification, the demo): about an hour
+# the end-to-end runs (whole studies, full co-design solves and their certification, the demo): 75-80 min
 test-slow: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m slow
 
