@@ -7,7 +7,7 @@ from dataclasses import asdict
 
 from design.control.cartesian import STRUCTURES
 from design.systems.smsp import SMSPParams
-from optimize.smsp import (
+from optimize.smsp import (IMPLIED_BEFORE, 
     CodesignOutcome, SMSPDuty, SMSPRequirements, check_plant_family, decision_variables, split_values,
 )
 from optimize.verify import Verification, plant_loops
@@ -159,6 +159,6 @@ def load_result(path) -> tuple[SMSPParams, object, str, SMSPRequirements, SMSPDu
         check_plant_family(params, req)
     except ValueError as exc:
         raise ResultFileError(f"{where}: " + "; ".join(str(exc).splitlines())) from None
-    values = design_values(data, decision_variables(req, structure), where)
+    values = design_values(data, decision_variables(req, structure), where, IMPLIED_BEFORE)
     p, gains = split_values(values, params, structure)
     return p, gains, structure, req, duty, data

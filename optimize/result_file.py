@@ -139,8 +139,10 @@ def require(data, key, kind, where):
     return data[key]
 
 
-def design_values(data: dict, variables, where: str) -> dict[str, float]:
-    """The design section's values, each a finite number inside its variable's bounds."""
+def design_values(data: dict, variables, where: str, implied: dict | None = None) -> dict[str, float]:
+    """The design section's values, each a finite number inside its variable's bounds;
+    ``implied`` gives the value of a variable added after a file was written (what the file
+    meant by leaving it out), any other missing variable is an error."""
     design = require(data, "design", dict, where)
     values = {}
     for name, entry in design.items():
@@ -151,6 +153,8 @@ def design_values(data: dict, variables, where: str) -> dict[str, float]:
             values[name] = float(entry["value"])
         except OverflowError:  # an integer beyond the float range
             raise ResultFileError(f"{where}: design.{shown}.value must be a finite number") from None
+    for name, value in (implied or {}).items():
+        values.setdefault(name, value)
     for v in variables:
         if v.name not in values:
             raise ResultFileError(f"{where}: design.{v.name} is missing")

@@ -142,14 +142,20 @@ class SimulationError(RuntimeError):
         self.t_reached_s = t_reached_s
 
 
+MAX_STEPS_PER_CHUNK = 20000  # CVODES steps allowed per chunk_s of record
+
+
 def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float,
-             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8, max_wall_time_s: float = 120.0,
+             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8, max_wall_time_s: float | None = None,
              chunk_s: float = 1.0) -> Trace:
     """Integrate the closed loop over the profile's record, starting at rest at mid stroke.
 
-    The record is integrated in chunks of ``chunk_s`` so that a design the integrator cannot
-    get through stops with :class:`SimulationError` after ``max_wall_time_s`` instead of hanging.
+    The record is integrated in chunks of ``chunk_s``; a design the integrator cannot get
+    through stops with :class:`SimulationError` at CVODES's step limit (MAX_STEPS_PER_CHUNK), a
+    count, so the verdict is the same on any machine under any load.  ``max_wall_time_s`` (off
+    by default) adds a clock as a safety net for interactive use.
     """
+    p = p.at_payload(payload_kg)  # the compensator is set for the payload before the run (sec. 4)
     t, state, rhs, outputs = closed_loop(p, gains, structure, profile, payload_kg)
     grid = np.arange(0.0, profile.duration_s + 0.5 * dt_out_s, dt_out_s)
     # scale the states so that CVODES's absolute tolerance means the same thing for each
@@ -161,7 +167,7 @@ def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaS
     ode = ca.substitute(sub(rhs) / scale, t, t0 + tau)
     per_chunk = max(1, int(round(chunk_s / dt_out_s)))
     local = dt_out_s * np.arange(1, per_chunk + 1)
-    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 20000}
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": MAX_STEPS_PER_CHUNK}
     integrator = ca.integrator("smsp_closed_loop", "cvodes", {"x": xs, "p": t0, "t": tau, "ode": ode}, 0.0, local, opts)
     z0 = static_state(p, payload_kg, p.mid_position_m)
     x = ca.vertcat(z0, 0.0, 0.0) / scale
@@ -182,7 +188,7 @@ def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaS
         columns.append(xf)
         x = ca.DM(xf[:, -1])
         k += n
-        if time.perf_counter() - started > max_wall_time_s:
+        if max_wall_time_s is not None and time.perf_counter() - started > max_wall_time_s:
             raise SimulationError(f"time limit {max_wall_time_s:g} s reached at t = {grid[k]:.2f} s", grid[k])
     xs_traj = np.hstack(columns)
     out_fn = ca.Function("smsp_outputs", [t, xs], [sub(outputs)])

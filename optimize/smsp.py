@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
+from statistics import NormalDist
 
 import casadi as ca
 import numpy as np
@@ -80,6 +81,12 @@ class SMSPRequirements:
 
 MAX_DESIGN_RECORDS = 8
 MAX_VERIFY_RECORDS = 10_000
+MAX_DEMAND_RECORDS = 2_000
+DEFAULT_DEMAND_RECORDS = 40
+DEFAULT_DEMAND_QUANTILE = 0.999
+"""The pump is sized for the mean supply demand of a record at this quantile over the sea
+state's records (:func:`demand_mean_supply_velocity`): 0.999 makes 50 unseen records all
+within it with probability 0.95."""
 
 
 @dataclass(frozen=True)
@@ -107,8 +114,16 @@ class SMSPDuty:
     n_components: int = 40
     design_records: int = 1
     verify_records: int = DEFAULT_RECORDS
+    demand_seed: int = 501
+    demand_records: int = DEFAULT_DEMAND_RECORDS
+    demand_quantile: float = DEFAULT_DEMAND_QUANTILE
 
     def __post_init__(self):
+        if not (isinstance(self.demand_records, int) and 0 <= self.demand_records <= MAX_DEMAND_RECORDS):
+            raise ValueError(f"demand_records = {self.demand_records!r} must be an integer from 0 to "
+                             f"{MAX_DEMAND_RECORDS}")
+        if not 0.5 <= self.demand_quantile < 1.0:
+            raise ValueError(f"demand_quantile = {self.demand_quantile!r} is not allowed; allowed 0.5 to below 1")
         if not (isinstance(self.design_records, int) and 1 <= self.design_records <= MAX_DESIGN_RECORDS):
             raise ValueError(f"design_records = {self.design_records!r} must be an integer from 1 to "
                              f"{MAX_DESIGN_RECORDS}")
@@ -131,15 +146,22 @@ class SMSPDuty:
         """Every record the optimiser designs on."""
         return tuple(self.profile("design", self.design_seed + i) for i in range(self.design_records))
 
+    def demand_seeds(self) -> list[int]:
+        """Seeds of the records whose mean supply demand the pump is sized for
+        (:func:`demand_mean_supply_velocity`)."""
+        return list(range(self.demand_seed, self.demand_seed + self.demand_records))
+
     def verify_seeds(self, records: int) -> list[int]:
-        """Seeds of ``records`` unseen records; refuses any the optimiser designed on."""
+        """Seeds of ``records`` unseen records; refuses any the optimiser designed on or sized
+        the pump for."""
         seeds = list(range(self.verify_seed, self.verify_seed + records))
-        design = set(range(self.design_seed, self.design_seed + self.design_records))
+        design = set(range(self.design_seed, self.design_seed + self.design_records)) | set(self.demand_seeds())
         seen = sorted(design.intersection(seeds))
         if seen:
-            raise ValueError(f"verify_seed = {self.verify_seed} with {records} records includes design record "
-                             f"seed {seen[0]} (design_seed = {self.design_seed}, design_records = "
-                             f"{self.design_records}); allowed: verification seeds disjoint from the design seeds")
+            raise ValueError(f"verify_seed = {self.verify_seed} with {records} records includes seed {seen[0]}, a "
+                             f"record the optimiser saw (design_seed = {self.design_seed}, design_records = "
+                             f"{self.design_records}; demand_seed = {self.demand_seed}, demand_records = "
+                             f"{self.demand_records}); allowed: verification seeds disjoint from those")
         return seeds
 
     @property
@@ -147,6 +169,15 @@ class SMSPDuty:
         """Sampling of the duty and of the tracking error: 0.2 s of ship time, about 30 samples
         per heave period, so a sampled peak is within 1 - cos(pi / 30) = 0.5 % of the true one."""
         return 0.2 * self.time_scale
+
+
+SUPPLY_RESERVE_PA = 2.0e6
+"""What the supply margin keeps back on the design record (Ps - load - valve drop, heaviest
+payload).  Measured with 0.5 MPa on the 20.1 kW optimum (supply set per payload, pump sized for
+the design record's own demand): between its design record and 50 unseen ones the
+quasi-static margin spread by 1.4 MPa (0.5 down to -0.9), and the nonlinear
+loop's supply sagged 0.4-0.8 MPa below the quasi-static model's; the valves of 16 of the 50
+records saturated at 22 kN.  BENCHMARKS.md, "The cost of robustness"."""
 
 
 @dataclass(frozen=True)
@@ -160,6 +191,7 @@ class DesignMargins:
 
     tracking_fraction: float = 0.8  # design to this fraction of each tracking tolerance
     pressure_reserve_pa: float = 0.5e6  # on the supply, tank-side and Ps/6 pressure margins
+    supply_reserve_pa: float | None = SUPPLY_RESERVE_PA  # on the supply margins (None: pressure_reserve_pa)
     damping_reserve: float = 0.01
     gain_margin_reserve_db: float = 0.5
     spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
@@ -184,7 +216,12 @@ class DesignMargins:
 
 # --- decision variables -----------------------------------------------------------------
 HARDWARE_VARIABLES = ("bore_m", "supply_pressure_pa", "accumulator_volume_m3", "accumulator_precharge_pa",
-                      "pump_power_w", "valve_rated_flow_m3_s")
+                      "pump_power_w", "valve_rated_flow_m3_s", "empty_table_supply_fraction")
+
+
+IMPLIED_BEFORE = {"empty_table_supply_fraction": 1.0}
+"""Decision variables added later, with the value a design stored before them implied
+(one supply setting for every payload)."""
 
 
 def decision_variables(req: SMSPRequirements, structure: str = WITH_FEEDFORWARD) -> list[Variable]:
@@ -198,6 +235,7 @@ def decision_variables(req: SMSPRequirements, structure: str = WITH_FEEDFORWARD)
         Variable("accumulator_precharge_pa", 1e6, 20e6, 1e7, "accumulator gas pre-charge", "MPa", 1e-6),
         Variable("pump_power_w", 5e3, 300e3, 1e5, "installed hydraulic pump power", "kW", 1e-3),
         Variable("valve_rated_flow_m3_s", 50 * LPM, 1000 * LPM, 400 * LPM, "valve rated flow per land at 35 bar", "L/min", 1 / LPM),
+        Variable("empty_table_supply_fraction", 0.3, 1.0, 1.0, "compensator setting with no payload / Ps", "-"),
     ]
     for axis in AXES:
         unit = "m" if axis == "heave" else "rad"
@@ -216,7 +254,8 @@ def decision_variables(req: SMSPRequirements, structure: str = WITH_FEEDFORWARD)
 
 def split_values(values: dict, params: SMSPParams, structure: str) -> tuple[SMSPParams, CartesianGains]:
     """Physical design (params and gains) from a dict of decision values."""
-    p = params.with_values(**{k: values[k] for k in HARDWARE_VARIABLES})
+    p = params.with_values(**{k: values.get(k, IMPLIED_BEFORE.get(k)) if k in IMPLIED_BEFORE else values[k]
+                              for k in HARDWARE_VARIABLES})
     axes = {}
     for axis in AXES:
         g = {f: values.get(f"{axis}_{f}", 0.0) for f in AXIS_GAIN_FIELDS}
@@ -324,6 +363,24 @@ class DutySamples:
         return cls(t, (hx + arm * px, hx - arm * px), (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa))
 
 
+@lru_cache(maxsize=16)
+def demand_mean_supply_velocity(duty: "SMSPDuty", mast_spacing_m: float) -> float:
+    """The mean supply demand per unit area [m/s] (the masts' upward velocities summed, time
+    mean over a record) at ``duty.demand_quantile`` over the sea state's records of the duty's
+    length: mean + z sigma of the ``duty.demand_records`` training records (``demand_seeds``),
+    z the normal quantile.  A record's mean demand spreads by a CV of about 0.10 between seeds
+    (docs/sea_state_records.md); 0 when ``demand_records`` < 2 (then each design record's own
+    mean is all the pump row sees)."""
+    seeds = duty.demand_seeds()
+    if len(seeds) < 2:
+        return 0.0
+    means = []
+    for seed in seeds:
+        s = DutySamples.from_profile(duty.profile("design", seed), duty.duty_dt_s, mast_spacing_m)
+        means.append(float(np.mean(np.maximum(s.velocity[0], 0.0) + np.maximum(s.velocity[1], 0.0))))
+    return float(np.mean(means) + NormalDist().inv_cdf(duty.demand_quantile) * np.std(means, ddof=1))
+
+
 ACCUMULATOR_SUBSTEPS = 4  # per duty sample: the supply pressure falls 2 MPa in one 0.1 s sample off a 16 L accumulator
 
 
@@ -383,7 +440,8 @@ def smooth_peak(values_pa, sharpness_per_mpa: float = 20.0):
 
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
                          reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = "",
-                         coincident: bool = False):
+                         coincident: bool = False, supply_reserve_pa: float | None = None,
+                         demand_mean_velocity_m_s: float = 0.0):
     """The duty's pressure, pre-charge and pump rows over one record; ``record`` tags their
     labels when the problem has several.  ``coincident`` adds the rows that hold the supply,
     at every sample, above the record's highest load pressure, and the light load above the
@@ -391,7 +449,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     and on the next one its peak load (the trough's upward acceleration) can come when the
     accumulator is lowest (record 1030 of the default duty: 0.15 MPa of valve drop left, 135 mm
     of heave error), or its lightest load when the accumulator is full.  Returns the supply
-    pressure along the record."""
+    pressure along the record at the heaviest and at the lightest payload's setting."""
     light, heavy = min(req.payloads_kg), max(req.payloads_kg)
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
@@ -401,35 +459,47 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     vel = [ca.DM(v) for v in duty.velocity]
     p_heavy = load_pressures(p, acc, vel, heavy)
     p_light = load_pressures(p, acc, vel, light)
-    # the lightest payload leaks most (largest drop across the supply land)
-    ps = accumulator_trajectory(p, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
+    # each payload runs at its own compensator setting (SMSPParams.at_payload), its supply
+    # sagging from there; the land leakage from the supply depends on that payload's loads
+    run_heavy, run_light = p.at_payload(heavy), p.at_payload(light)
+    ps_heavy = accumulator_trajectory(run_heavy, supply_flow_per_area, p_heavy[0] + p_heavy[1], dt_s, SMOOTH.pump)
+    ps_light = accumulator_trajectory(run_light, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
     labels = [f"{record}t = {t:.2f} s" for t in duty.t_s]
     h = req.spool_headroom if spool_headroom is None else spool_headroom
+    runs = (("heaviest", run_heavy, ps_heavy, p_heavy), ("lightest", run_light, ps_light, p_light))
     for i in range(2):
         need = valve.drop_needed(area * ca.DM(up[i]), h)
-        cons.add(f"supply pressure margin, mast {i + 1}", ps - p_heavy[i] - need, reserve_pa, np.inf, "Pa", 1e6, labels,
-                 "Ps - load pressure - valve drop needed at the spool headroom (heaviest payload)")
+        for name, _, ps, loads in runs:
+            tag = "" if name == "heaviest" else f" ({name} payload)"
+            cons.add(f"supply pressure margin, mast {i + 1}{tag}", ps - loads[i] - need,
+                     reserve_pa if supply_reserve_pa is None else supply_reserve_pa, np.inf, "Pa", 1e6,
+                     labels, f"Ps - load pressure - valve drop needed at the spool headroom ({name} payload)")
         if coincident:
-            cons.add(f"supply above the record's highest load pressure, mast {i + 1}", ps - smooth_peak(p_heavy[i]),
+            cons.add(f"supply above the record's highest load pressure, mast {i + 1}", ps_heavy - smooth_peak(p_heavy[i]),
                      reserve_pa, np.inf, "Pa", 1e6, labels, COINCIDENT_PEAK_NOTE)
         cons.add(f"tank-side pressure margin, mast {i + 1}", p_light[i] - valve.drop_needed(area * ca.DM(down[i]), h),
                  reserve_pa, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
-        cons.add(f"load pressure above Ps fraction, mast {i + 1}", p_light[i] - req.min_load_pressure_fraction * ps,
-                 reserve_pa, np.inf, "Pa", 1e6, labels, "cavitation guard of sec. 4 (lightest payload)")
+        for name, _, ps, loads in runs:
+            tag = "" if name == "lightest" else f" ({name} payload)"
+            cons.add(f"load pressure above Ps fraction, mast {i + 1}{tag}", loads[i] - req.min_load_pressure_fraction * ps,
+                     reserve_pa, np.inf, "Pa", 1e6, labels, f"cavitation guard of sec. 4 ({name} payload, at its setting)")
         if coincident:
             cons.add(f"load pressure above the record's highest Ps fraction, mast {i + 1}",
-                     p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps), reserve_pa, np.inf, "Pa", 1e6,
+                     p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps_light), reserve_pa, np.inf, "Pa", 1e6,
                      labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
-    cons.add("pre-charge below working pressure", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf, "Pa", 1e6, labels,
-             "bladder must not bottom: p0 <= 0.9 p_min")
+    demand = area * max(float(np.mean(supply_flow_per_area)), demand_mean_velocity_m_s)
+    for name, run, ps, loads in runs:
+        cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf,
+                 "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
+        capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
+        leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - loads[0] - loads[1])
+        cons.add(f"pump capacity over the record ({name} payload)",
+                 ca.sum1(capacity - leakage) / capacity.numel() - demand, 0.0, np.inf, "m^3/s", 1e-3, [f"{record}mean"],
+                 "mean full-power pump flow >= mean supply demand of the record or, if more, of the sea state's "
+                 "records at the duty's demand quantile (sustainable duty)")
     cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
              [f"{record}setting"], "p_max <= 4 p0 for a bladder accumulator")
-    capacity = p.pump().capacity_m3_s(ps, SMOOTH.pump)
-    leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - p_light[0] - p_light[1])
-    cons.add("pump capacity over the record",
-             ca.sum1(capacity - leakage) / capacity.numel() - area * float(np.mean(supply_flow_per_area)),
-             0.0, np.inf, "m^3/s", 1e-3, [f"{record}mean"], "mean full-power pump flow >= mean supply demand (sustainable duty)")
-    return ps
+    return ps_heavy, ps_light
 
 
 def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySamples, ps):
@@ -577,11 +647,13 @@ class SMSPProblem:
         self._add_loop_constraints(cons, p, gains)
         energy, supply = 0.0, []
         for k, samples in enumerate(self.all_samples):
-            ps = add_duty_constraints(cons, p, req, samples, self.duty.duty_dt_s, self.margins.pressure_reserve_pa,
-                                      self.margins.spool_headroom(req), self._record_tag(k),
-                                      self.margins.coincident_peaks)
-            energy = energy + duty_energy_kwh_per_h(p, req, samples, ps) / len(self.all_samples)
-            supply.append(ps)
+            ps_heavy, ps_light = add_duty_constraints(cons, p, req, samples, self.duty.duty_dt_s,
+                                                      self.margins.pressure_reserve_pa, self.margins.spool_headroom(req),
+                                                      self._record_tag(k), self.margins.coincident_peaks,
+                                                      self.margins.supply_reserve_pa,
+                                                      demand_mean_supply_velocity(self.duty, self.params.mast_spacing_m))
+            energy = energy + duty_energy_kwh_per_h(p, req, samples, ps_light) / len(self.all_samples)
+            supply.append(ps_heavy)
         self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),
                         "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
         if self.objective == "energy":

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
-from optimize.smsp import MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
+from optimize.smsp import MAX_DEMAND_RECORDS, MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
 from optimize.schema import Field, Schema, load_config
 
 _PARAMS = {
@@ -30,6 +30,8 @@ _PARAMS = {
     "polytropic_index": ("", 1.0, 1.67, "gas polytropic index"),
     "pump_power_w": ("W", 1e3, 2e6, "installed hydraulic pump power"),
     "compensator_band_pa": ("Pa", 1e4, 5e6, "compensator pressure band"),
+    "empty_table_supply_fraction": ("", 0.1, 1.0, "compensator setting with no payload / setting at the rated payload"),
+    "rated_payload_kg": ("kg", 1.0, 1e5, "payload the supply setting is for"),
 }
 _REQUIREMENTS = {
     "heave_tolerance_m": ("m", 1e-5, 0.5, "peak heave tracking error"),
@@ -75,6 +77,12 @@ SCHEMA: Schema = {
         "verify_records": Field("verify_records", "", int, 1, MAX_VERIFY_RECORDS,
                                 description="unseen records the certification runs"),
         "n_components": Field("n_components", "", int, 4, 400, description="components per axis of the record"),
+        "demand_seed": Field("demand_seed", "", int, 0, 2**31 - 1,
+                             description="seed of the first record whose mean supply demand sizes the pump"),
+        "demand_records": Field("demand_records", "", int, 0, MAX_DEMAND_RECORDS,
+                                description="training records whose mean supply demand sizes the pump"),
+        "demand_quantile": Field("demand_quantile", "", float, 0.5, 0.9999,
+                                 description="quantile of a record's mean supply demand the pump sustains"),
     },
 }
 
@@ -84,6 +92,8 @@ def apply_config(values: dict, params=None, req=None, duty=None):
     params = replace(params or SMSPParams(), **values.get("params", {}))
     r = dict(values.get("requirements", {}))
     if "payload_kg" in r:
+        if "rated_payload_kg" not in values.get("params", {}):  # the full supply setting is the largest payload's
+            params = replace(params, rated_payload_kg=max(r["payload_kg"], 1.0))
         r["payloads_kg"] = (0.0, r.pop("payload_kg"))
     beta = (r.pop("bulk_modulus_low_pa", None), r.pop("bulk_modulus_high_pa", None))
     if any(b is not None for b in beta):

@@ -72,8 +72,9 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
 def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     """The reserves a failed verification calls for: each tracking error scales the tracking
     fraction by limit / measured (and 0.9 more), a spool command past its rating adds the excess
-    plus 2 % (at least 5 %) to the spool reserve, a load pressure outside its bound adds the
-    shortfall plus 0.2 MPa (at least 0.5 MPa) to the pressure reserve, a damping check adds 0.02.
+    plus 2 % (at least 5 %) to the spool reserve, a load pressure above the supply adds the
+    shortfall plus 0.2 MPa (at least 0.5 MPa) to the supply reserve, one below Ps/6 the same to
+    the pressure reserve, a damping check adds 0.02.
     A gain- or phase-margin check measured at a frequency the margin grid is not yet refined
     around refines it there (``DesignMargins.margin_grid_refined_at_hz``): the grid missed the
     peak, and no reserve can help then.  At a frequency already refined, a gain margin adds 1 dB
@@ -88,6 +89,10 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
         elif r.startswith("valve within rating"):
             changes["spool_reserve"] = max(changes.get("spool_reserve", 0.0),
                                            margins.spool_reserve + max(0.05, c.measured - c.limit + 0.02))
+        elif r.startswith("load pressure below Ps"):  # the supply ran short of the load: the supply margin's reserve
+            supply = margins.pressure_reserve_pa if margins.supply_reserve_pa is None else margins.supply_reserve_pa
+            changes["supply_reserve_pa"] = max(changes.get("supply_reserve_pa", 0.0),
+                                               supply + max(0.5e6, (c.limit - c.measured) * 1e6 + 0.2e6))
         elif r.startswith("load pressure"):
             changes["pressure_reserve_pa"] = max(changes.get("pressure_reserve_pa", 0.0), margins.pressure_reserve_pa
                                                  + max(0.5e6, (c.limit - c.measured) * 1e6 + 0.2e6))
@@ -111,9 +116,11 @@ def _not_refined(refined: list[float], frequency_hz: float | None) -> bool:
 
 def describe_margins(m: DesignMargins) -> str:
     """The design margins in one line, for a row's ``margins`` column: tracking fraction, pressure
-    reserve [MPa], spool, damping and gain-margin [dB] reserves, and where the margin grid is
+    and supply reserves [MPa], spool, damping and gain-margin [dB] reserves, and where the margin grid is
     refined [Hz]."""
+    supply = m.pressure_reserve_pa if m.supply_reserve_pa is None else m.supply_reserve_pa
     return (f"tracking fraction {m.tracking_fraction:.3g}, pressure reserve {m.pressure_reserve_pa / 1e6:.3g} MPa, "
+            f"supply reserve {supply / 1e6:.3g} MPa, "
             f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
             f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB"
             + ("".join(f", margin grid refined at {f:.4g} Hz" for f in m.margin_grid_refined_at_hz)))
@@ -143,6 +150,7 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     row["pump_power_kw"] = outcome.params.pump_power_w / 1e3
     row["accumulator_volume_l"] = outcome.params.accumulator_volume_m3 * 1e3
     row["supply_pressure_mpa"] = outcome.params.supply_pressure_pa / 1e6
+    row["empty_table_supply_mpa"] = outcome.params.at_payload(0.0).supply_pressure_pa / 1e6
     row["bore_mm"] = outcome.params.bore_m * 1e3
     row["valve_rated_flow_l_min"] = outcome.params.valve_rated_flow_m3_s * 6e4
     row["energy_kwh_per_h"] = outcome.outputs.get("energy_kwh_per_h", math.nan)

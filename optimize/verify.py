@@ -73,14 +73,16 @@ feasibility tolerance, and optimize.solve counts these rules (scale 1 MPa) viola
 def design_rule_checks(p: SMSPParams) -> list[Check]:
     """The accumulator's rules the optimiser imposes at the supply setting (optimize.smsp
     add_duty_constraints): a bladder takes at most BLADDER_MAX_RATIO between its pre-charge and
-    the highest pressure, and the pre-charge stays below PRECHARGE_FRACTION x the setting (the
-    record's own working pressure is checked by :func:`record_checks`)."""
+    the highest pressure, and the pre-charge stays below PRECHARGE_FRACTION x the setting, the
+    empty table's where the setting follows the payload (the record's own working pressure is
+    checked by :func:`record_checks`)."""
     p0, ps = p.accumulator_precharge_pa, p.supply_pressure_pa
+    lowest = p.at_payload(0.0).supply_pressure_pa  # the empty table's setting is the lowest
     return [
         Check(f"bladder pressure ratio (p_max <= {BLADDER_MAX_RATIO:g} p0)", ps / p0, BLADDER_MAX_RATIO, "-",
               BLADDER_MAX_RATIO * p0 - ps >= -DESIGN_RULE_TOLERANCE_PA),
         Check(f"pre-charge below the supply setting (p0 <= {PRECHARGE_FRACTION:g} Ps)", p0 / 1e6,
-              PRECHARGE_FRACTION * ps / 1e6, "MPa", PRECHARGE_FRACTION * ps - p0 >= -DESIGN_RULE_TOLERANCE_PA),
+              PRECHARGE_FRACTION * lowest / 1e6, "MPa", PRECHARGE_FRACTION * lowest - p0 >= -DESIGN_RULE_TOLERANCE_PA),
     ]
 
 
@@ -159,7 +161,8 @@ def record_checks(p: SMSPParams, gains: CartesianGains, structure: str, req, pro
                                 False, str(exc)))
             continue
         traces[label] = trace
-        checks += simulation_checks(p, trace, req, label) + supply_checks(p, trace, label)
+        run = p.at_payload(payload)  # as simulate ran it: the compensator set for the payload
+        checks += simulation_checks(run, trace, req, label) + supply_checks(run, trace, label)
     return checks, traces
 
 

@@ -118,7 +118,9 @@ def load_smsp_config_defaults():
 def print_design(p, req):
     """The hardware of a design in one line, display units."""
     say(f"  pump {p.pump_power_w / 1e3:.1f} kW | accumulator {p.accumulator_volume_m3 * 1e3:.1f} L, pre-charge "
-        f"{p.accumulator_precharge_pa / 1e6:.2f} MPa | supply {p.supply_pressure_pa / 1e6:.2f} MPa | bore "
+        f"{p.accumulator_precharge_pa / 1e6:.2f} MPa | supply {p.supply_pressure_pa / 1e6:.2f} MPa"
+        + (f" ({p.at_payload(0.0).supply_pressure_pa / 1e6:.2f} MPa for the empty table)"
+           if p.empty_table_supply_fraction != 1.0 else "") + " | bore "
         f"{p.bore_m * 1e3:.1f} mm, rod {p.bore_m * p.rod_to_bore * 1e3:.1f} mm | valve "
         f"{p.valve_rated_flow_m3_s * 6e4:.0f} L/min")
 

@@ -54,7 +54,7 @@ def evaluate_case(spec: dict, previous: dict | None) -> dict:
 
 
 COLUMNS = ["ship", "sea_state", "time_scale", "outcome", "pump_power_kw", "accumulator_volume_l", "supply_pressure_mpa",
-           "bore_mm", "valve_rated_flow_l_min", "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg",
+           "empty_table_supply_mpa", "bore_mm", "valve_rated_flow_l_min", "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg",
            "status", "iterations", "binding", "failed_checks", "reason", "margin_retries", "margins", "margin_history"]
 
 

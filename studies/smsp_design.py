@@ -197,8 +197,8 @@ def _finish(out_dir, rows, ms, best, best_catalogue, sens, params, req, duty, st
         r["chosen"] = (r is best and "best continuous") or (r is best_catalogue and "best catalogue") or ""
     design_columns = sorted({k for r in rows for k in r if k.startswith("x.")})
     columns = ["stage", "case", "chosen", "status", "solved", "verified", "objective", "pump_power_kw",
-               "accumulator_volume_l", "supply_pressure_mpa", "bore_mm", "valve_rated_flow_l_min", "energy_kwh_per_h",
-               "verified_heave_error_mm", "verified_pitch_error_deg", "catalogue_parts", "plants", "iterations",
+               "accumulator_volume_l", "supply_pressure_mpa", "empty_table_supply_mpa", "bore_mm", "valve_rated_flow_l_min",
+               "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg", "catalogue_parts", "plants", "iterations",
                "binding", "failed_checks", "reason"]
     write_csv_atomic(out_dir / "design.csv", rows, columns + design_columns)
     write_csv_atomic(out_dir / "sensitivities.csv", sens)

@@ -195,8 +195,8 @@ BEYOND_END = "beyond the front's end"
 
 
 COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_unit", "status", "solved", "verified",
-           "pump_power_kw", "accumulator_volume_l", "supply_pressure_mpa", "bore_mm", "valve_rated_flow_l_min",
-           "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg", "iterations", "warm_start",
+           "pump_power_kw", "accumulator_volume_l", "supply_pressure_mpa", "empty_table_supply_mpa", "bore_mm",
+           "valve_rated_flow_l_min", "energy_kwh_per_h", "verified_heave_error_mm", "verified_pitch_error_deg", "iterations", "warm_start",
            "binding", "variables_at_bounds", "failed_checks", "reason", "margin_retries", "margins", "margin_history"]
 
 

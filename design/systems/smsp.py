@@ -87,6 +87,15 @@ class SMSPParams:
     polytropic_index: float = 1.4
     pump_power_w: float = 90e3
     compensator_band_pa: float = 0.3e6
+    empty_table_supply_fraction: float = 1.0
+    """Compensator setting with no payload, as a fraction of ``supply_pressure_pa`` (the setting
+    at ``rated_payload_kg``).  The paper sets the supply to the payload before each run (sec. 4:
+    "the supply pressure was reduced or increased accordingly"), so that the load pressure stays
+    above Ps/6; 1.0 is one setting for every payload."""
+    rated_payload_kg: float = 22.0e3 / GRAVITY_M_S2
+    """The payload ``supply_pressure_pa`` is set for (sec. 4: 22 kN); lighter payloads get a
+    setting interpolated linearly down to ``empty_table_supply_fraction`` at none, heavier
+    ones the full setting."""
 
     # --- components -------------------------------------------------------------------
     def fluid(self) -> Fluid:
@@ -128,6 +137,18 @@ class SMSPParams:
         """Moving mass m [kg] and pitch inertia J [kg m^2] of table plus payload."""
         m = self.table_mass_kg + payload_kg
         return m, m * self.radius_of_gyration_m**2
+
+    def at_payload(self, payload_kg: float) -> "SMSPParams":
+        """The design as run with ``payload_kg`` on the table: the compensator set for that payload
+        (``empty_table_supply_fraction``); ``payload_kg`` is a number, the design may be symbolic."""
+        if not payload_kg >= 0.0:
+            raise ValueError(f"payload_kg = {payload_kg!r} is not allowed; allowed 0 or more")
+        fraction = self.empty_table_supply_fraction
+        if isinstance(fraction, (int, float)) and fraction == 1.0:  # one setting for every payload
+            return self
+        share = min(payload_kg / self.rated_payload_kg, 1.0)
+        fraction = fraction + (1.0 - fraction) * share
+        return self.with_values(supply_pressure_pa=self.supply_pressure_pa * fraction)
 
     # --- vector form for CasADi -------------------------------------------------------
     @classmethod
@@ -419,6 +440,7 @@ class Plant:
 
     def plant_params(self, p: SMSPParams) -> SMSPParams:
         """The design's parameters as this plant sees them (works on CasADi symbols too)."""
+        p = p.at_payload(self.payload_kg)
         changes = {}
         if self.bulk_modulus_pa is not None:
             changes["bulk_modulus_pa"] = self.bulk_modulus_pa

@@ -116,3 +116,15 @@ def test_a_check_with_or_without_a_frequency_survives_the_stored_json_round_trip
     back = [Check(**c) for c in json.loads(json.dumps(v.as_dict(), allow_nan=False))["checks"]]
     assert back == v.checks
     assert back[1].line() == "FAIL  heave damping: 0.69 - (limit 0.7 -)  at payload 0 kN"
+
+
+def test_a_supply_that_ran_short_of_the_load_raises_the_supply_reserve_and_only_it():
+    short = Check("load pressure below Ps (payload 22 kN), smallest margin", -1.0, 0.0, "MPa", False)
+    m = tightened_margins(DesignMargins(), [short])
+    assert m.supply_reserve_pa == pytest.approx(DesignMargins().supply_reserve_pa + 1.2e6)
+    assert m.pressure_reserve_pa == DesignMargins().pressure_reserve_pa
+    guard = Check("load pressure above Ps/6 (payload 0 kN), smallest margin", -0.1, 0.0, "MPa", False)
+    m = tightened_margins(DesignMargins(), [guard])
+    assert m.pressure_reserve_pa == pytest.approx(DesignMargins().pressure_reserve_pa + 0.5e6)
+    assert m.supply_reserve_pa == DesignMargins().supply_reserve_pa
+    assert "supply reserve 3.2 MPa" in describe_margins(tightened_margins(DesignMargins(), [short]))

@@ -144,3 +144,14 @@ def test_solver_diagnosis_is_stored():
     data = result_dict(SimpleNamespace(solve=solve), p, paper_style_gains(p), FEEDBACK_ONLY, SMSPRequirements(),
                        SMSPDuty(), None)
     assert data["solver"]["diagnosis"] == solve.diagnosis
+
+
+def test_a_file_from_before_the_per_payload_setting_means_one_setting(paper_file):
+    """A design variable added after a file was written takes the value the file meant
+    (optimize.smsp.IMPLIED_BEFORE); any other missing variable stays an error."""
+    _damage(paper_file, lambda d: d["design"].pop("empty_table_supply_fraction"))
+    p, *_ = load_result(paper_file)
+    assert p.empty_table_supply_fraction == 1.0
+    _damage(paper_file, lambda d: d["design"].pop("bore_m"))
+    with pytest.raises(ResultFileError, match=r"design.bore_m is missing"):
+        load_result(paper_file)

@@ -21,9 +21,31 @@ def test_design_and_verification_records_have_the_same_length_and_differ():
 
 def test_verification_seeds_never_include_a_design_record():
     duty = SMSPDuty(design_seed=1, design_records=3, verify_seed=3)
-    with pytest.raises(ValueError, match=r"verify_seed = 3 with 50 records includes design record seed 3"):
+    with pytest.raises(ValueError, match=r"verify_seed = 3 with 50 records includes seed 3, a record the optimiser saw"):
         duty.verify_seeds(50)
     assert SMSPDuty().verify_seeds(4) == [1001, 1002, 1003, 1004]
+
+
+def test_verification_seeds_never_include_a_record_the_pump_was_sized_for():
+    duty = SMSPDuty(demand_seed=990, demand_records=20)
+    assert duty.demand_seeds() == list(range(990, 1010))
+    with pytest.raises(ValueError, match=r"includes seed 1001, a record the optimiser saw .*demand_seed = 990"):
+        duty.verify_seeds(50)
+
+
+def test_the_pump_row_asks_the_sea_states_demand_quantile_not_the_design_records():
+    """The training records' mean demand at the duty's quantile is above the design record's
+    own (the record is one draw; its mean demand spreads by a CV of about 0.10), and a
+    higher quantile asks more."""
+    from optimize.smsp import DutySamples, demand_mean_supply_velocity
+
+    duty = SMSPDuty(design_duration_s=30.0, demand_records=10)
+    s = DutySamples.from_profile(duty.profile("design"), duty.duty_dt_s, 2.0)
+    own = float(np.mean(np.maximum(s.velocity[0], 0.0) + np.maximum(s.velocity[1], 0.0)))
+    q999 = demand_mean_supply_velocity(duty, 2.0)
+    q9 = demand_mean_supply_velocity(replace(duty, demand_quantile=0.9), 2.0)
+    assert own < q999 and q9 < q999
+    assert demand_mean_supply_velocity(replace(duty, demand_records=0), 2.0) == 0.0
 
 
 @pytest.mark.parametrize("bad", [0, MAX_DESIGN_RECORDS + 1, 2.0])
@@ -41,7 +63,7 @@ def test_each_design_record_adds_its_own_duty_rows_and_tracking_samples():
     _, _, c1 = one.build()
     _, _, c2 = two.build()
     rows1 = {g.name: len(g.labels) for g in c1.groups}
-    duty_groups = [g for g in c2.groups if g.name.startswith("supply pressure margin, mast 1")]
+    duty_groups = [g for g in c2.groups if g.name == "supply pressure margin, mast 1"]
     assert len(duty_groups) == 2 and duty_groups[1].labels[0].startswith("record 2, t = ")
     # the tracking rows stay one per plant: the peak is taken over the samples of every record
     assert sum(len(g.labels) for g in c2.groups if "tracking" in g.name) == \
