@@ -37,6 +37,11 @@ def clip01(z, width):
     return positive_part(z, width) - positive_part(z - 1.0, width)
 
 
+def dead_zone(x, half_width, width):
+    """``x`` minus its clip to [-half_width, half_width]: zero inside the band, slope one outside."""
+    return positive_part(x - half_width, width) - positive_part(-x - half_width, width)
+
+
 def signed_sqrt(z, width):
     """sign(z) sqrt(|z|), the turbulent-orifice law.
 

@@ -25,7 +25,7 @@ import math
 
 import casadi as ca
 
-from design.smooth import _exact, clip01, positive_part, step
+from design.smooth import _exact, clip01, dead_zone, step
 
 
 def directional(extend, extend_value, retract_value):
@@ -39,11 +39,6 @@ def saturate_command(p, command_m3_s, width_m3_s=0.0):
     q_max = p.valve_rated_flow_m3_s
     unit = clip01((command_m3_s / q_max + 1.0) / 2.0, width_m3_s / (2.0 * q_max))
     return q_max * (2.0 * unit - 1.0)
-
-
-def dead_zone(x, half_width, width=0.0):
-    """x minus its clip to [-half_width, half_width]: zero inside, slope one outside."""
-    return positive_part(x - half_width, width) - positive_part(-x - half_width, width)
 
 
 def low_flow_map(p, command_m3_s, width_m3_s=0.0):

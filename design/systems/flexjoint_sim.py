@@ -37,7 +37,7 @@ from functools import lru_cache
 import casadi as ca
 
 from design.linear import siso_coefficients
-from design.smooth import positive_part
+from design.smooth import dead_zone
 from design.systems.flexjoint import VectorForm, check_range, numeric_or_none
 
 STATE_NAMES = ("link_angle_rad", "link_rate_rad_s", "coil_current_a", "valve_pressure_pa",
@@ -181,11 +181,6 @@ class Smoothing:
 
 EXACT = Smoothing()
 SMOOTH = Smoothing(command_v=0.05, pressure_pa=0.5e5, dead_band_pa=0.05e5)
-
-
-def dead_zone(x, band, width=0.0):
-    """x shifted towards zero by ``band``, zero inside +-band (smooth over ``width``)."""
-    return positive_part(x - band, width) - positive_part(-x - band, width)
 
 
 def saturation(x, limit, width=0.0):
