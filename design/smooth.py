@@ -37,6 +37,15 @@ def clip01(z, width):
     return positive_part(z, width) - positive_part(z - 1.0, width)
 
 
+def saturation(x, limit, width):
+    """``x`` limited to [-limit, limit]; ``width`` is in the unit of ``x``.
+
+    Written as ``clip01`` of (x / limit + 1) / 2 so that the spool limit of the SMSP and the
+    cabin's command limit keep the numbers they had when each wrote this clip out.
+    """
+    return limit * (2.0 * clip01((x / limit + 1.0) / 2.0, width / (2.0 * limit)) - 1.0)
+
+
 def dead_zone(x, half_width, width):
     """``x`` minus its clip to [-half_width, half_width]: zero inside the band, slope one outside."""
     return positive_part(x - half_width, width) - positive_part(-x - half_width, width)

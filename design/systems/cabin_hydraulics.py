@@ -25,7 +25,7 @@ import math
 
 import casadi as ca
 
-from design.smooth import _exact, clip01, dead_zone, step
+from design.smooth import _exact, dead_zone, saturation, step
 
 
 def directional(extend, extend_value, retract_value):
@@ -36,9 +36,7 @@ def directional(extend, extend_value, retract_value):
 # --- valve ---------------------------------------------------------------------------------
 def saturate_command(p, command_m3_s, width_m3_s=0.0):
     """Flow command limited to +-rated flow (90 L/min, sec. 4.1.2) [m^3/s]."""
-    q_max = p.valve_rated_flow_m3_s
-    unit = clip01((command_m3_s / q_max + 1.0) / 2.0, width_m3_s / (2.0 * q_max))
-    return q_max * (2.0 * unit - 1.0)
+    return saturation(command_m3_s, p.valve_rated_flow_m3_s, width_m3_s)
 
 
 def low_flow_map(p, command_m3_s, width_m3_s=0.0):

@@ -184,7 +184,11 @@ SMOOTH = Smoothing(command_v=0.05, pressure_pa=0.5e5, dead_band_pa=0.05e5)
 
 
 def saturation(x, limit, width=0.0):
-    """x limited to +-limit (smooth over ``width``)."""
+    """x limited to +-limit (smooth over ``width``): the identity minus the dead zone of the limit."""
+    # Not design.smooth.saturation, which equals this to round-off but goes through x / limit:
+    # its slope inside the band is 1 - 1 ulp for some limits and its derivative in the limit
+    # (the supply pressure, a decision variable) round-off instead of 0, which moves the
+    # co-design's optimum by about 1e-6 (``hyde optimize flexjoint --max-frequency-hz 8``).
     return x - dead_zone(x, limit, width)
 
 

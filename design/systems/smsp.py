@@ -28,7 +28,7 @@ from design.components.fluid import Fluid
 from design.components.pump import CompensatedPump
 from design.components.valve import DOWN, UP, ThreeWayServoValve
 from design.control.cartesian import AxisGains, CartesianGains
-from design.smooth import clip01, smooth_max, step
+from design.smooth import saturation, smooth_max, step
 
 GRAVITY_M_S2 = 9.80665
 LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
@@ -156,7 +156,7 @@ class Smoothing:
 
     spool: float = 0.0
     laminar: float = 1e-3  # fraction of the rated drop below which an orifice is laminar
-    saturation: float = 0.0
+    saturation: float = 0.0  # on (u + 1) / 2, the spool's range mapped to 0..1: twice this on the command u
     pump: float = 0.0
 
 
@@ -205,11 +205,6 @@ def supply_oil_rate(p: SMSPParams, oil_volume, supply_flow, pump_width=0.0):
     return p.pump().flow_m3_s(ps, pump_width) - supply_flow
 
 
-def saturate(command, width):
-    """Spool command limited to +-1 (full opening)."""
-    return 2.0 * clip01((command + 1.0) / 2.0, width) - 1.0
-
-
 def dynamics(p: SMSPParams, z, u, payload_kg, smoothing: Smoothing = EXACT, branch=None):
     """Right-hand side dz/dt of the nonlinear mast model.
 
@@ -227,7 +222,7 @@ def dynamics(p: SMSPParams, z, u, payload_kg, smoothing: Smoothing = EXACT, bran
         q_s, q_t = valve.flows(spool[i], ps, pr[i], spool_width=smoothing.spool, laminar_width=smoothing.laminar, branch=branch)
         supply = supply + q_s
         dp.append(beta / cyl.chamber_volume_m3(x[i]) * (q_s - q_t - cyl.area_m2 * v[i]))
-        dspool.append((saturate(u[i], smoothing.saturation) - spool[i]) / valve.time_constant_s)
+        dspool.append((saturation(u[i], 1.0, 2.0 * smoothing.saturation) - spool[i]) / valve.time_constant_s)
     d_oil = supply_oil_rate(p, z[8], supply, smoothing.pump)
     return ca.vertcat(v[0], v[1], accel[0], accel[1], dp[0], dp[1], dspool[0], dspool[1], d_oil)
 

@@ -10,7 +10,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from design.smooth import dead_zone
+from design.smooth import clip01, dead_zone, saturation
+from design.systems import flexjoint_sim
 
 
 def via_sx(fn, *args):
@@ -53,3 +54,47 @@ def test_smooth_dead_zone_is_odd_and_within_its_width_of_the_exact_one(width):
     # each of the two softplus terms is within width ln 2 of its max(., 0)
     assert np.max(np.abs(smooth - exact)) <= 2.0 * width * math.log(2.0) * (1 + 1e-12)
     assert np.all(np.diff(smooth) >= -1e-15)  # monotone, like the exact one
+
+
+# --- saturation (the SMSP spool, the cabin's flow command) ------------------------------------
+@pytest.mark.parametrize("limit", [1.0, 90.0 / 6e4, 86.25e5])
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_exact_saturation_is_the_identity_inside_and_the_limit_outside(limit, path):
+    for x in np.array(XS) * limit:
+        value = float(saturation(x, limit, 0.0)) if path == "float" else via_sx(
+            lambda a, b: saturation(a, b, 0.0), x, limit)
+        # written through x / limit, so inside it is x to round-off of the limit, not of x
+        assert value == pytest.approx(min(max(x, -limit), limit), rel=1e-15, abs=4e-16 * limit)
+
+
+@pytest.mark.parametrize("x", [-5.0, -1.5, -0.5, 0.0, 0.25, 0.99, 1.01, 30.0])
+def test_exact_saturation_slope_is_one_inside_and_zero_outside(x):
+    assert slope_sx(lambda a: saturation(a, 1.0, 0.0), x) == pytest.approx(1.0 if abs(x) < 1.0 else 0.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("width", [1e-3, 0.02, 0.3])
+def test_smooth_saturation_is_odd_monotone_and_strictly_bounded(width):
+    limit = 2.0
+    xs = np.concatenate([np.linspace(-8.0, 8.0, 321), [-1e9, 1e9]])
+    smooth = np.array([via_sx(lambda a: saturation(a, limit, width), x) for x in xs])
+    assert np.all(np.abs(smooth) <= limit)
+    np.testing.assert_allclose(smooth[:321], -smooth[:321][::-1], atol=1e-14)
+    assert np.all(np.diff(smooth[:321]) >= -1e-15)
+    exact = np.clip(xs, -limit, limit)
+    assert np.max(np.abs(smooth - exact)) <= 2.0 * width * math.log(2.0) * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("width", [0.0, 1e-2])
+def test_saturation_is_clip01_of_the_unit_interval(width):
+    """The SMSP's spool limit: 2 clip01((u + 1) / 2, w) - 1 is saturation(u, 1, 2 w), to the bit."""
+    for u in np.linspace(-1.7, 1.7, 69):
+        assert float(saturation(u, 1.0, 2.0 * width)) == float(2.0 * clip01((u + 1.0) / 2.0, width) - 1.0)
+
+
+@pytest.mark.parametrize("width", [0.0, 0.05e5])
+def test_the_vane_motor_saturation_agrees_with_the_shared_one(width):
+    """flexjoint_sim keeps its own form (see its comment); it is the same function to round-off."""
+    limit = 86.25e5
+    for x in np.linspace(-3.0, 3.0, 121) * limit:
+        ours = via_sx(lambda a: flexjoint_sim.saturation(a, limit, width), x)
+        assert ours == pytest.approx(float(saturation(x, limit, width)), rel=1e-12, abs=1e-15 * limit)
