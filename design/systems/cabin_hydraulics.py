@@ -25,6 +25,7 @@ import math
 
 import casadi as ca
 
+from design.components import cylinder
 from design.smooth import _exact, dead_zone, saturation, step
 
 
@@ -91,12 +92,12 @@ def pade_realization(delay_s, order):
 # --- cylinder: eq. 8 with the oil column ---------------------------------------------------
 def piston_area_m2(p):
     """Piston-side area A_a [m^2]."""
-    return math.pi / 4.0 * p.bore_m**2
+    return cylinder.piston_area_m2(p.bore_m)
 
 
 def annulus_area_m2(p):
     """Rod-side area A_b [m^2]."""
-    return math.pi / 4.0 * (p.bore_m**2 - p.rod_m**2)
+    return cylinder.annulus_area_m2(p.bore_m, p.rod_m)
 
 
 def fed_area_m2(p, extend):
@@ -115,9 +116,13 @@ def oil_stiffness_n_m(p, position_m, extend):
     V = line volume + A x (stroke/2 + z) on the piston side, A_b x (stroke/2 - z) on the rod
     side: eqs. 1-2 with a constant bulk modulus, the drained chamber at tank pressure.
     """
-    half = p.stroke_m / 2.0
-    k_a = p.bulk_modulus_pa * piston_area_m2(p) ** 2 / (p.line_volume_m3 + piston_area_m2(p) * (half + position_m))
-    k_b = p.bulk_modulus_pa * annulus_area_m2(p) ** 2 / (p.line_volume_m3 + annulus_area_m2(p) * (half - position_m))
+    half, beta, line = p.stroke_m / 2.0, p.bulk_modulus_pa, p.line_volume_m3
+    # Each area is built where it is used: one shared node would sum its two derivative paths in
+    # another order, and that round-off moves the cabin co-design's optimum (by 1 % in Ps).
+    k_a = cylinder.oil_stiffness_n_m(beta, piston_area_m2(p),
+                                     cylinder.chamber_volume_m3(line, piston_area_m2(p), half + position_m))
+    k_b = cylinder.oil_stiffness_n_m(beta, annulus_area_m2(p),
+                                     cylinder.chamber_volume_m3(line, annulus_area_m2(p), half - position_m))
     return directional(extend, k_a, k_b)
 
 

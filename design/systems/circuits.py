@@ -43,10 +43,12 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from design.components.accumulator import GasAccumulator
+from design.components.cylinder import (
+    STEEL_YOUNGS_MODULUS_PA, annulus_area_m2, bore_for_annulus_m, euler_buckling_rod_m,
+)
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures
 
 SECONDS_PER_HOUR = 3600.0
-STEEL_YOUNGS_MODULUS_PA = 2.1e11
 
 
 def _check_range(name: str, value, low: float, high: float, unit: str, *, low_open=False, high_open=False) -> float:
@@ -284,7 +286,7 @@ def mast_forces_n(p: SMSPParams, motion: Motion, payload_kg: float) -> np.ndarra
 
 def mast_bore_m(p: SMSPParams, area_m2: float) -> float:
     """Bore whose annulus is ``area_m2`` with the rod rule rod = rod_to_bore x bore."""
-    return math.sqrt(4.0 * area_m2 / (math.pi * (1.0 - p.rod_to_bore**2)))
+    return bore_for_annulus_m(area_m2, p.rod_to_bore)
 
 
 # --- four-way circuits (both strokes powered) -------------------------------------------------
@@ -699,8 +701,7 @@ class StewartGeometry:
         """Rod diameter that carries ``force_n`` in compression at the longest leg with the
         safety factor: F_cr = pi^2 E I / L^2, I = pi d^4 / 64 (Euler, pinned-pinned)."""
         _, longest = self.workspace_lengths_m()
-        critical = self.buckling_safety_factor * force_n
-        return (64.0 * critical * longest**2 / (math.pi**3 * self.youngs_modulus_pa)) ** 0.25
+        return euler_buckling_rod_m(force_n, longest, self.buckling_safety_factor, self.youngs_modulus_pa)
 
 
 def rotation(pitch_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
@@ -771,7 +772,7 @@ def stewart_leg_area(p: SMSPParams, geometry: StewartGeometry, legs: LegDuty) ->
     peak_compression = float(np.max(legs.force_n))
     rod = geometry.buckling_rod_m(max(peak_compression, 0.0))
     bore = rod / p.rod_to_bore
-    return math.pi / 4.0 * (bore**2 - rod**2), bore, rod
+    return annulus_area_m2(bore, rod), bore, rod
 
 
 def stewart_platform(p: SMSPParams, rules: SizingRules, motion: Motion,

@@ -66,7 +66,9 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from design.components.cylinder import TensionCylinder
+from design.components.cylinder import (
+    STEEL_YOUNGS_MODULUS_PA, TensionCylinder, bore_for_annulus_and_rod_m, bore_for_annulus_m, euler_buckling_rod_m,
+)
 from design.components.valve import ThreeWayServoValve, peak_hydraulic_power_w
 from design.control.cartesian import FEEDBACK_ONLY, STRUCTURES, WITH_FEEDFORWARD, AxisGains
 from design.profiles.seastate import SeaStateProfile, sea_state_profile
@@ -91,7 +93,6 @@ MAX_LOAD_PRESSURE_FRACTION = 2.0 / 3.0
 # the profile generator matches Table 1 peaks to a relative 1e-6 (design/profiles/seastate.py)
 LIMIT_RTOL = 1e-6
 SUPPLY_PRESSURE_RANGE_PA = (1.0e6, 35.0e6)
-STEEL_YOUNGS_MODULUS_PA = 210e9
 
 _TRAVEL = {ROLL: ROLL_LIMIT_RAD, SWAY: SWAY_TRAVEL_M / 2.0, SURGE: SURGE_TRAVEL_M / 2.0}
 _GAIN_SCAN_1_S = np.geomspace(0.05, 200.0, 160)
@@ -389,13 +390,13 @@ def loop_transfer_polynomials(sizing: DofSizing):
 def buckling_rod_m(force_n: float, length_m: float, safety_factor: float) -> float:
     """Smallest solid steel rod whose Euler load (case 2, pinned-pinned) is
     ``safety_factor`` x ``force_n``: pi^2 E (pi d^4 / 64) / L^2 = SF F [m]."""
-    return (64.0 * safety_factor * force_n * length_m**2 / (math.pi**3 * STEEL_YOUNGS_MODULUS_PA)) ** 0.25
+    return euler_buckling_rod_m(force_n, length_m, safety_factor, STEEL_YOUNGS_MODULUS_PA)
 
 
 def _cylinder(area_m2, stroke_m, dof: OtherDofParams, min_rod_m=0.0) -> TensionCylinder:
     """Cylinder of annulus ``area_m2``: rod = rod_to_bore x bore, or ``min_rod_m`` if larger."""
-    rod = max(dof.rod_to_bore * math.sqrt(4.0 * area_m2 / (math.pi * (1.0 - dof.rod_to_bore**2))), min_rod_m)
-    return TensionCylinder(math.sqrt(4.0 * area_m2 / math.pi + rod**2), rod, stroke_m, dof.dead_volume_m3)
+    rod = max(dof.rod_to_bore * bore_for_annulus_m(area_m2, dof.rod_to_bore), min_rod_m)
+    return TensionCylinder(bore_for_annulus_and_rod_m(area_m2, rod), rod, stroke_m, dof.dead_volume_m3)
 
 
 def _valve_rating(area_m2, duty: DofDuty, friction_n, supply_pa, rated_drop_pa):

@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from design.components import cylinder
 from design.smooth import clip01, dead_zone, saturation
 from design.systems import flexjoint_sim
 
@@ -98,3 +99,47 @@ def test_the_vane_motor_saturation_agrees_with_the_shared_one(width):
     for x in np.linspace(-3.0, 3.0, 121) * limit:
         ours = via_sx(lambda a: flexjoint_sim.saturation(a, limit, width), x)
         assert ours == pytest.approx(float(saturation(x, limit, width)), rel=1e-12, abs=1e-15 * limit)
+
+
+# --- cylinder: areas, oil column, rod buckling (the masts, the cabin, the Stewart legs) -------
+@pytest.mark.parametrize("bore, rod", [(0.083, 0.051), (0.05, 0.025), (0.3, 0.0)])
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_annulus_is_the_piston_area_less_the_rod_area(bore, rod, path):
+    if path == "float":
+        piston, annulus, rod_area = (cylinder.piston_area_m2(bore), cylinder.annulus_area_m2(bore, rod),
+                                     cylinder.piston_area_m2(rod))
+    else:
+        piston, annulus = via_sx(cylinder.piston_area_m2, bore), via_sx(cylinder.annulus_area_m2, bore, rod)
+        rod_area = via_sx(cylinder.piston_area_m2, rod)
+    assert piston == pytest.approx(math.pi * (bore / 2.0) ** 2, rel=1e-15)
+    assert annulus == pytest.approx(piston - rod_area, rel=1e-14)
+
+
+@pytest.mark.parametrize("area", [1e-4, 3.3e-3, 0.05])
+@pytest.mark.parametrize("ratio", [0.0, 0.5, 5.1 / 8.3])
+def test_bore_for_an_annulus_inverts_the_annulus_area(area, ratio):
+    bore = cylinder.bore_for_annulus_m(area, ratio)
+    assert cylinder.annulus_area_m2(bore, ratio * bore) == pytest.approx(area, rel=1e-14)
+    rod = 0.4 * bore
+    assert cylinder.annulus_area_m2(cylinder.bore_for_annulus_and_rod_m(area, rod), rod) == pytest.approx(area, rel=1e-14)
+
+
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_oil_stiffness_is_the_force_per_displacement_of_the_compressed_column(path):
+    """Push the piston dx into V: dp = beta ln(V / (V - A dx)) (constant bulk modulus), force A dp."""
+    beta, area, dead = 690e6, 3.3e-3, 2e-3
+    for extension in (0.0, 0.5, 1.68, 3.36):
+        volume = cylinder.chamber_volume_m3(dead, area, extension)
+        assert volume == pytest.approx(dead + area * extension, rel=1e-15)
+        k = (float(cylinder.oil_stiffness_n_m(beta, area, volume)) if path == "float"
+             else via_sx(cylinder.oil_stiffness_n_m, beta, area, volume))
+        dx = 1e-7 * volume / area
+        force = area * beta * math.log(volume / (volume - area * dx))
+        assert k == pytest.approx(force / dx, rel=1e-6)
+
+
+@pytest.mark.parametrize("force, length, factor", [(1e4, 1.5, 3.0), (3.3e5, 6.1, 3.5), (50.0, 0.2, 1.0)])
+def test_euler_rod_carries_the_force_times_the_safety_factor(force, length, factor):
+    d = cylinder.euler_buckling_rod_m(force, length, factor)
+    critical = math.pi**2 * cylinder.STEEL_YOUNGS_MODULUS_PA * (math.pi * d**4 / 64.0) / length**2
+    assert critical == pytest.approx(factor * force, rel=1e-13)
