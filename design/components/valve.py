@@ -7,12 +7,40 @@ orifice law of seeds/000 eq. 13, written with the valve's rating instead of C_d 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from design.smooth import signed_sqrt, step
 
 UP = "up"
 DOWN = "down"
+
+
+def orifice_drop_pa(flow_m3_s, opening, rated_flow_m3_s, rated_drop_pa):
+    """Drop [Pa] a land rated ``rated_flow_m3_s`` at ``rated_drop_pa`` needs to pass ``flow_m3_s``
+    at ``opening`` (0..1): the orifice law Q = Q_rated x_v sqrt(dp / dp_rated) solved for dp."""
+    return rated_drop_pa * (flow_m3_s / (opening * rated_flow_m3_s)) ** 2
+
+
+def orifice_rated_flow_m3_s(flow_m3_s, opening, drop_pa, rated_drop_pa):
+    """Rating [m^3/s at ``rated_drop_pa``] of the land that passes ``flow_m3_s`` at ``opening`` with
+    ``drop_pa`` across it: the orifice law solved for Q_rated; numbers."""
+    return flow_m3_s / opening * math.sqrt(rated_drop_pa / drop_pa)
+
+
+def land_leakage_m3_s(leakage_m3_s_pa, drop_pa):
+    """Laminar leakage C_l dp past a land at centre [m^3/s]."""
+    return leakage_m3_s_pa * drop_pa
+
+
+def supply_leakage_m3_s(leakage_m3_s_pa, supply_pa, downstream_pa_sum, lands):
+    """Leakage from the supply past ``lands`` supply lands at centre, C_l (lands Ps - sum p_i) [m^3/s].
+
+    ``downstream_pa_sum`` is the sum of the pressures behind those lands (the cylinder
+    pressures); with two three-way valves this is C_l (2 Ps - p_1 - p_2).  Floats, numpy
+    arrays and CasADi symbols alike.
+    """
+    return land_leakage_m3_s(leakage_m3_s_pa, lands * supply_pa - downstream_pa_sum)
 
 
 @dataclass(frozen=True)
@@ -52,7 +80,8 @@ class ThreeWayServoValve:
 
     def leakage_flows(self, supply_pa, cylinder_pa):
         """Land leakage at centre: supply to cylinder and cylinder to tank [m^3/s]."""
-        return self.leakage_m3_s_pa * (supply_pa - cylinder_pa), self.leakage_m3_s_pa * cylinder_pa
+        return (land_leakage_m3_s(self.leakage_m3_s_pa, supply_pa - cylinder_pa),
+                land_leakage_m3_s(self.leakage_m3_s_pa, cylinder_pa))
 
     def flow_gain(self, direction, supply_pa, cylinder_pa, laminar_width=0.0):
         """K_q = dQ/dx_v [m^3/s per unit spool] on one side of centre (eq. 16).
@@ -74,7 +103,7 @@ class ThreeWayServoValve:
 
         The algebraic inverse of :meth:`land_flow`; the duty constraints use it.
         """
-        return self.rated_drop_pa * (flow_m3_s / (opening * self.rated_flow_m3_s)) ** 2
+        return orifice_drop_pa(flow_m3_s, opening, self.rated_flow_m3_s, self.rated_drop_pa)
 
 
 def peak_hydraulic_power_w(flow_m3_s, pressure_pa):

@@ -43,6 +43,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from design.components.accumulator import GasAccumulator
+from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
 from design.components.cylinder import (
     STEEL_YOUNGS_MODULUS_PA, annulus_area_m2, bore_for_annulus_m, euler_buckling_rod_m,
 )
@@ -256,14 +257,14 @@ def valve_rated_flow_m3_s(peak_flow_m3_s: float, land_drop_at_peak_pa: float, ru
     ``peak_flow_m3_s`` at the spool headroom with ``land_drop_at_peak_pa`` across a land: the
     inverse of ``ThreeWayServoValve.drop_needed``."""
     _check_range("land_drop_at_peak_pa", land_drop_at_peak_pa, 0.0, 1e9, "Pa", low_open=True)
-    return peak_flow_m3_s / rules.spool_headroom * math.sqrt(p.valve_rated_drop_pa / land_drop_at_peak_pa)
+    return orifice_rated_flow_m3_s(peak_flow_m3_s, rules.spool_headroom, land_drop_at_peak_pa, p.valve_rated_drop_pa)
 
 
 def _flow_share_squared(v: np.ndarray) -> np.ndarray:
     """(|v| / max|v|)^2 per actuator row: the valve drop at each sample as a fraction of the
-    drop at the peak (the orifice law, fixed opening at the headroom)."""
+    drop at the peak (the orifice law at the fixed opening of the headroom, rated 1 at the peak)."""
     peak = np.max(np.abs(v), axis=1, keepdims=True)
-    return (np.abs(v) / np.where(peak > 0, peak, 1.0)) ** 2
+    return orifice_drop_pa(np.abs(v), 1.0, np.where(peak > 0, peak, 1.0), 1.0)
 
 
 def _min_area(load_n: np.ndarray, drop_pa: np.ndarray, supply_pa: float, what: str) -> float:
@@ -338,7 +339,7 @@ def four_way_leakage_m3_s(p: SMSPParams, supply_pa: float) -> float:
     """Supply leakage of one four-way valve at centre [m^3/s]: its two supply lands leak
     C_l ((Ps - p_A) + (Ps - p_B)) = C_l Ps, since p_A + p_B = Ps at centre; C_l is
     ``SMSPParams.valve_leakage_m3_s_pa`` per land, whatever the valve's size (as in the co-design)."""
-    return p.valve_leakage_m3_s_pa * supply_pa
+    return supply_leakage_m3_s(p.valve_leakage_m3_s_pa, supply_pa, supply_pa, 2)
 
 
 def four_way_masts(p: SMSPParams, rules: SizingRules, motion: Motion) -> CircuitSizing:
@@ -434,7 +435,7 @@ def three_way_leakage_m3_s(duty: ThreeWayDuty, p: SMSPParams, area_m2: float, su
     """Leakage of the two valves' supply lands at centre, C_l sum_i (Ps - p_i) per sample
     [m^3/s], at the lightest payload (the largest drop across the land), as ``optimize.smsp``
     counts it; C_l is ``SMSPParams.valve_leakage_m3_s_pa`` whatever the valve's size."""
-    return p.valve_leakage_m3_s_pa * (2.0 * supply_pa - (duty.force_light_n / area_m2).sum(axis=0))
+    return supply_leakage_m3_s(p.valve_leakage_m3_s_pa, supply_pa, (duty.force_light_n / area_m2).sum(axis=0), 2)
 
 
 def _three_way_row(key, name, method, duty: ThreeWayDuty, p: SMSPParams, area: float, supply_pa: float,

@@ -26,7 +26,7 @@ from design.components.accumulator import GasAccumulator
 from design.components.cylinder import TensionCylinder
 from design.components.fluid import Fluid
 from design.components.pump import CompensatedPump
-from design.components.valve import DOWN, UP, ThreeWayServoValve
+from design.components.valve import DOWN, UP, ThreeWayServoValve, land_leakage_m3_s
 from design.control.cartesian import AxisGains, CartesianGains
 from design.smooth import saturation, smooth_max, step
 
@@ -262,7 +262,8 @@ def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
     load through the land that has to open (tank side when the load is below Ps/2)."""
     m, _ = p.masses(payload_kg)
     p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
-    net_leak_in = p.valve_leakage_m3_s_pa * (p.supply_pressure_pa - 2.0 * p_static)
+    # in through the supply land, C_l (Ps - p), out through the tank land, C_l p
+    net_leak_in = land_leakage_m3_s(p.valve_leakage_m3_s_pa, p.supply_pressure_pa - 2.0 * p_static)
     valve = p.valve()
     drop_up = p.supply_pressure_pa - p_static
     gain_tank = valve.land_flow(1.0, p_static, smoothing.laminar)

@@ -11,6 +11,9 @@ import numpy as np
 import pytest
 
 from design.components import cylinder
+from design.components.valve import (
+    ThreeWayServoValve, land_leakage_m3_s, orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s,
+)
 from design.smooth import clip01, dead_zone, saturation
 from design.systems import flexjoint_sim
 
@@ -143,3 +146,50 @@ def test_euler_rod_carries_the_force_times_the_safety_factor(force, length, fact
     d = cylinder.euler_buckling_rod_m(force, length, factor)
     critical = math.pi**2 * cylinder.STEEL_YOUNGS_MODULUS_PA * (math.pi * d**4 / 64.0) / length**2
     assert critical == pytest.approx(factor * force, rel=1e-13)
+
+
+# --- orifice law and land leakage (the SMSP valves, the circuits' sizing) ----------------------
+RATED_FLOW, RATED_DROP = 379.0 / 6e4, 3.5e6
+
+
+@pytest.mark.parametrize("opening", [0.05, 0.5, 0.8, 1.0])
+@pytest.mark.parametrize("flow", [1e-5, 2e-3, 6.3e-3, 2e-2])
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_orifice_drop_is_the_inverse_of_the_land_flow(opening, flow, path):
+    valve = ThreeWayServoValve(RATED_FLOW, RATED_DROP)
+    drop = (float(orifice_drop_pa(flow, opening, RATED_FLOW, RATED_DROP)) if path == "float"
+            else via_sx(orifice_drop_pa, flow, opening, RATED_FLOW, RATED_DROP))
+    assert float(valve.land_flow(opening, drop, 0.0)) == pytest.approx(flow, rel=1e-14)
+    assert float(valve.drop_needed(flow, opening)) == pytest.approx(drop, rel=1e-15)
+
+
+@pytest.mark.parametrize("opening, drop", [(0.8, 3.5e6), (0.8, 1e6), (1.0, 7e6), (0.3, 2e5)])
+def test_orifice_rating_passes_the_flow_at_the_drop(opening, drop):
+    flow = 6.3e-3
+    rating = orifice_rated_flow_m3_s(flow, opening, drop, RATED_DROP)
+    assert float(ThreeWayServoValve(rating, RATED_DROP).land_flow(opening, drop, 0.0)) == pytest.approx(flow, rel=1e-14)
+    assert orifice_drop_pa(flow, opening, rating, RATED_DROP) == pytest.approx(drop, rel=1e-14)
+
+
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_land_leakage_is_linear_in_the_drop(path):
+    c_l = 1.6e-11
+    leak = land_leakage_m3_s if path == "float" else (lambda c, d: via_sx(land_leakage_m3_s, c, d))
+    for a, b in [(7e6, 0.0), (13.8e6, -2e6), (1e5, 4e6)]:
+        assert float(leak(c_l, a + b)) == pytest.approx(float(leak(c_l, a)) + float(leak(c_l, b)), rel=1e-14)
+        assert float(leak(c_l, 3.0 * a)) == pytest.approx(3.0 * float(leak(c_l, a)), rel=1e-14)
+    assert float(leak(c_l, 0.0)) == 0.0
+    assert float(leak(c_l, 7e6)) * 6e4 == pytest.approx(6.7, rel=0.01)  # SMSPParams: 6.7 L/min at 7 MPa
+
+
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_supply_leakage_is_the_sum_of_the_supply_lands(path):
+    c_l, ps = 1.6e-11, 13.8e6
+    valve = ThreeWayServoValve(RATED_FLOW, RATED_DROP, leakage_m3_s_pa=c_l)
+    for p1, p2 in [(5e6, 7e6), (0.0, 13.8e6), (2.3e6, 2.3e6)]:
+        lands = valve.leakage_flows(ps, p1)[0] + valve.leakage_flows(ps, p2)[0]
+        total = (float(supply_leakage_m3_s(c_l, ps, p1 + p2, 2)) if path == "float"
+                 else via_sx(lambda c, s_, q: supply_leakage_m3_s(c, s_, q, 2), c_l, ps, p1 + p2))
+        assert total == pytest.approx(float(lands), rel=1e-14)
+    # a four-way valve at centre: p_A + p_B = Ps, so its two supply lands leak C_l Ps
+    assert float(supply_leakage_m3_s(c_l, ps, ps, 2)) == pytest.approx(c_l * ps, rel=1e-15)
