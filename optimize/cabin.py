@@ -41,6 +41,7 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
+from design.components.fluid import hydraulic_power_w
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_linear as lin
@@ -184,7 +185,7 @@ class CabinDesign:
     @property
     def hydraulic_power_w(self):
         """Installed hydraulic power of the four valves at their rating, 4 Ps Q_rated [W]."""
-        return 4.0 * self.supply_pressure_pa * self.params.valve_rated_flow_m3_s
+        return hydraulic_power_w(4.0 * self.params.valve_rated_flow_m3_s, self.supply_pressure_pa)
 
 
 HARDWARE_VARIABLES = ("bore_m", "rod_m", "valve_rated_flow_m3_s", "supply_pressure_pa")
@@ -387,7 +388,7 @@ class CabinProblem:
         cons = ConstraintSet()
         self._add_constraints(cons, design, out, delays, sym)
         p = design.params
-        power_kw = 4.0 * design.supply_pressure_pa * p.valve_rated_flow_m3_s / 1e3
+        power_kw = design.hydraulic_power_w / 1e3
         nominal = delays.index(round(req.command_delay_s, 6))
         self.outputs = {"hydraulic_power_kw": power_kw, "valve_rated_flow_l_min": p.valve_rated_flow_m3_s / LPM}
         damping = design_damping(p, out["damping"], req)

@@ -47,6 +47,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from design.components import fluid
 from design.control.flexjoint_controllers import (
     STEP_MODEL_CORNER_RAD_S, STEP_MODEL_GAIN, InverseCompensator, polymul,
 )
@@ -483,7 +484,7 @@ def design_values(sim: SimulatorParams, comp: LeadInverseCompensator) -> dict[st
 
 def hydraulic_power_w(sim: SimulatorParams):
     """The objective: P_s x Q_r [W], the valve's rated flow at the supply pressure."""
-    return sim.supply_pressure_pa * sim.valve_no_load_flow_m3_s
+    return fluid.hydraulic_power_w(sim.valve_no_load_flow_m3_s, sim.supply_pressure_pa)
 
 
 THESIS_HARDWARE = SimulatorParams()

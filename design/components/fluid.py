@@ -1,4 +1,4 @@
-"""Hydraulic fluid properties."""
+"""Hydraulic fluid properties, and the hydraulic power a flow carries."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,3 +17,8 @@ class Fluid:
 
     bulk_modulus_pa: float = 690e6
     density_kg_m3: float = 870.0
+
+
+def hydraulic_power_w(flow_m3_s, pressure_pa):
+    """Hydraulic power p Q [W] of ``flow_m3_s`` at ``pressure_pa``."""
+    return flow_m3_s * pressure_pa

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from design.components.fluid import hydraulic_power_w
 from design.smooth import signed_sqrt, step
 
 UP = "up"
@@ -107,6 +108,6 @@ class ThreeWayServoValve:
 
 
 def peak_hydraulic_power_w(flow_m3_s, pressure_pa):
-    """Hydraulic power p Q [W]."""
-    return flow_m3_s * pressure_pa
+    """Hydraulic power p Q [W] at a valve's peak flow (:func:`design.components.fluid.hydraulic_power_w`)."""
+    return hydraulic_power_w(flow_m3_s, pressure_pa)
 

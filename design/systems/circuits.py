@@ -43,6 +43,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from design.components.accumulator import GasAccumulator
+from design.components.fluid import hydraulic_power_w
 from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
 from design.components.cylinder import (
     STEEL_YOUNGS_MODULUS_PA, annulus_area_m2, bore_for_annulus_m, euler_buckling_rod_m,
@@ -227,9 +228,11 @@ def supply_row(key: str, name: str, method: str, area_m2: float, bore_m: float, 
     (|A v| per actuator) gives the count with every valve at its own peak, the paper's way."""
     flows = np.atleast_2d(valve_flows_m3_s).sum(axis=0)
     peaks = np.max(np.abs(np.atleast_2d(actuator_flows_m3_s)), axis=1)
+    peak = float(np.max(flows))
     return CircuitSizing(key, name, method, np.atleast_2d(valve_flows_m3_s).shape[0], area_m2, bore_m, rod_m,
-                         valve_rated_flow, supply_pa, float(np.max(flows)), supply_pa * float(np.max(flows)),
-                         supply_pa * float(np.sum(peaks)), supply_pa * float(np.mean(flows + leak_m3_s)),
+                         valve_rated_flow, supply_pa, peak, hydraulic_power_w(peak, supply_pa),
+                         hydraulic_power_w(float(np.sum(peaks)), supply_pa),
+                         hydraulic_power_w(float(np.mean(flows + leak_m3_s)), supply_pa),
                          float(np.mean(leak_m3_s)), notes=notes)
 
 
@@ -568,7 +571,7 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
             pump = mean
         else:
             pump = brentq(lambda x: max_drawdown_m3(q, x, dt) / usable - v_max, mean, float(np.max(q)), xtol=1e-7)
-        return high * pump, pump, area, q, float(np.mean(leak))
+        return hydraulic_power_w(pump, high), pump, area, q, float(np.mean(leak))
 
     top = rules.max_supply_pressure_pa
     highs = np.linspace(max(2.0 * floor, 0.3 * top), top, 15)
@@ -593,7 +596,8 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
     row = _three_way_row("three_way_accumulator", "two masts, three-way + accumulator (bound)", "quasi-static bound",
                          duty, p, area, high, valve,
                          f"band {low / 1e6:.1f}-{high / 1e6:.1f} MPa; pump {pump / mean:.2f} x the mean demand")
-    return replace(row, installed_power_w=power, mean_power_w=high * mean, accumulator_volume_m3=volume)
+    return replace(row, installed_power_w=power, mean_power_w=hydraulic_power_w(mean, high),
+                   accumulator_volume_m3=volume)
 
 
 def three_way_accumulator_hardware(p: SMSPParams, rules: SizingRules, motion: Motion, mean_power_w: float,
@@ -803,9 +807,10 @@ def stewart_survey_rating(p: SMSPParams, rules: SizingRules, motion: Motion,
     flows = row.actuator_area_m2 * np.abs(legs.velocity_m_s)
     total = float(np.sum(np.max(flows, axis=1)))
     leak = flows.shape[0] * four_way_leakage_m3_s(p, ps)
+    rated = hydraulic_power_w(total, ps)
     return replace(row, key="stewart_rated", name="Stewart platform, rated as surveyed", method="valve ratings added",
-                   supply_pressure_pa=ps, peak_flow_m3_s=total, installed_power_w=ps * total, rated_power_w=ps * total,
-                   mean_power_w=ps * (float(np.mean(flows.sum(axis=0))) + leak), leakage_m3_s=leak,
+                   supply_pressure_pa=ps, peak_flow_m3_s=total, installed_power_w=rated, rated_power_w=rated,
+                   mean_power_w=hydraulic_power_w(float(np.mean(flows.sum(axis=0))) + leak, ps), leakage_m3_s=leak,
                    notes=f"Ps at the rated {ps / 1e6:.0f} MPa, every leg at its peak flow at once; " + row.notes)
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from design.components import cylinder
+from design.components.fluid import hydraulic_power_w
 from design.components.valve import (
     ThreeWayServoValve, land_leakage_m3_s, orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s,
 )
@@ -193,3 +194,13 @@ def test_supply_leakage_is_the_sum_of_the_supply_lands(path):
         assert total == pytest.approx(float(lands), rel=1e-14)
     # a four-way valve at centre: p_A + p_B = Ps, so its two supply lands leak C_l Ps
     assert float(supply_leakage_m3_s(c_l, ps, ps, 2)) == pytest.approx(c_l * ps, rel=1e-15)
+
+
+# --- hydraulic power (the circuits' rows, the cabin's and the flexjoint's objectives) ---------
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_hydraulic_power_is_the_work_rate_on_the_piston(path):
+    """p Q with Q = A v is the rate of work F v of the force F = p A on the piston."""
+    power = hydraulic_power_w if path == "float" else (lambda q, p: via_sx(hydraulic_power_w, q, p))
+    for area, velocity, pressure in [(3.3e-3, 1.9, 13.8e6), (1e-3, -0.4, 21e6), (2e-2, 0.0, 5e6)]:
+        assert float(power(area * velocity, pressure)) == pytest.approx((pressure * area) * velocity, rel=1e-15, abs=0.0)
+    assert float(power(379.0 / 6e4 * 2.0, 13.8e6)) / 1e3 == pytest.approx(174.0, abs=1.0)  # seeds/000 sec. 2.4
