@@ -167,14 +167,18 @@ EXACT = Smoothing(spool=1e-5)
 SMOOTH = Smoothing(spool=2e-3, laminar=1e-3, saturation=1e-2, pump=5e-3)
 
 
-def table_accelerations(p: SMSPParams, forces, payload_kg):
-    """Mast accelerations from eq. 2 with the small-angle table: M [a1, a2] = [F1, F2].
+def _mast_mass_matrix(mass_kg, inertia_kg_m2, mast_spacing_m):
+    """(alpha, delta) of eq. 2's M = [alpha, delta; delta, alpha] with the small-angle table:
+    alpha = m/4 + J/L^2, delta = m/4 - J/L^2 (theta = (x1 - x2) / L)."""
+    alpha = mass_kg / 4.0 + inertia_kg_m2 / mast_spacing_m**2
+    delta = mass_kg / 4.0 - inertia_kg_m2 / mast_spacing_m**2
+    return alpha, delta
 
-    alpha = m/4 + J/L^2, delta = m/4 - J/L^2 (theta = (x1 - x2) / L).
-    """
+
+def table_accelerations(p: SMSPParams, forces, payload_kg):
+    """Mast accelerations from eq. 2 with the small-angle table: M [a1, a2] = [F1, F2]."""
     m, j = p.masses(payload_kg)
-    alpha = m / 4.0 + j / p.mast_spacing_m**2
-    delta = m / 4.0 - j / p.mast_spacing_m**2
+    alpha, delta = _mast_mass_matrix(m, j, p.mast_spacing_m)
     det = alpha * alpha - delta * delta
     f1, f2 = forces
     return (alpha * f1 - delta * f2) / det, (alpha * f2 - delta * f1) / det
@@ -190,13 +194,18 @@ def mast_forces(p: SMSPParams, pressures, velocities, payload_kg):
 def load_pressures(p: SMSPParams, accelerations, velocities, payload_kg):
     """Cylinder pressures [Pa] that produce given mast motions (inverse of eq. 2-3)."""
     m, j = p.masses(payload_kg)
-    alpha = m / 4.0 + j / p.mast_spacing_m**2
-    delta = m / 4.0 - j / p.mast_spacing_m**2
+    alpha, delta = _mast_mass_matrix(m, j, p.mast_spacing_m)
     a1, a2 = accelerations
     forces = (alpha * a1 + delta * a2, delta * a1 + alpha * a2)
     return tuple(
         (f + p.viscous_friction_ns_m * v + m * GRAVITY_M_S2 / 2.0) / p.area_m2 for f, v in zip(forces, velocities)
     )
+
+
+def static_load_pressure_pa(p: SMSPParams, payload_kg):
+    """Cylinder pressure [Pa] that holds the table still, half the weight on each annulus."""
+    m, _ = p.masses(payload_kg)
+    return m * GRAVITY_M_S2 / (2.0 * p.area_m2)
 
 
 def supply_oil_rate(p: SMSPParams, oil_volume, supply_flow, pump_width=0.0):
@@ -260,8 +269,7 @@ def supply_pressure(p: SMSPParams, z):
 def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
     """Spool opening that holds the masts still: it balances the land leakage at the static
     load through the land that has to open (tank side when the load is below Ps/2)."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    p_static = static_load_pressure_pa(p, payload_kg)
     # in through the supply land, C_l (Ps - p), out through the tank land, C_l p
     net_leak_in = land_leakage_m3_s(p.valve_leakage_m3_s_pa, p.supply_pressure_pa - 2.0 * p_static)
     valve = p.valve()
@@ -273,8 +281,7 @@ def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
 
 def static_state(p: SMSPParams, payload_kg, position_m):
     """Equilibrium at rest with both masts at ``position_m`` and the accumulator full."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    p_static = static_load_pressure_pa(p, payload_kg)
     spool = rest_spool(p, payload_kg)
     oil = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     return ca.vertcat(position_m, position_m, 0.0, 0.0, p_static, p_static, spool, spool, oil)
@@ -434,8 +441,7 @@ def plant_family(payloads_kg=(0.0, 22.0e3 / GRAVITY_M_S2), offsets_m=(-1.2, 0.0,
 def flow_gain_at(p: SMSPParams, payload_kg, branch):
     """Directional flow gain K_q [m^3/s] at the static load and full supply; ``branch`` 1 is
     the up stroke (supply land), 0 the down stroke (tank land)."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    p_static = static_load_pressure_pa(p, payload_kg)
     valve = p.valve()
     return branch * valve.flow_gain(UP, p.supply_pressure_pa, p_static) + (1.0 - branch) * valve.flow_gain(
         DOWN, p.supply_pressure_pa, p_static)
