@@ -72,6 +72,7 @@ from design.components.cylinder import (
 from design.components.valve import ThreeWayServoValve, peak_hydraulic_power_w
 from design.control.cartesian import FEEDBACK_ONLY, STRUCTURES, WITH_FEEDFORWARD, AxisGains
 from design.profiles.seastate import SeaStateProfile, sea_state_profile
+from design.systems.circuits import Motion, lower_bound_w
 from design.systems.smsp import DESIGN_DAMPING, GRAVITY_M_S2, PAPER_LAG_POLE_RAD_S, SMSPParams
 from design.systems.smsp_loops import ANALYSIS_GRID, closed_loop_poles, loop_polynomials, loop_response, margins
 
@@ -301,15 +302,11 @@ def mast_mean_positive_power_w(profile: SeaStateProfile, params: SMSPParams, pay
     P = m (z'' + g) z' + J theta'' theta' with (m, J) = ``params.masses(payload_kg)``, the
     rigid table of eq. 2.  The three-way circuit recovers nothing on the down stroke
     (seeds/000 sec. 2.3), so the masts' supply must deliver at least this mean: a lower bound
-    (friction, throttling and the surge stage's pitch moment left out).
+    (friction, throttling and the surge stage's pitch moment left out).  The time average of
+    the positive part of ``design.systems.circuits.mechanical_power_w``, sampled every
+    ``sample_dt_ship_s`` of ship time.
     """
-    dt = sample_dt_ship_s * profile.time_scale
-    t = np.arange(0.0, profile.duration_s + 0.5 * dt, dt)
-    _, z_dot, z_ddot = profile.derivatives("heave", t)
-    _, th_dot, th_ddot = profile.derivatives("pitch", t)
-    m, j = params.masses(payload_kg)
-    power = m * (z_ddot + GRAVITY_M_S2) * z_dot + j * th_ddot * th_dot
-    return float(np.mean(np.maximum(power, 0.0)))
+    return lower_bound_w(params, Motion.from_profile(profile, sample_dt_ship_s * profile.time_scale), payload_kg)
 
 
 # --- sizing ----------------------------------------------------------------------------------

@@ -16,7 +16,10 @@ from design.components.valve import (
     ThreeWayServoValve, land_leakage_m3_s, orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s,
 )
 from design.smooth import clip01, dead_zone, saturation
-from design.systems import flexjoint_sim
+from design.profiles.seastate import sea_state_profile
+from design.systems import flexjoint_sim, smsp
+from design.systems.circuits import Motion, lower_bound_w, mechanical_power_w
+from design.systems.smsp_other_dofs import mast_mean_positive_power_w
 
 
 def via_sx(fn, *args):
@@ -204,3 +207,39 @@ def test_hydraulic_power_is_the_work_rate_on_the_piston(path):
     for area, velocity, pressure in [(3.3e-3, 1.9, 13.8e6), (1e-3, -0.4, 21e6), (2e-2, 0.0, 5e6)]:
         assert float(power(area * velocity, pressure)) == pytest.approx((pressure * area) * velocity, rel=1e-15, abs=0.0)
     assert float(power(379.0 / 6e4 * 2.0, 13.8e6)) / 1e3 == pytest.approx(174.0, abs=1.0)  # seeds/000 sec. 2.4
+
+
+# --- the SMSP table: eq. 2's mass matrix, the static load, the mechanical power -------------
+@pytest.mark.parametrize("payload_kg", [0.0, 2268.0])
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_static_load_pressure_holds_the_table_still(payload_kg, path):
+    p = smsp.SMSPParams()
+    held = (float(smsp.static_load_pressure_pa(p, payload_kg)) if path == "float"
+            else via_sx(lambda m: smsp.static_load_pressure_pa(p, m), payload_kg))
+    forces = smsp.mast_forces(p, (held, held), (0.0, 0.0), payload_kg)
+    assert all(abs(float(f)) <= 1e-9 * held * p.area_m2 for f in forces)
+    assert [float(x) for x in smsp.load_pressures(p, (0.0, 0.0), (0.0, 0.0), payload_kg)] == pytest.approx([held, held],
+                                                                                                          rel=1e-15)
+
+
+@pytest.mark.parametrize("accelerations", [(0.0, 0.0), (4.0, 4.0), (3.0, -2.5), (-9.0, 0.5)])
+def test_table_accelerations_invert_the_load_pressures(accelerations):
+    """Eq. 2 both ways (one mass matrix): the pressures that give these accelerations give them back."""
+    p, velocities = smsp.SMSPParams(), (0.7, -1.1)
+    pressures = smsp.load_pressures(p, accelerations, velocities, 1500.0)
+    back = smsp.table_accelerations(p, smsp.mast_forces(p, pressures, velocities, 1500.0), 1500.0)
+    assert [float(a) for a in back] == pytest.approx(list(accelerations), rel=1e-12, abs=1e-12)
+
+
+def test_mechanical_power_is_the_rate_of_change_of_the_table_energy():
+    """Integral of m (a + g) v + J alpha w over the record = change of 1/2 m v^2 + m g z + 1/2 J w^2."""
+    p, payload = smsp.SMSPParams(), 2268.0
+    profile = sea_state_profile(5, "destroyer", 0.5, seed=0)
+    motion = Motion.from_profile(profile, 0.02 * profile.time_scale)  # mast_mean_positive_power_w's sampling
+    m, j = p.masses(payload)
+    (z, v, _), (_, w, _) = motion.heave, motion.pitch
+    energy = 0.5 * m * v**2 + m * smsp.GRAVITY_M_S2 * z + 0.5 * j * w**2
+    power = mechanical_power_w(p, motion, payload)
+    work = np.sum(0.5 * (power[1:] + power[:-1])) * motion.dt_s
+    assert work == pytest.approx(energy[-1] - energy[0], abs=1e-4 * np.max(np.abs(energy)))
+    assert mast_mean_positive_power_w(profile, p, payload) == lower_bound_w(p, motion, payload)
