@@ -425,7 +425,7 @@ class CabinProblem:
             cons.add(f"valve flow within rating ({branch})", allowed - ca.vec(amplitude), 0.0, np.inf, "m^3/s", 1e-3,
                      test_labels, f"{req.command_fraction:g} x rated flow - {req.harmonic_factor:g} x first-harmonic "
                      "flow command")
-        load = p.cabin_mass_kg * GRAVITY_M_S2 / 4.0 + p.friction_extend_coulomb_n + p.friction_extend_static_n
+        load = p.breakaway_load_n
         force = req.harmonic_factor * out["force_extend"] * ca.repmat(rate, 1, len(delays))
         pressure = (load + ca.vec(force)) / p.piston_area_m2
         cons.add("supply pressure carries the load", design.supply_pressure_pa - req.compensator_margin_pa - pressure,
@@ -475,7 +475,7 @@ class CabinProblem:
                                               req.max_valve_rated_flow_m3_s)
         force = req.harmonic_factor * float(np.max(np.array(out["force_extend"]).ravel() * rates))
         p = des.params
-        load = p.cabin_mass_kg * GRAVITY_M_S2 / 4.0 + p.friction_extend_coulomb_n + p.friction_extend_static_n
+        load = p.breakaway_load_n
         values["supply_pressure_pa"] = min(1.1 * ((load + force) / p.piston_area_m2 + req.compensator_margin_pa),
                                            req.max_supply_pressure_pa)
         return values

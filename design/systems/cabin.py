@@ -136,6 +136,17 @@ class CabinParams:
         """Rod-side area A_b = pi (bore^2 - rod^2) / 4 [m^2], the retracting side."""
         return hyd.annulus_area_m2(self)
 
+    @property
+    def cylinder_weight_n(self):
+        """The share of the cabin's weight each of the four cylinders carries at rest, m g / 4 [N]."""
+        return self.cabin_mass_kg * GRAVITY_M_S2 / 4.0
+
+    @property
+    def breakaway_load_n(self):
+        """Force one cylinder must give to start extending: its share of the weight plus the
+        extend seals' breakaway friction F_c0 + F_s0 (eq. 31 at rest) [N]."""
+        return self.cylinder_weight_n + self.friction_extend_coulomb_n + self.friction_extend_static_n
+
     def mass_matrix(self):
         """diag(m, J_roll, J_pitch) about the frame centre O: J = m (r_g^2 + h^2) [kg, kg m^2]."""
         m, h = self.cabin_mass_kg, self.cog_height_m
@@ -295,7 +306,7 @@ def dynamics(p: CabinParams, z, u, smoothing: Smoothing = EXACT, branch=None):
 
 def rest_state(p: CabinParams):
     """Frames level, cylinders at mid-stroke, valves closed, each oil spring carrying m g / 4."""
-    share = p.cabin_mass_kg * GRAVITY_M_S2 / 4.0
+    share = p.cylinder_weight_n
     return ca.vertcat(ca.DM.zeros(6), share, share, share, share, ca.DM.zeros(4))
 
 

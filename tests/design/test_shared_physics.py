@@ -11,13 +11,15 @@ import numpy as np
 import pytest
 
 from design.components import cylinder
+from design.components.accumulator import GasAccumulator
 from design.components.fluid import hydraulic_power_w
 from design.components.valve import (
     ThreeWayServoValve, land_leakage_m3_s, orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s,
 )
 from design.smooth import clip01, dead_zone, saturation
 from design.profiles.seastate import sea_state_profile
-from design.systems import flexjoint_sim, smsp
+from design.systems import cabin, flexjoint_sim, smsp
+from design.systems import cabin_hydraulics as hyd
 from design.systems.circuits import Motion, lower_bound_w, mechanical_power_w
 from design.systems.smsp_other_dofs import mast_mean_positive_power_w
 
@@ -243,3 +245,29 @@ def test_mechanical_power_is_the_rate_of_change_of_the_table_energy():
     work = np.sum(0.5 * (power[1:] + power[:-1])) * motion.dt_s
     assert work == pytest.approx(energy[-1] - energy[0], abs=1e-4 * np.max(np.abs(energy)))
     assert mast_mean_positive_power_w(profile, p, payload) == lower_bound_w(p, motion, payload)
+
+
+# --- gas law (the SMSP accumulator; circuits.usable_fraction sizes with the same class) ------
+@pytest.mark.parametrize("index", [1.0, 1.4])
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_gas_law_keeps_p_v_to_the_n_constant(index, path):
+    acc = GasAccumulator(0.114, 7e6, index)
+    invariant = acc.precharge_pa * acc.volume_m3**index
+    for oil in np.linspace(0.0, 0.09, 10):
+        pressure = float(acc.pressure_pa(oil)) if path == "float" else via_sx(acc.pressure_pa, oil)
+        assert pressure * (acc.volume_m3 - oil) ** index == pytest.approx(invariant, rel=1e-13)
+        assert float(acc.oil_volume_m3(pressure)) == pytest.approx(oil, rel=1e-12, abs=1e-15)
+
+
+# --- the cabin's static loads (its rest state, the co-design's supply-pressure rows) ---------
+def test_cylinder_weight_holds_the_cabin_at_rest():
+    p = cabin.CabinParams(leakage_drift_m_s=0.0)  # the leak would lift the cylinders off rest
+    assert 4.0 * p.cylinder_weight_n == pytest.approx(p.cabin_mass_kg * cabin.GRAVITY_M_S2, rel=1e-15)
+    rate = cabin.dynamics(p, cabin.rest_state(p), ca.DM.zeros(cabin.N_INPUTS), cabin.EXACT)
+    assert np.max(np.abs(np.array(rate[3:6]))) < 1e-12  # no acceleration of the frame
+
+
+def test_breakaway_load_is_the_weight_share_plus_eq_31_at_rest():
+    p = cabin.CabinParams()
+    friction = float(hyd.stribeck_friction_n(p, 1e-12, 0.0, extend=1.0))  # v -> 0+, extend seals
+    assert p.breakaway_load_n == pytest.approx(p.cylinder_weight_n + friction, rel=1e-9)
