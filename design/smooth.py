@@ -40,8 +40,9 @@ def clip01(z, width):
 def saturation(x, limit, width):
     """``x`` limited to [-limit, limit]; ``width`` is in the unit of ``x``.
 
-    Written as ``clip01`` of (x / limit + 1) / 2 so that the spool limit of the SMSP and the
-    cabin's command limit keep the numbers they had when each wrote this clip out.
+    Written through ``clip01`` of (x / limit + 1) / 2, the form the SMSP spool and the cabin's
+    flow command were optimised with: any other form of the same clip rounds differently, and
+    that round-off moves their co-design optima.
     """
     return limit * (2.0 * clip01((x / limit + 1.0) / 2.0, width / (2.0 * limit)) - 1.0)
 

@@ -43,11 +43,11 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from design.components.accumulator import GasAccumulator
-from design.components.fluid import hydraulic_power_w
-from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
 from design.components.cylinder import (
     STEEL_YOUNGS_MODULUS_PA, annulus_area_m2, bore_for_annulus_m, euler_buckling_rod_m,
 )
+from design.components.fluid import hydraulic_power_w
+from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures
 
 SECONDS_PER_HOUR = 3600.0
