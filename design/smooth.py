@@ -37,6 +37,21 @@ def clip01(z, width):
     return positive_part(z, width) - positive_part(z - 1.0, width)
 
 
+def saturation(x, limit, width):
+    """``x`` limited to [-limit, limit]; ``width`` is in the unit of ``x``.
+
+    Written through ``clip01`` of (x / limit + 1) / 2, the form the SMSP spool and the cabin's
+    flow command were optimised with: any other form of the same clip rounds differently, and
+    that round-off moves their co-design optima.
+    """
+    return limit * (2.0 * clip01((x / limit + 1.0) / 2.0, width / (2.0 * limit)) - 1.0)
+
+
+def dead_zone(x, half_width, width):
+    """``x`` minus its clip to [-half_width, half_width]: zero inside the band, slope one outside."""
+    return positive_part(x - half_width, width) - positive_part(-x - half_width, width)
+
+
 def signed_sqrt(z, width):
     """sign(z) sqrt(|z|), the turbulent-orifice law.
 

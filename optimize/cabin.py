@@ -41,6 +41,7 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
+from design.components.fluid import hydraulic_power_w
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_linear as lin
@@ -184,7 +185,7 @@ class CabinDesign:
     @property
     def hydraulic_power_w(self):
         """Installed hydraulic power of the four valves at their rating, 4 Ps Q_rated [W]."""
-        return 4.0 * self.supply_pressure_pa * self.params.valve_rated_flow_m3_s
+        return hydraulic_power_w(4.0 * self.params.valve_rated_flow_m3_s, self.supply_pressure_pa)
 
 
 HARDWARE_VARIABLES = ("bore_m", "rod_m", "valve_rated_flow_m3_s", "supply_pressure_pa")
@@ -387,7 +388,7 @@ class CabinProblem:
         cons = ConstraintSet()
         self._add_constraints(cons, design, out, delays, sym)
         p = design.params
-        power_kw = 4.0 * design.supply_pressure_pa * p.valve_rated_flow_m3_s / 1e3
+        power_kw = design.hydraulic_power_w / 1e3
         nominal = delays.index(round(req.command_delay_s, 6))
         self.outputs = {"hydraulic_power_kw": power_kw, "valve_rated_flow_l_min": p.valve_rated_flow_m3_s / LPM}
         damping = design_damping(p, out["damping"], req)
@@ -424,7 +425,7 @@ class CabinProblem:
             cons.add(f"valve flow within rating ({branch})", allowed - ca.vec(amplitude), 0.0, np.inf, "m^3/s", 1e-3,
                      test_labels, f"{req.command_fraction:g} x rated flow - {req.harmonic_factor:g} x first-harmonic "
                      "flow command")
-        load = p.cabin_mass_kg * GRAVITY_M_S2 / 4.0 + p.friction_extend_coulomb_n + p.friction_extend_static_n
+        load = p.breakaway_load_n
         force = req.harmonic_factor * out["force_extend"] * ca.repmat(rate, 1, len(delays))
         pressure = (load + ca.vec(force)) / p.piston_area_m2
         cons.add("supply pressure carries the load", design.supply_pressure_pa - req.compensator_margin_pa - pressure,
@@ -474,7 +475,7 @@ class CabinProblem:
                                               req.max_valve_rated_flow_m3_s)
         force = req.harmonic_factor * float(np.max(np.array(out["force_extend"]).ravel() * rates))
         p = des.params
-        load = p.cabin_mass_kg * GRAVITY_M_S2 / 4.0 + p.friction_extend_coulomb_n + p.friction_extend_static_n
+        load = p.breakaway_load_n
         values["supply_pressure_pa"] = min(1.1 * ((load + force) / p.piston_area_m2 + req.compensator_margin_pa),
                                            req.max_supply_pressure_pa)
         return values

@@ -25,7 +25,8 @@ import math
 
 import casadi as ca
 
-from design.smooth import _exact, clip01, positive_part, step
+from design.components import cylinder
+from design.smooth import _exact, dead_zone, saturation, step
 
 
 def directional(extend, extend_value, retract_value):
@@ -36,14 +37,7 @@ def directional(extend, extend_value, retract_value):
 # --- valve ---------------------------------------------------------------------------------
 def saturate_command(p, command_m3_s, width_m3_s=0.0):
     """Flow command limited to +-rated flow (90 L/min, sec. 4.1.2) [m^3/s]."""
-    q_max = p.valve_rated_flow_m3_s
-    unit = clip01((command_m3_s / q_max + 1.0) / 2.0, width_m3_s / (2.0 * q_max))
-    return q_max * (2.0 * unit - 1.0)
-
-
-def dead_zone(x, half_width, width=0.0):
-    """x minus its clip to [-half_width, half_width]: zero inside, slope one outside."""
-    return positive_part(x - half_width, width) - positive_part(-x - half_width, width)
+    return saturation(command_m3_s, p.valve_rated_flow_m3_s, width_m3_s)
 
 
 def low_flow_map(p, command_m3_s, width_m3_s=0.0):
@@ -98,12 +92,12 @@ def pade_realization(delay_s, order):
 # --- cylinder: eq. 8 with the oil column ---------------------------------------------------
 def piston_area_m2(p):
     """Piston-side area A_a [m^2]."""
-    return math.pi / 4.0 * p.bore_m**2
+    return cylinder.piston_area_m2(p.bore_m)
 
 
 def annulus_area_m2(p):
     """Rod-side area A_b [m^2]."""
-    return math.pi / 4.0 * (p.bore_m**2 - p.rod_m**2)
+    return cylinder.annulus_area_m2(p.bore_m, p.rod_m)
 
 
 def fed_area_m2(p, extend):
@@ -122,9 +116,13 @@ def oil_stiffness_n_m(p, position_m, extend):
     V = line volume + A x (stroke/2 + z) on the piston side, A_b x (stroke/2 - z) on the rod
     side: eqs. 1-2 with a constant bulk modulus, the drained chamber at tank pressure.
     """
-    half = p.stroke_m / 2.0
-    k_a = p.bulk_modulus_pa * piston_area_m2(p) ** 2 / (p.line_volume_m3 + piston_area_m2(p) * (half + position_m))
-    k_b = p.bulk_modulus_pa * annulus_area_m2(p) ** 2 / (p.line_volume_m3 + annulus_area_m2(p) * (half - position_m))
+    half, beta, line = p.stroke_m / 2.0, p.bulk_modulus_pa, p.line_volume_m3
+    # Each area is built where it is used: one shared node would sum its two derivative paths in
+    # another order, and that round-off moves the cabin co-design's optimum (by 1 % in Ps).
+    k_a = cylinder.oil_stiffness_n_m(beta, piston_area_m2(p),
+                                     cylinder.chamber_volume_m3(line, piston_area_m2(p), half + position_m))
+    k_b = cylinder.oil_stiffness_n_m(beta, annulus_area_m2(p),
+                                     cylinder.chamber_volume_m3(line, annulus_area_m2(p), half - position_m))
     return directional(extend, k_a, k_b)
 
 

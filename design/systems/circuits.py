@@ -43,10 +43,14 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from design.components.accumulator import GasAccumulator
+from design.components.cylinder import (
+    STEEL_YOUNGS_MODULUS_PA, annulus_area_m2, bore_for_annulus_m, euler_buckling_rod_m,
+)
+from design.components.fluid import hydraulic_power_w
+from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures
 
 SECONDS_PER_HOUR = 3600.0
-STEEL_YOUNGS_MODULUS_PA = 2.1e11
 
 
 def _check_range(name: str, value, low: float, high: float, unit: str, *, low_open=False, high_open=False) -> float:
@@ -224,9 +228,11 @@ def supply_row(key: str, name: str, method: str, area_m2: float, bore_m: float, 
     (|A v| per actuator) gives the count with every valve at its own peak, the paper's way."""
     flows = np.atleast_2d(valve_flows_m3_s).sum(axis=0)
     peaks = np.max(np.abs(np.atleast_2d(actuator_flows_m3_s)), axis=1)
+    peak = float(np.max(flows))
     return CircuitSizing(key, name, method, np.atleast_2d(valve_flows_m3_s).shape[0], area_m2, bore_m, rod_m,
-                         valve_rated_flow, supply_pa, float(np.max(flows)), supply_pa * float(np.max(flows)),
-                         supply_pa * float(np.sum(peaks)), supply_pa * float(np.mean(flows + leak_m3_s)),
+                         valve_rated_flow, supply_pa, peak, hydraulic_power_w(peak, supply_pa),
+                         hydraulic_power_w(float(np.sum(peaks)), supply_pa),
+                         hydraulic_power_w(float(np.mean(flows + leak_m3_s)), supply_pa),
                          float(np.mean(leak_m3_s)), notes=notes)
 
 
@@ -254,14 +260,14 @@ def valve_rated_flow_m3_s(peak_flow_m3_s: float, land_drop_at_peak_pa: float, ru
     ``peak_flow_m3_s`` at the spool headroom with ``land_drop_at_peak_pa`` across a land: the
     inverse of ``ThreeWayServoValve.drop_needed``."""
     _check_range("land_drop_at_peak_pa", land_drop_at_peak_pa, 0.0, 1e9, "Pa", low_open=True)
-    return peak_flow_m3_s / rules.spool_headroom * math.sqrt(p.valve_rated_drop_pa / land_drop_at_peak_pa)
+    return orifice_rated_flow_m3_s(peak_flow_m3_s, rules.spool_headroom, land_drop_at_peak_pa, p.valve_rated_drop_pa)
 
 
 def _flow_share_squared(v: np.ndarray) -> np.ndarray:
     """(|v| / max|v|)^2 per actuator row: the valve drop at each sample as a fraction of the
-    drop at the peak (the orifice law, fixed opening at the headroom)."""
+    drop at the peak (the orifice law at the fixed opening of the headroom, rated 1 at the peak)."""
     peak = np.max(np.abs(v), axis=1, keepdims=True)
-    return (np.abs(v) / np.where(peak > 0, peak, 1.0)) ** 2
+    return orifice_drop_pa(np.abs(v), 1.0, np.where(peak > 0, peak, 1.0), 1.0)
 
 
 def _min_area(load_n: np.ndarray, drop_pa: np.ndarray, supply_pa: float, what: str) -> float:
@@ -284,7 +290,7 @@ def mast_forces_n(p: SMSPParams, motion: Motion, payload_kg: float) -> np.ndarra
 
 def mast_bore_m(p: SMSPParams, area_m2: float) -> float:
     """Bore whose annulus is ``area_m2`` with the rod rule rod = rod_to_bore x bore."""
-    return math.sqrt(4.0 * area_m2 / (math.pi * (1.0 - p.rod_to_bore**2)))
+    return bore_for_annulus_m(area_m2, p.rod_to_bore)
 
 
 # --- four-way circuits (both strokes powered) -------------------------------------------------
@@ -336,7 +342,7 @@ def four_way_leakage_m3_s(p: SMSPParams, supply_pa: float) -> float:
     """Supply leakage of one four-way valve at centre [m^3/s]: its two supply lands leak
     C_l ((Ps - p_A) + (Ps - p_B)) = C_l Ps, since p_A + p_B = Ps at centre; C_l is
     ``SMSPParams.valve_leakage_m3_s_pa`` per land, whatever the valve's size (as in the co-design)."""
-    return p.valve_leakage_m3_s_pa * supply_pa
+    return supply_leakage_m3_s(p.valve_leakage_m3_s_pa, supply_pa, supply_pa, 2)
 
 
 def four_way_masts(p: SMSPParams, rules: SizingRules, motion: Motion) -> CircuitSizing:
@@ -432,7 +438,7 @@ def three_way_leakage_m3_s(duty: ThreeWayDuty, p: SMSPParams, area_m2: float, su
     """Leakage of the two valves' supply lands at centre, C_l sum_i (Ps - p_i) per sample
     [m^3/s], at the lightest payload (the largest drop across the land), as ``optimize.smsp``
     counts it; C_l is ``SMSPParams.valve_leakage_m3_s_pa`` whatever the valve's size."""
-    return p.valve_leakage_m3_s_pa * (2.0 * supply_pa - (duty.force_light_n / area_m2).sum(axis=0))
+    return supply_leakage_m3_s(p.valve_leakage_m3_s_pa, supply_pa, (duty.force_light_n / area_m2).sum(axis=0), 2)
 
 
 def _three_way_row(key, name, method, duty: ThreeWayDuty, p: SMSPParams, area: float, supply_pa: float,
@@ -565,7 +571,7 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
             pump = mean
         else:
             pump = brentq(lambda x: max_drawdown_m3(q, x, dt) / usable - v_max, mean, float(np.max(q)), xtol=1e-7)
-        return high * pump, pump, area, q, float(np.mean(leak))
+        return hydraulic_power_w(pump, high), pump, area, q, float(np.mean(leak))
 
     top = rules.max_supply_pressure_pa
     highs = np.linspace(max(2.0 * floor, 0.3 * top), top, 15)
@@ -590,7 +596,8 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
     row = _three_way_row("three_way_accumulator", "two masts, three-way + accumulator (bound)", "quasi-static bound",
                          duty, p, area, high, valve,
                          f"band {low / 1e6:.1f}-{high / 1e6:.1f} MPa; pump {pump / mean:.2f} x the mean demand")
-    return replace(row, installed_power_w=power, mean_power_w=high * mean, accumulator_volume_m3=volume)
+    return replace(row, installed_power_w=power, mean_power_w=hydraulic_power_w(mean, high),
+                   accumulator_volume_m3=volume)
 
 
 def three_way_accumulator_hardware(p: SMSPParams, rules: SizingRules, motion: Motion, mean_power_w: float,
@@ -699,8 +706,7 @@ class StewartGeometry:
         """Rod diameter that carries ``force_n`` in compression at the longest leg with the
         safety factor: F_cr = pi^2 E I / L^2, I = pi d^4 / 64 (Euler, pinned-pinned)."""
         _, longest = self.workspace_lengths_m()
-        critical = self.buckling_safety_factor * force_n
-        return (64.0 * critical * longest**2 / (math.pi**3 * self.youngs_modulus_pa)) ** 0.25
+        return euler_buckling_rod_m(force_n, longest, self.buckling_safety_factor, self.youngs_modulus_pa)
 
 
 def rotation(pitch_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
@@ -771,7 +777,7 @@ def stewart_leg_area(p: SMSPParams, geometry: StewartGeometry, legs: LegDuty) ->
     peak_compression = float(np.max(legs.force_n))
     rod = geometry.buckling_rod_m(max(peak_compression, 0.0))
     bore = rod / p.rod_to_bore
-    return math.pi / 4.0 * (bore**2 - rod**2), bore, rod
+    return annulus_area_m2(bore, rod), bore, rod
 
 
 def stewart_platform(p: SMSPParams, rules: SizingRules, motion: Motion,
@@ -801,9 +807,10 @@ def stewart_survey_rating(p: SMSPParams, rules: SizingRules, motion: Motion,
     flows = row.actuator_area_m2 * np.abs(legs.velocity_m_s)
     total = float(np.sum(np.max(flows, axis=1)))
     leak = flows.shape[0] * four_way_leakage_m3_s(p, ps)
+    rated = hydraulic_power_w(total, ps)
     return replace(row, key="stewart_rated", name="Stewart platform, rated as surveyed", method="valve ratings added",
-                   supply_pressure_pa=ps, peak_flow_m3_s=total, installed_power_w=ps * total, rated_power_w=ps * total,
-                   mean_power_w=ps * (float(np.mean(flows.sum(axis=0))) + leak), leakage_m3_s=leak,
+                   supply_pressure_pa=ps, peak_flow_m3_s=total, installed_power_w=rated, rated_power_w=rated,
+                   mean_power_w=hydraulic_power_w(float(np.mean(flows.sum(axis=0))) + leak, ps), leakage_m3_s=leak,
                    notes=f"Ps at the rated {ps / 1e6:.0f} MPa, every leg at its peak flow at once; " + row.notes)
 
 

@@ -26,9 +26,9 @@ from design.components.accumulator import GasAccumulator
 from design.components.cylinder import TensionCylinder
 from design.components.fluid import Fluid
 from design.components.pump import CompensatedPump
-from design.components.valve import DOWN, UP, ThreeWayServoValve
+from design.components.valve import DOWN, UP, ThreeWayServoValve, land_leakage_m3_s
 from design.control.cartesian import AxisGains, CartesianGains
-from design.smooth import clip01, smooth_max, step
+from design.smooth import saturation, smooth_max, step
 
 GRAVITY_M_S2 = 9.80665
 LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
@@ -177,7 +177,7 @@ class Smoothing:
 
     spool: float = 0.0
     laminar: float = 1e-3  # fraction of the rated drop below which an orifice is laminar
-    saturation: float = 0.0
+    saturation: float = 0.0  # on (u + 1) / 2, the spool's range mapped to 0..1: twice this on the command u
     pump: float = 0.0
 
 
@@ -188,14 +188,18 @@ EXACT = Smoothing(spool=1e-5)
 SMOOTH = Smoothing(spool=2e-3, laminar=1e-3, saturation=1e-2, pump=5e-3)
 
 
-def table_accelerations(p: SMSPParams, forces, payload_kg):
-    """Mast accelerations from eq. 2 with the small-angle table: M [a1, a2] = [F1, F2].
+def _mast_mass_matrix(mass_kg, inertia_kg_m2, mast_spacing_m):
+    """(alpha, delta) of eq. 2's M = [alpha, delta; delta, alpha] with the small-angle table:
+    alpha = m/4 + J/L^2, delta = m/4 - J/L^2 (theta = (x1 - x2) / L)."""
+    alpha = mass_kg / 4.0 + inertia_kg_m2 / mast_spacing_m**2
+    delta = mass_kg / 4.0 - inertia_kg_m2 / mast_spacing_m**2
+    return alpha, delta
 
-    alpha = m/4 + J/L^2, delta = m/4 - J/L^2 (theta = (x1 - x2) / L).
-    """
+
+def table_accelerations(p: SMSPParams, forces, payload_kg):
+    """Mast accelerations from eq. 2 with the small-angle table: M [a1, a2] = [F1, F2]."""
     m, j = p.masses(payload_kg)
-    alpha = m / 4.0 + j / p.mast_spacing_m**2
-    delta = m / 4.0 - j / p.mast_spacing_m**2
+    alpha, delta = _mast_mass_matrix(m, j, p.mast_spacing_m)
     det = alpha * alpha - delta * delta
     f1, f2 = forces
     return (alpha * f1 - delta * f2) / det, (alpha * f2 - delta * f1) / det
@@ -211,8 +215,7 @@ def mast_forces(p: SMSPParams, pressures, velocities, payload_kg):
 def load_pressures(p: SMSPParams, accelerations, velocities, payload_kg):
     """Cylinder pressures [Pa] that produce given mast motions (inverse of eq. 2-3)."""
     m, j = p.masses(payload_kg)
-    alpha = m / 4.0 + j / p.mast_spacing_m**2
-    delta = m / 4.0 - j / p.mast_spacing_m**2
+    alpha, delta = _mast_mass_matrix(m, j, p.mast_spacing_m)
     a1, a2 = accelerations
     forces = (alpha * a1 + delta * a2, delta * a1 + alpha * a2)
     return tuple(
@@ -220,15 +223,16 @@ def load_pressures(p: SMSPParams, accelerations, velocities, payload_kg):
     )
 
 
+def static_load_pressure_pa(p: SMSPParams, payload_kg):
+    """Cylinder pressure [Pa] that holds the table still, half the weight on each annulus."""
+    m, _ = p.masses(payload_kg)
+    return m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+
+
 def supply_oil_rate(p: SMSPParams, oil_volume, supply_flow, pump_width=0.0):
     """d/dt of the accumulator oil volume: pump delivery minus what the valves take [m^3/s]."""
     ps = p.accumulator().pressure_pa(oil_volume)
     return p.pump().flow_m3_s(ps, pump_width) - supply_flow
-
-
-def saturate(command, width):
-    """Spool command limited to +-1 (full opening)."""
-    return 2.0 * clip01((command + 1.0) / 2.0, width) - 1.0
 
 
 def dynamics(p: SMSPParams, z, u, payload_kg, smoothing: Smoothing = EXACT, branch=None):
@@ -248,7 +252,7 @@ def dynamics(p: SMSPParams, z, u, payload_kg, smoothing: Smoothing = EXACT, bran
         q_s, q_t = valve.flows(spool[i], ps, pr[i], spool_width=smoothing.spool, laminar_width=smoothing.laminar, branch=branch)
         supply = supply + q_s
         dp.append(beta / cyl.chamber_volume_m3(x[i]) * (q_s - q_t - cyl.area_m2 * v[i]))
-        dspool.append((saturate(u[i], smoothing.saturation) - spool[i]) / valve.time_constant_s)
+        dspool.append((saturation(u[i], 1.0, 2.0 * smoothing.saturation) - spool[i]) / valve.time_constant_s)
     d_oil = supply_oil_rate(p, z[8], supply, smoothing.pump)
     return ca.vertcat(v[0], v[1], accel[0], accel[1], dp[0], dp[1], dspool[0], dspool[1], d_oil)
 
@@ -286,9 +290,9 @@ def supply_pressure(p: SMSPParams, z):
 def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
     """Spool opening that holds the masts still: it balances the land leakage at the static
     load through the land that has to open (tank side when the load is below Ps/2)."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
-    net_leak_in = p.valve_leakage_m3_s_pa * (p.supply_pressure_pa - 2.0 * p_static)
+    p_static = static_load_pressure_pa(p, payload_kg)
+    # in through the supply land, C_l (Ps - p), out through the tank land, C_l p
+    net_leak_in = land_leakage_m3_s(p.valve_leakage_m3_s_pa, p.supply_pressure_pa - 2.0 * p_static)
     valve = p.valve()
     drop_up = p.supply_pressure_pa - p_static
     gain_tank = valve.land_flow(1.0, p_static, smoothing.laminar)
@@ -298,8 +302,7 @@ def rest_spool(p: SMSPParams, payload_kg, smoothing: Smoothing = SMOOTH):
 
 def static_state(p: SMSPParams, payload_kg, position_m):
     """Equilibrium at rest with both masts at ``position_m`` and the accumulator full."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    p_static = static_load_pressure_pa(p, payload_kg)
     spool = rest_spool(p, payload_kg)
     oil = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     return ca.vertcat(position_m, position_m, 0.0, 0.0, p_static, p_static, spool, spool, oil)
@@ -460,8 +463,7 @@ def plant_family(payloads_kg=(0.0, 22.0e3 / GRAVITY_M_S2), offsets_m=(-1.2, 0.0,
 def flow_gain_at(p: SMSPParams, payload_kg, branch):
     """Directional flow gain K_q [m^3/s] at the static load and full supply; ``branch`` 1 is
     the up stroke (supply land), 0 the down stroke (tank land)."""
-    m, _ = p.masses(payload_kg)
-    p_static = m * GRAVITY_M_S2 / (2.0 * p.area_m2)
+    p_static = static_load_pressure_pa(p, payload_kg)
     valve = p.valve()
     return branch * valve.flow_gain(UP, p.supply_pressure_pa, p_static) + (1.0 - branch) * valve.flow_gain(
         DOWN, p.supply_pressure_pa, p_static)
