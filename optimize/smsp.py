@@ -21,6 +21,8 @@ from statistics import NormalDist
 import casadi as ca
 import numpy as np
 
+from design.components.fluid import hydraulic_power_w
+from design.components.valve import land_leakage_m3_s, supply_leakage_m3_s
 from design.control.cartesian import AXIS_GAIN_FIELDS, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
 from design.smooth import positive_part
@@ -396,7 +398,7 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
     """
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
     ps_sym = SMSPParams.from_vector(pv)
-    leak = ps_sym.valve_leakage_m3_s_pa * (2.0 * ps_sym.accumulator().pressure_pa(v) - loads)
+    leak = supply_leakage_m3_s(ps_sym.valve_leakage_m3_s_pa, ps_sym.accumulator().pressure_pa(v), loads, 2)
     full = ps_sym.accumulator().oil_volume_m3(ps_sym.supply_pressure_pa + ps_sym.compensator_band_pa)
     rate = model.supply_oil_rate(ps_sym, v, q + leak, width)
     # Linearly implicit Euler: at the compensator the balance is stiff, d rate / d oil =
@@ -492,7 +494,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
         cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf,
                  "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
         capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
-        leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - loads[0] - loads[1])
+        leakage = land_leakage_m3_s(p.valve_leakage_m3_s_pa, 2.0 * ps - loads[0] - loads[1])
         cons.add(f"pump capacity over the record ({name} payload)",
                  ca.sum1(capacity - leakage) / capacity.numel() - demand, 0.0, np.inf, "m^3/s", 1e-3, [f"{record}mean"],
                  "mean full-power pump flow >= mean supply demand of the record or, if more, of the sea state's "
@@ -511,8 +513,8 @@ def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySample
     light = min(req.payloads_kg)
     p_light = load_pressures(p, [ca.DM(a) for a in duty.acceleration], [ca.DM(v) for v in duty.velocity], light)
     up = p.area_m2 * ca.DM(np.maximum(duty.velocity[0], 0.0) + np.maximum(duty.velocity[1], 0.0))
-    leakage = p.valve_leakage_m3_s_pa * (2.0 * ps - p_light[0] - p_light[1])
-    return ca.sum1(ps * (up + leakage)) / ps.numel() * 3600.0 / 3.6e6
+    leakage = land_leakage_m3_s(p.valve_leakage_m3_s_pa, 2.0 * ps - p_light[0] - p_light[1])
+    return ca.sum1(hydraulic_power_w(up + leakage, ps)) / ps.numel() * 3600.0 / 3.6e6
 
 
 # --- problem ---------------------------------------------------------------------------
