@@ -36,10 +36,10 @@ def test_optimum_uses_clearly_less_pump_than_the_paper(outcome):
 
 
 @pytest.mark.slow  # shares the full co-design solve of the module fixture
-@pytest.mark.xfail(strict=True, reason="issue 12: the SS5 / destroyer / time-scale-0.5 optimum is not yet certified (30 of 50 unseen records pass, BENCHMARKS.md, The cost of robustness); strict, so it fails once it is")
 def test_optimum_passes_verification(outcome):
     cert = certify_design(outcome.params, outcome.gains, WITH_FEEDFORWARD, SMSPRequirements(), SMSPDuty(), 50, workers=2)
-    assert cert.passed, "\n".join(cert.lines())
+    # all 50 unseen records: the exact one-sided 95 % bound is 0.05 ** (1 / 50) = 0.942
+    assert cert.passed and cert.every.passed == 50 and cert.every.lower_bound > 0.94, "\n".join(cert.lines())
 
 
 @pytest.mark.slow  # shares the full co-design solve of the module fixture

@@ -39,8 +39,10 @@ def test_demo_writes_its_outputs_and_verifies_the_optimum(demo):
     assert stored["certification"]["passed"] == optimum["certified"] and len(stored["certification"]["seeds"]) == 50
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12: the SS5 / destroyer / time-scale-0.5 optimum is not yet certified (30 of 50 unseen records pass, BENCHMARKS.md, The cost of robustness); strict, so it fails once it is")
-def test_the_demos_optimum_is_certified(demo):
-    _, _, out_dir = demo
-    optimum = {d["design"]: d for d in json.loads((out_dir / "summary.json").read_text())["designs"]}
-    assert optimum["co-designed optimum"]["certified"]
+def test_the_demos_optimum_is_certified_on_all_50_records(demo):
+    """Issue 12's goal: every one of 50 unseen records passes, so the exact one-sided 95 %
+    Clopper-Pearson bound is 0.05 ** (1 / 50) = 0.942."""
+    _, out, out_dir = demo
+    optimum = {d["design"]: d for d in json.loads((out_dir / "summary.json").read_text())["designs"]}["co-designed optimum"]
+    assert optimum["certified"] and optimum["records_passed"] == 50, out
+    assert "co-designed optimum: certified (50/50 records, P(pass) >= 0.942" in out

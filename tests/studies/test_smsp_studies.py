@@ -78,13 +78,11 @@ def test_design_study_files_and_catalogue(results):
         assert (d / name).exists(), name
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12: the SS5 / destroyer / time-scale-0.5 optimum is not yet certified (30 of 50 unseen records pass, BENCHMARKS.md, The cost of robustness); strict, so it fails once it is")
 def test_best_design_is_certified(results):
     df = pd.read_csv(results / "smsp-design" / "design.csv")
     assert df[df["chosen"] == "best continuous"].iloc[0]["verified"]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12: the SS5 / destroyer / time-scale-0.5 optimum is not yet certified (30 of 50 unseen records pass, BENCHMARKS.md, The cost of robustness); strict, so it fails once it is")
 def test_best_design_result_file_verifies_from_the_cli(results):
     proc = subprocess.run([sys.executable, "-m", "studies.cli", "verify", str(results / "smsp-design" / "best.json")],
                           capture_output=True, text=True, cwd=ROOT, timeout=900)
