@@ -98,9 +98,10 @@ class SMSPDuty:
 
     The duty is the sea state, not a record: a record is one draw of Table 1's motion
     (``design.profiles.seastate``), and a design must hold on the records it never saw.  The
-    optimiser sees ``design_records`` records, seeds ``design_seed, design_seed + 1, ...``;
-    the certification (``optimize.certify``) runs ``verify_records`` records ``verify_seed,
-    verify_seed + 1, ...``, which must not overlap them.  Every record has the same length, so design and verification
+    optimiser sees ``design_records`` records, seeds ``design_seed, design_seed + 1, ...``, and
+    sizes the pump for the mean supply demand of the sea state's records at ``demand_quantile``,
+    estimated from ``demand_records`` more (seeds from ``demand_seed``); the certification (``optimize.certify``) runs ``verify_records`` records ``verify_seed,
+    verify_seed + 1, ...``, which must overlap neither.  Every record has the same length, so design and verification
     records are draws of one duty: each record is scaled to its own peaks, so a shorter record
     is a more intense one (docs/sea_state_records.md).  Durations are in (time-scaled)
     simulation time; ``None`` picks 300 s of ship time times the time scale for both.
