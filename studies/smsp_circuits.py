@@ -19,7 +19,6 @@ import argparse
 import time
 from pathlib import Path
 
-import casadi as ca
 import matplotlib
 
 matplotlib.use("Agg")
@@ -74,13 +73,14 @@ def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rule
 
     The mean power drawn is the pump's delivered power p_s(t) Q_pump(p_s(t)) averaged over the
     record, with p_s(t) from the optimiser's own supply balance (``accumulator_trajectory``,
-    unsmoothed, lightest payload's leakage as in the constraints)."""
+    unsmoothed) for the lightest payload at its own setting, as in the constraints."""
     outcome = optimize(SMSPProblem(params, req, duty), SolverOptions(max_wall_time_s=CODESIGN_WALL_TIME_S))
     p, s = outcome.params, outcome.solve
     three_way = ThreeWayDuty.of(p, rules, motion)
     loads = (three_way.force_light_n / p.area_m2).sum(axis=0).reshape(-1, 1)
-    ps = np.asarray(accumulator_trajectory(p, three_way.supply_velocity_m_s(), loads, motion.dt_s, 0.0)).ravel()
-    q_pump = np.asarray(p.pump().flow_m3_s(ca.DM(ps), 0.0)).ravel()
+    run = p.at_payload(min(req.payloads_kg))
+    ps = np.asarray(accumulator_trajectory(run, three_way.supply_velocity_m_s(), loads, motion.dt_s, 0.0)).ravel()
+    q_pump = np.asarray(run.pump().flow_m3_s(ps, 0.0), dtype=float).ravel()
     notes = (f"Ipopt {s.status} ({s.iterations} iterations, {s.wall_time_s:.0f} s); pre-charge "
              f"{p.accumulator_precharge_pa / 1e6:.1f} MPa; supply {ps.min() / 1e6:.1f}-{ps.max() / 1e6:.1f} MPa "
              "on the record")
