@@ -32,7 +32,7 @@ OUT = Path("results/benchmarks/robustness.json")
 # the formulation before the supply followed the payload: one setting, the pump sized for the
 # design record's own demand, the one pressure reserve on every pressure row
 ONE_SETTING = {"bounds": {"empty_table_supply_fraction": (1.0, 1.0)}, "duty": {"demand_records": 0},
-               "margins": {"supply_reserve_pa": None}}
+               "margins": {"supply_reserve_pa": None, "precharge_reserve_pa": 0.0}}
 
 # name: (what it is, changes to the default problem: duty, margins, bounds, supply tie-break [kW/MPa])
 METHODS = {
@@ -42,13 +42,15 @@ METHODS = {
     "scenarios_3": ("three design records at once (scenario constraints), supply tie-break",
                     {**ONE_SETTING, "duty": {"demand_records": 0, "design_records": 3}}),
     "coincident_peaks": ("one record; supply held above the record's highest load at every sample, tie-break",
-                         {**ONE_SETTING, "margins": {"supply_reserve_pa": None, "coincident_peaks": True}}),
+                         {**ONE_SETTING, "margins": {"supply_reserve_pa": None, "precharge_reserve_pa": 0.0,
+                                                     "coincident_peaks": True}}),
     "per_payload_setting": ("the supply set per payload (seeds/000 sec. 4), pump for the design record's demand",
-                            {"duty": {"demand_records": 0}, "margins": {"supply_reserve_pa": None}}),
+                            {"duty": {"demand_records": 0},
+                             "margins": {"supply_reserve_pa": None, "precharge_reserve_pa": 0.0}}),
     "per_payload_supply_reserve": ("per-payload setting and a 2 MPa supply reserve, pump for the design record's demand",
-                                   {"duty": {"demand_records": 0}}),
+                                   {"duty": {"demand_records": 0}, "margins": {"precharge_reserve_pa": 0.0}}),
     "certified_default": ("per-payload setting, 2 MPa supply reserve, pump for the sea state's 0.999 demand "
-                          "quantile (the default)", {}),
+                          "quantile, 1 MPa pre-charge reserve (the default)", {}),
 }
 
 

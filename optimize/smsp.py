@@ -183,6 +183,13 @@ loop's supply sagged 0.4-0.8 MPa below the quasi-static model's; the valves of 1
 records saturated at 22 kN.  BENCHMARKS.md, "The cost of robustness"."""
 
 
+PRECHARGE_RESERVE_PA = 1.0e6
+"""What the pre-charge rule (p0 <= 0.9 x the lowest working pressure) keeps back on the design
+record.  The lowest supply of a record spreads between records: the SS5 / frigate / time-scale-1
+optimum sat on the rule at the empty table's setting, and on 32 of 50 unseen records the
+quasi-static margin fell below it, by up to 0.51 MPa (the nonlinear loop: 0.40 MPa on record 1001)."""
+
+
 @dataclass(frozen=True)
 class DesignMargins:
     """Reserves the optimiser keeps beyond the requirements.
@@ -195,6 +202,7 @@ class DesignMargins:
     tracking_fraction: float = 0.8  # design to this fraction of each tracking tolerance
     pressure_reserve_pa: float = 0.5e6  # on the supply, tank-side and Ps/6 pressure margins
     supply_reserve_pa: float | None = SUPPLY_RESERVE_PA  # on the supply margins (None: pressure_reserve_pa)
+    precharge_reserve_pa: float = PRECHARGE_RESERVE_PA  # on "pre-charge below working pressure"
     damping_reserve: float = 0.01
     gain_margin_reserve_db: float = 0.5
     spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
@@ -444,7 +452,7 @@ def smooth_peak(values_pa, sharpness_per_mpa: float = 20.0):
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
                          reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = "",
                          coincident: bool = False, supply_reserve_pa: float | None = None,
-                         demand_mean_velocity_m_s: float = 0.0):
+                         demand_mean_velocity_m_s: float = 0.0, precharge_reserve_pa: float = 0.0):
     """The duty's pressure, pre-charge and pump rows over one record; ``record`` tags their
     labels when the problem has several.  ``coincident`` adds the rows that hold the supply,
     at every sample, above the record's highest load pressure, and the light load above the
@@ -492,7 +500,8 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
                      labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
     demand = area * max(float(np.mean(supply_flow_per_area)), demand_mean_velocity_m_s)
     for name, run, ps, loads in runs:
-        cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa, 0.0, np.inf,
+        cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa,
+                 precharge_reserve_pa, np.inf,
                  "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
         capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
         leakage = land_leakage_m3_s(p.valve_leakage_m3_s_pa, 2.0 * ps - loads[0] - loads[1])
@@ -654,7 +663,8 @@ class SMSPProblem:
                                                       self.margins.pressure_reserve_pa, self.margins.spool_headroom(req),
                                                       self._record_tag(k), self.margins.coincident_peaks,
                                                       self.margins.supply_reserve_pa,
-                                                      demand_mean_supply_velocity(self.duty, self.params.mast_spacing_m))
+                                                      demand_mean_supply_velocity(self.duty, self.params.mast_spacing_m),
+                                                      self.margins.precharge_reserve_pa)
             energy = energy + duty_energy_kwh_per_h(p, req, samples, ps_light) / len(self.all_samples)
             supply.append(ps_heavy)
         self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),

@@ -74,7 +74,8 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     fraction by limit / measured (and 0.9 more), a spool command past its rating adds the excess
     plus 2 % (at least 5 %) to the spool reserve, a load pressure above the supply adds the
     shortfall plus 0.2 MPa (at least 0.5 MPa) to the supply reserve, one below Ps/6 the same to
-    the pressure reserve, a damping check adds 0.02.
+    the pressure reserve, a pre-charge above 0.9 x the lowest working pressure the same to the
+    pre-charge reserve, a damping check adds 0.02.
     A gain- or phase-margin check measured at a frequency the margin grid is not yet refined
     around refines it there (``DesignMargins.margin_grid_refined_at_hz``): the grid missed the
     peak, and no reserve can help then.  At a frequency already refined, a gain margin adds 1 dB
@@ -89,6 +90,9 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
         elif r.startswith("valve within rating"):
             changes["spool_reserve"] = max(changes.get("spool_reserve", 0.0),
                                            margins.spool_reserve + max(0.05, c.measured - c.limit + 0.02))
+        elif r.startswith("pre-charge below the lowest working pressure"):
+            changes["precharge_reserve_pa"] = max(changes.get("precharge_reserve_pa", 0.0), margins.precharge_reserve_pa
+                                                  + max(0.5e6, -c.measured * 1e6 + 0.2e6))
         elif r.startswith("load pressure below Ps"):  # the supply ran short of the load: the supply margin's reserve
             supply = margins.pressure_reserve_pa if margins.supply_reserve_pa is None else margins.supply_reserve_pa
             changes["supply_reserve_pa"] = max(changes.get("supply_reserve_pa", 0.0),
@@ -120,7 +124,7 @@ def describe_margins(m: DesignMargins) -> str:
     refined [Hz]."""
     supply = m.pressure_reserve_pa if m.supply_reserve_pa is None else m.supply_reserve_pa
     return (f"tracking fraction {m.tracking_fraction:.3g}, pressure reserve {m.pressure_reserve_pa / 1e6:.3g} MPa, "
-            f"supply reserve {supply / 1e6:.3g} MPa, "
+            f"supply reserve {supply / 1e6:.3g} MPa, pre-charge reserve {m.precharge_reserve_pa / 1e6:.3g} MPa, "
             f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
             f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB"
             + ("".join(f", margin grid refined at {f:.4g} Hz" for f in m.margin_grid_refined_at_hz)))

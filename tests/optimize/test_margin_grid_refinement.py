@@ -128,3 +128,10 @@ def test_a_supply_that_ran_short_of_the_load_raises_the_supply_reserve_and_only_
     assert m.pressure_reserve_pa == pytest.approx(DesignMargins().pressure_reserve_pa + 0.5e6)
     assert m.supply_reserve_pa == DesignMargins().supply_reserve_pa
     assert "supply reserve 3.2 MPa" in describe_margins(tightened_margins(DesignMargins(), [short]))
+
+
+def test_a_precharge_above_the_lowest_working_pressure_raises_the_precharge_reserve():
+    high = Check("pre-charge below the lowest working pressure (payload 0 kN)", -0.4, 0.0, "MPa", False)
+    m = tightened_margins(DesignMargins(), [high])
+    assert m.precharge_reserve_pa == pytest.approx(DesignMargins().precharge_reserve_pa + 0.6e6)
+    assert m.supply_reserve_pa == DesignMargins().supply_reserve_pa

@@ -98,3 +98,20 @@ def test_coincident_peaks_add_rows_against_the_records_extremes():
     names = {g.name for g in strict.build()[2].groups} - {g.name for g in plain.build()[2].groups}
     assert names == {f"supply above the record's highest load pressure, mast {i}" for i in (1, 2)} | \
         {f"load pressure above the record's highest Ps fraction, mast {i}" for i in (1, 2)}
+
+
+def test_each_payload_gets_its_own_supply_rows_with_the_reserves_of_design_margins():
+    """Each payload runs at its own setting, so the supply margin, the Ps/6 guard, the pre-charge
+    rule and the pump row are imposed per payload, each with its reserve."""
+    from optimize.smsp import PRECHARGE_RESERVE_PA, SUPPLY_RESERVE_PA, DesignMargins
+
+    problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty(design_duration_s=30.0, demand_records=0))
+    _, _, cons = problem.build()
+    groups = {g.name: g for g in cons.groups}
+    for name in ("supply pressure margin, mast 1", "supply pressure margin, mast 1 (lightest payload)"):
+        assert np.all(groups[name].lower == SUPPLY_RESERVE_PA)
+    for name in ("load pressure above Ps fraction, mast 2", "load pressure above Ps fraction, mast 2 (heaviest payload)"):
+        assert np.all(groups[name].lower == DesignMargins().pressure_reserve_pa)
+    for payload in ("lightest", "heaviest"):
+        assert np.all(groups[f"pre-charge below working pressure ({payload} payload)"].lower == PRECHARGE_RESERVE_PA)
+        assert f"pump capacity over the record ({payload} payload)" in groups
