@@ -3,7 +3,8 @@
 A study is a list of :class:`Chain` s of :class:`Point` s.  A chain is evaluated in order by one
 worker, and each point's ``evaluate(spec, previous)`` receives the previous point's row, so a
 sweep can warm-start each solve from its neighbour.  Chains are independent and may run in
-parallel: serially in-process, in a local process pool, or on a Dask distributed cluster.
+parallel: serially in-process, or on a Dask distributed cluster (a local one the run starts and
+stops, or an existing one).
 
 Every finished point is stored at once, atomically, as ``out_dir/points/<key>.json`` holding
 ``{"spec": spec, "row": row}``.  Running the same study again reuses each stored point whose
@@ -20,20 +21,16 @@ from __future__ import annotations
 import copy
 import fcntl
 import json
-import multiprocessing
+import logging
 import numbers
 import os
 import pickle
 import re
-import signal
 import sys
-import threading
 import time
 import uuid
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -163,7 +160,7 @@ def _locked(directory: Path):
 
 
 class _ChainStopped(Exception):
-    """The parent went away or asked the workers to stop; the chain ends after its last stored point."""
+    """The study's process asked the chains to stop (Ctrl-C); the chain ends after its last stored point."""
 
 
 def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel) -> list[dict]:
@@ -180,11 +177,10 @@ def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel) -> 
             if state == "stored":
                 channel.report({"chain": index, "key": point.key, "status": "resumed", "seconds": 0.0})
             else:
-                with channel.busy():
-                    started = time.perf_counter()
-                    row = _compute_point(point, previous, evaluate, points_dir, write_json_atomic)
-                    channel.report({"chain": index, "key": point.key, "status": "computed",
-                                    "seconds": time.perf_counter() - started})
+                started = time.perf_counter()
+                row = _compute_point(point, previous, evaluate, points_dir, write_json_atomic)
+                channel.report({"chain": index, "key": point.key, "status": "computed",
+                                "seconds": time.perf_counter() - started})
             rows.append(row)
             previous = row
     finally:
@@ -219,48 +215,6 @@ class _LocalChannel:
     def should_stop(self):
         return False
 
-    def busy(self):
-        return nullcontext()
-
-    def close(self):
-        pass
-
-
-_POOL_EVENTS = None
-_POOL_PARENT = None
-_POOL_BUSY = threading.Lock()  # held while a point is being computed and stored
-
-
-def _pool_worker_init(events, parent_pid: int):
-    """Pool worker start-up: remember the event queue and the parent; leave Ctrl-C to the parent."""
-    global _POOL_EVENTS, _POOL_PARENT
-    _POOL_EVENTS, _POOL_PARENT = events, parent_pid
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_when_orphaned, name="hyde-orphan-watch", daemon=True).start()
-
-
-def _exit_when_orphaned():
-    """A pool worker whose parent was killed would wait for work forever: once the point in
-    progress is stored, end the process."""
-    while os.getppid() == _POOL_PARENT:
-        time.sleep(0.5)
-    with _POOL_BUSY:
-        os._exit(0)
-
-
-class _PoolChannel:
-    """Process-pool workers: events through a SimpleQueue (written synchronously, so every event
-    of a chain is in the pipe before the chain's result); stop when the parent has died."""
-
-    def report(self, event):
-        _POOL_EVENTS.put(event)
-
-    def should_stop(self):
-        return os.getppid() != _POOL_PARENT
-
-    def busy(self):
-        return _POOL_BUSY
-
     def close(self):
         pass
 
@@ -285,9 +239,6 @@ class _DaskChannel:
         import distributed
 
         return distributed.Event(self.stop_name).is_set()
-
-    def busy(self):
-        return nullcontext()
 
     def close(self):
         if self._queue is not None:
@@ -364,9 +315,9 @@ class _Tracker:
         chain = self.chains[index]
         key = self._first_unfinished(chain)
         self.failures.append((index, key, exc))
-        if isinstance(exc, BrokenProcessPool):
-            self.line(f"chain {index + 1} of {len(self.chains)} lost: a worker process died (killed, out of "
-                      f"memory or crashed); its first unfinished point is {key!r}")
+        if _worker_died(exc):
+            self.line(f"chain {index + 1} of {len(self.chains)} lost: the worker processes it ran on died "
+                      f"(killed, out of memory or crashed); its first unfinished point is {key!r}")
         else:
             self.line(f"point {key!r} failed: {type(exc).__name__}: {exc} "
                       f"(chain {index + 1} of {len(self.chains)} stops there; other chains go on)")
@@ -383,7 +334,7 @@ class _Tracker:
         return sum(_stored_row(points_dir, p)[0] == "stored" for c in self.chains for p in c.points)
 
 
-# --------------------------------------------------------------------------- the three ways to run
+# --------------------------------------------------------------------------- the two ways to run
 
 
 def _run_serial(jobs, evaluate, points_dir, tracker):
@@ -396,32 +347,33 @@ def _run_serial(jobs, evaluate, points_dir, tracker):
             tracker.chain_done(index, rows)
 
 
-def _run_pool(jobs, evaluate, points_dir, workers, tracker):
-    context = multiprocessing.get_context("spawn")  # CasADi objects and fork() do not mix
-    events = context.SimpleQueue()
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                   initializer=_pool_worker_init, initargs=(events, os.getpid()))
-    futures = {executor.submit(_run_chain, i, chain, evaluate, str(points_dir), _PoolChannel()): i
-               for i, chain in jobs}
-    pending = set(futures)
-    try:
-        while pending:
-            done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
-            while not events.empty():
-                tracker.on_event(events.get())
-            for future in done:
-                try:
-                    tracker.chain_done(futures[future], future.result())
-                except Exception as exc:  # noqa: BLE001
-                    tracker.chain_failed(futures[future], exc)
-    except BaseException:
-        # Ctrl-C or an error in the parent: stop the workers now; only unfinished points are lost.
-        for process in list((executor._processes or {}).values()):
-            process.terminate()
-        raise
-    finally:
-        executor.shutdown(wait=True, cancel_futures=True)
-        events.close()
+def _worker_died(exc: BaseException) -> bool:
+    """True for Dask's KilledWorker: Dask gave up on a chain whose worker processes kept dying."""
+    distributed = sys.modules.get("distributed")
+    return distributed is not None and isinstance(exc, distributed.KilledWorker)
+
+
+@contextmanager
+def _dask_client(workers: int, scheduler: str | None):
+    """A Dask client of the cluster at ``scheduler``, else of a new local cluster of ``workers``
+    processes; closed (the local cluster with it) on the way out.
+
+    The local workers need no watch for a killed study process: Dask's own worker processes exit
+    at once when the process that started them dies."""
+    import distributed
+
+    if scheduler is not None:
+        client = _connect(scheduler)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0",  # a free port: two studies can run at once
+                                  silence_logs=logging.ERROR) as cluster:
+        with distributed.Client(cluster, set_as_default=False) as client:
+            yield client
 
 
 def _connect(scheduler: str):
@@ -478,7 +430,7 @@ def _check_arguments(chains, evaluate, workers, scheduler, label, progress):
             raise ValueError(f"scheduler = {scheduler!r} is not a Dask scheduler address; "
                              f"expected e.g. 'tcp://host:8786'")
         if workers != 1:
-            raise ValueError(f"workers = {workers} applies to the local process pool; with scheduler = "
+            raise ValueError(f"workers = {workers} sizes a local Dask cluster; with scheduler = "
                              f"{scheduler!r} the cluster's workers are used, so leave workers at 1")
     if not isinstance(label, str):
         raise TypeError(f"label = {label!r} must be a string")
@@ -523,11 +475,17 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
 
     How chains run:
       * ``workers=1``, no scheduler: in this process, one after the other (plain tracebacks);
-      * ``workers=N > 1``: a spawn-context ``ProcessPoolExecutor`` with N processes, one task per
-        chain; a worker whose parent has died stops after its current point;
+      * ``workers=N > 1``: one task per chain on a Dask ``LocalCluster`` of N single-threaded
+        worker processes (fewer if fewer chains are left to compute) that this call starts and
+        closes; if this process is killed, the workers exit at once (the points they were on are
+        computed again when the study runs again);
       * ``scheduler="tcp://host:port"``: one task per chain on that Dask distributed cluster.  The
         Dask workers write the point files, so ``out_dir`` must be on a filesystem they share with
         this process, at the same path, and hyde must be importable on them.
+
+    A Dask worker that dies mid-chain (killed, out of memory) has its chain run again by Dask, from
+    the chain's first unstored point; once the chain has taken down more workers than Dask's
+    ``distributed.scheduler.allowed-failures``, the chain is reported lost.
 
     Progress (``progress(line)``, default print): a first line with how many points are stored
     already, then ``[label] 7/25 points (3 resumed) | 1m12s elapsed | ~2m40s left`` per computed
@@ -535,8 +493,9 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
 
     If ``evaluate`` raises, that chain stops (its finished points stay stored), the other chains
     go on, and then the first exception is re-raised with a note naming the point's key.  On
-    KeyboardInterrupt the workers are stopped, "interrupted: N of M points stored in <dir>; run the
-    same command again to resume" is printed and the interrupt re-raised.
+    KeyboardInterrupt the chains stop after their current point (a local cluster is then closed,
+    which gives a running point a few seconds to be stored), "interrupted: N of M points stored in
+    <dir>; run the same command again to resume" is printed and the interrupt re-raised.
     """
     chains = list(chains)
     _check_arguments(chains, evaluate, workers, scheduler, label, progress)
@@ -556,31 +515,13 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
             if not tracker.left_in_chain[i]:  # complete already: no worker needed
                 tracker.chain_done(i, [stored_rows[p.key] for p in chain.points])
 
-        client = _connect(scheduler) if scheduler and jobs else None
         try:
-            if client is not None:
-                tracker.workers = max(1, sum(client.nthreads().values()))
-                where = f"on the Dask cluster at {scheduler} ({tracker.workers} worker threads)"
-            elif workers > 1 and jobs:
-                tracker.workers = min(workers, len(jobs))
-                where = f"in {tracker.workers} worker processes"
-            else:
-                where = "in this process"
-            tracker.announce(points_dir, where, removed, states)
-            try:
-                if client is not None:
-                    _run_dask(jobs, evaluate, points_dir, client, tracker)
-                elif workers > 1 and jobs:
-                    _run_pool(jobs, evaluate, points_dir, tracker.workers, tracker)
-                else:
-                    _run_serial(jobs, evaluate, points_dir, tracker)
-            except KeyboardInterrupt:
-                tracker.line(f"interrupted: {tracker.stored_count()} of {tracker.total} points stored in {out_dir}; "
-                             f"run the same command again to resume")
-                raise
-        finally:
-            if client is not None:
-                client.close()
+            _run_jobs(jobs, evaluate, points_dir, workers, scheduler, tracker,
+                      lambda where: tracker.announce(points_dir, where, removed, states))
+        except KeyboardInterrupt:  # a local cluster is closed by now: its workers store nothing more
+            tracker.line(f"interrupted: {tracker.stored_count()} of {tracker.total} points stored in {out_dir}; "
+                         f"run the same command again to resume")
+            raise
 
     if tracker.failures:
         _raise_failure(tracker, out_dir)
@@ -589,10 +530,26 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
     return [row for i in range(len(chains)) for row in tracker.rows[i]]
 
 
+def _run_jobs(jobs, evaluate, points_dir, workers, scheduler, tracker, announce):
+    """Run the chains still to compute, in this process or on Dask, after announcing where."""
+    if not jobs or (workers == 1 and scheduler is None):
+        announce("in this process")
+        _run_serial(jobs, evaluate, points_dir, tracker)
+        return
+    if scheduler is None:
+        tracker.workers = min(workers, len(jobs))
+        announce(f"on a local Dask cluster of {tracker.workers} worker processes")
+    with _dask_client(tracker.workers, scheduler) as client:
+        if scheduler is not None:
+            tracker.workers = max(1, sum(client.nthreads().values()))
+            announce(f"on the Dask cluster at {scheduler} ({tracker.workers} worker threads)")
+        _run_dask(jobs, evaluate, points_dir, client, tracker)
+
+
 def _raise_failure(tracker: _Tracker, out_dir: Path):
     index, key, exc = tracker.failures[0]
     others = [k for _, k, _ in tracker.failures[1:]]
-    what = ("a worker process died while the chains ran" if isinstance(exc, BrokenProcessPool)
+    what = ("a worker process died while the chains ran" if _worker_died(exc)
             else f"evaluating point {key!r} (chain {index + 1} of {len(tracker.chains)}) raised this")
     note = (f"[{tracker.label}] {what}; {tracker.stored_count()} of {tracker.total} points are stored in "
             f"{out_dir} and will not be recomputed when you run again")

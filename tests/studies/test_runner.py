@@ -235,7 +235,7 @@ def _not_json(spec, previous):
     ({"workers": True}, ValueError, "workers = True must be an integer >= 1"),
     ({"scheduler": 8786}, TypeError, "scheduler = 8786 must be a Dask scheduler address string"),
     ({"scheduler": "localhost:8786"}, ValueError, "scheduler = 'localhost:8786' is not a Dask scheduler address"),
-    ({"scheduler": "tcp://h:1", "workers": 2}, ValueError, "workers = 2 applies to the local process pool"),
+    ({"scheduler": "tcp://h:1", "workers": 2}, ValueError, "workers = 2 sizes a local Dask cluster"),
     ({"progress": "stdout"}, TypeError, "progress = 'stdout' must be callable"),
     ({"evaluate": lambda spec, previous: {}, "workers": 2}, TypeError, "cannot be sent to worker processes"),
     ({"chains": [fast_chains(n_chains=1, n_points=2)[0]] * 2}, ValueError,
@@ -283,28 +283,28 @@ def test_a_row_that_cannot_be_stored_is_an_error_naming_the_point(tmp_path, eval
 # --------------------------------------------------------------------------- parallel runs
 
 
-def test_two_worker_processes_give_the_same_csv_bytes_as_a_serial_run(tmp_path, evaluations):
+def test_two_local_dask_workers_give_the_same_csv_bytes_as_a_serial_run(tmp_path, evaluations):
     chains = fast_chains(n_chains=4, n_points=5)
     write_csv_atomic(tmp_path / "serial.csv", run_study(tmp_path / "serial", chains, toy_study.evaluate,
                                                         progress=quiet))
     serial_count = len(evaluations())
     lines = []
-    pooled = run_study(tmp_path / "pool", chains, toy_study.evaluate, workers=2, label="toy", progress=lines.append)
-    write_csv_atomic(tmp_path / "pool.csv", pooled)
+    local = run_study(tmp_path / "local", chains, toy_study.evaluate, workers=2, label="toy", progress=lines.append)
+    write_csv_atomic(tmp_path / "local.csv", local)
 
-    assert (tmp_path / "pool.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
+    assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
     assert sorted(evaluations()[serial_count:]) == sorted(keys(chains))  # each point once
     assert os.getpid() not in evaluations(pids=True)[serial_count:]  # ... in the worker processes
-    assert lines[0].endswith("20 to compute in 2 worker processes")
+    assert lines[0].endswith("20 to compute on a local Dask cluster of 2 worker processes")
     assert sum(bool(PROGRESS.fullmatch(line)) for line in lines) == 20  # one line per point, from the workers
 
     # a point that raises in a worker: its exception comes back naming it; everything else is stored
     with pytest.raises(ValueError, match="toy failure requested at c2.p03") as info:
-        run_study(tmp_path / "pool_fail", fast_chains(n_chains=4, n_points=5, fail=("c2.p03",)),
+        run_study(tmp_path / "local_fail", fast_chains(n_chains=4, n_points=5, fail=("c2.p03",)),
                   toy_study.evaluate, workers=2, progress=quiet)
     assert "point 'c2.p03' (chain 3 of 4)" in "\n".join(info.value.__notes__)
-    assert stored_keys(tmp_path / "pool_fail") == sorted(k for k in keys(chains) if k not in ("c2.p03", "c2.p04"))
-    write_csv_atomic(tmp_path / "resumed.csv", run_study(tmp_path / "pool_fail", chains, toy_study.evaluate,
+    assert stored_keys(tmp_path / "local_fail") == sorted(k for k in keys(chains) if k not in ("c2.p03", "c2.p04"))
+    write_csv_atomic(tmp_path / "resumed.csv", run_study(tmp_path / "local_fail", chains, toy_study.evaluate,
                                                          progress=quiet))
     assert (tmp_path / "resumed.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
 
@@ -393,8 +393,9 @@ def _semaphores(pgid: int) -> set[int]:
 
 
 def _remove_semaphores(inodes: set[int]):
-    """SIGKILL takes multiprocessing's resource tracker down with the pool, so the pool's named semaphores
-    stay in /dev/shm; remove exactly those of the killed group (a shared machine should not fill up)."""
+    """SIGKILL of the group takes multiprocessing's resource tracker down with it, so the named semaphores
+    of the Dask nannies' queues stay in /dev/shm; remove exactly those of the killed group (a shared machine
+    should not fill up)."""
     for path in Path("/dev/shm").glob("sem.mp-*"):
         try:
             if path.stat().st_ino in inodes:
@@ -429,7 +430,7 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     out, log = tmp_path / "killed", tmp_path / "killed.log"
     (out / "points").mkdir(parents=True)
 
-    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the parent stops its workers and says so
+    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the parent closes the local cluster and says so
     proc = _start(out, log)
     _wait_for_new_points(proc, out, 1)
     os.killpg(proc.pid, signal.SIGINT)
@@ -439,7 +440,7 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     assert interrupted == [(f"[toy] interrupted: {len(stored_keys(out))} of {total} points stored in "
                             f"{out.resolve()}; run the same command again to resume")]
 
-    # SIGKILL of the parent alone: each orphaned worker stores the point it is on, then ends
+    # SIGKILL of the parent alone: Dask's worker processes see their parent die and exit at once
     proc = _start(out, log)
     _wait_for_new_points(proc, out, len(stored_keys(out)) + 1)
     os.kill(proc.pid, signal.SIGKILL)
