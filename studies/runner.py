@@ -26,6 +26,7 @@ import numbers
 import os
 import pickle
 import re
+import signal
 import sys
 import time
 import uuid
@@ -353,6 +354,12 @@ def _worker_died(exc: BaseException) -> bool:
     return distributed is not None and isinstance(exc, distributed.KilledWorker)
 
 
+def dask_setup(worker):
+    """Dask preload hook, run in each worker of the local cluster as it starts: leave Ctrl-C to the
+    study's process, which stops the chains after their current point and then closes the cluster."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextmanager
 def _dask_client(workers: int, scheduler: str | None):
     """A Dask client of the cluster at ``scheduler``, else of a new local cluster of ``workers``
@@ -371,7 +378,7 @@ def _dask_client(workers: int, scheduler: str | None):
         return
     with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                   dashboard_address=":0",  # a free port: two studies can run at once
-                                  silence_logs=logging.ERROR) as cluster:
+                                  silence_logs=logging.ERROR, preload=[__name__]) as cluster:
         with distributed.Client(cluster, set_as_default=False) as client:
             yield client
 

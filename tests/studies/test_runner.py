@@ -419,7 +419,7 @@ def _wait_for_new_points(proc, out: Path, count: int, timeout_s: float = 60.0):
         time.sleep(0.01)
 
 
-def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tmp_path):
+def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tmp_path, evaluations):
     rng = random.Random(20260513)
     total = len(keys(toy_study.chains()))
     # the uninterrupted reference: the same study, serially in this process, alongside the killed runs
@@ -430,7 +430,8 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     out, log = tmp_path / "killed", tmp_path / "killed.log"
     (out / "points").mkdir(parents=True)
 
-    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the parent closes the local cluster and says so
+    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the workers leave it to the parent,
+    # which lets them store the point they are on, closes the local cluster and says so
     proc = _start(out, log)
     _wait_for_new_points(proc, out, 1)
     os.killpg(proc.pid, signal.SIGINT)
@@ -439,6 +440,9 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     interrupted = [line for line in log.read_text().splitlines() if line.startswith("[toy] interrupted: ")]
     assert interrupted == [(f"[toy] interrupted: {len(stored_keys(out))} of {total} points stored in "
                             f"{out.resolve()}; run the same command again to resume")]
+    assert log.read_text().count("Traceback") == 1  # the parent's KeyboardInterrupt, none from the workers
+    started = {name for name, pid in zip(evaluations(), evaluations(pids=True), strict=True) if pid != os.getpid()}
+    assert started <= set(stored_keys(out))  # no point was cut off by the Ctrl-C
 
     # SIGKILL of the parent alone: Dask's worker processes see their parent die and exit at once
     proc = _start(out, log)
