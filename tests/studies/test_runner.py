@@ -355,6 +355,29 @@ def test_a_dask_cluster_gives_the_same_csv_bytes_as_a_serial_run(tmp_path, evalu
     assert after_interrupt <= stored_at_interrupt + 2  # at most the point each worker was on
 
 
+def test_a_chain_whose_worker_dies_is_rerun_from_its_first_unstored_point_or_reported_lost(tmp_path, evaluations):
+    distributed = pytest.importorskip("distributed")
+    dask = pytest.importorskip("dask")
+    lines = []
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # the first death loses the chain
+        with pytest.raises(distributed.KilledWorker) as info:
+            run_study(tmp_path / "lost", fast_chains(n_chains=2, n_points=4, die=("c1.p01",)), toy_study.evaluate,
+                      workers=2, label="toy", progress=lines.append)
+    assert ("[toy] chain 2 of 2 lost: the worker processes it ran on died (killed, out of memory or crashed); "
+            "its first unfinished point is 'c1.p01'") in lines
+    assert "a worker process died while the chains ran; 5 of 8 points are stored" in "\n".join(info.value.__notes__)
+    assert stored_keys(tmp_path / "lost") == ["c0.p00", "c0.p01", "c0.p02", "c0.p03", "c1.p00"]
+
+    # Dask's default: the chain goes on on another worker, from its first point not stored
+    before = len(evaluations())
+    retried = run_study(tmp_path / "retried", fast_chains(n_chains=2, n_points=4, die=("c1.p02",)),
+                        toy_study.evaluate, workers=2, progress=quiet)
+    chains = fast_chains(n_chains=2, n_points=4)
+    assert sorted(evaluations()[before:]) == sorted(keys(chains) + ["c1.p02"])  # only the cut-off point twice
+    serial = run_study(tmp_path / "serial", chains, toy_study.evaluate, progress=quiet)
+    assert public(retried) == public(serial)
+
+
 # --------------------------------------------------------------------------- killed runs
 
 

@@ -25,10 +25,12 @@ COUNTER_ENV = "HYDE_TOY_COUNTER"
 
 
 def chains(n_chains: int = 4, n_points: int = 6, sleep_s: tuple[float, float] = (0.1, 0.3), seed: int = 0,
-           fail: tuple[str, ...] = (), interrupt: tuple[str, ...] = ()) -> list[Chain]:
+           fail: tuple[str, ...] = (), interrupt: tuple[str, ...] = (), die: tuple[str, ...] = ()) -> list[Chain]:
     """``n_chains`` chains of ``n_points`` points named ``c<chain>.p<point>``; x and the sleep are seeded.
 
-    Points named in ``fail`` raise ValueError, points named in ``interrupt`` raise KeyboardInterrupt.
+    Points named in ``fail`` raise ValueError, points named in ``interrupt`` raise KeyboardInterrupt,
+    points named in ``die`` end the process evaluating them the first time the counter file (which
+    ``die`` needs) shows them evaluated: a worker killed mid-point.
     """
     rng = random.Random(seed)
     out = []
@@ -42,6 +44,8 @@ def chains(n_chains: int = 4, n_points: int = 6, sleep_s: tuple[float, float] = 
                 spec["fail"] = True
             if name in interrupt:
                 spec["interrupt"] = True
+            if name in die:
+                spec["die"] = True
             points.append(Point(key=name, spec=spec))
         out.append(Chain(tuple(points)))
     return out
@@ -58,6 +62,8 @@ def evaluate(spec: dict, previous: dict | None) -> dict:
         raise ValueError(f"toy failure requested at {spec['name']}")
     if spec.get("interrupt"):
         raise KeyboardInterrupt
+    if spec.get("die") and Path(counter).read_text().split().count(spec["name"]) == 1:
+        os._exit(1)
     time.sleep(spec["sleep_s"])
     steps = previous["steps"] + 1 if previous else 1
     y = math.sin(3.0 * spec["x"]) / 3.0 + 0.5 * (previous["y"] if previous else 0.0) + steps / 7.0
