@@ -33,7 +33,7 @@ BENCHMARKS = (
     ("verification_simulation", "verification_simulation.py", 180, 1500, "verification simulation vs solve_ivp"),
     ("pareto_continuation", "pareto_continuation.py", 300, 3000, "Pareto front: warm continuation vs cold solves"),
     ("scaling", "scaling.py", 180, 1800, "solve time and memory vs record length and plant-family size"),
-    ("study_throughput", "study_throughput.py", 180, 900, "study throughput: serial, 2 processes, Dask"),
+    ("study_throughput", "study_throughput.py", 180, 900, "study throughput: serial, Dask LocalCluster (2 workers)"),
 )
 
 # What limits a figure when it misses its target: the mechanism, checked against the run's
@@ -65,8 +65,8 @@ LIMITS = {
                                     "Until 2026-12-17 the benchmark's front went down to 6 L, beyond that end.",
     "study throughput": "the 2 workers share the machine's 2 cores with other processes (see the "
                         "load average at the benchmark's start), so a second worker adds little CPU; the points are short "
-                        "(about half a second), so starting the worker processes and importing CasADi in them "
-                        "weighs on the pool's figure.",
+                        "(about half a second), so starting the local Dask cluster's worker processes and importing "
+                        "CasADi in them weighs on the Dask figure.",
 }
 
 

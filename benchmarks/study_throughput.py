@@ -1,13 +1,17 @@
-"""Benchmark 5: study throughput of ``studies.runner.run_study`` serially, on 2 local worker
-processes and on a local Dask cluster with 2 workers.
+"""Benchmark 5: study throughput of ``studies.runner.run_study`` serially and with 2 workers
+(``workers=2``: the local Dask cluster of 2 worker processes that run_study starts).
+
+Until 2026-12-18 it also measured a ``concurrent.futures`` process pool, run_study's second
+parallel path then; the pool and Dask had the same throughput (1.78 and 1.75 points/s), so Dask
+became the only parallel path and the pool is gone.
 
 The points are real and cheap: nonlinear closed-loop verification simulations of the SMSP
 (``optimize.simulate.simulate``: paper hardware with textbook feedforward) over a 60 s
 sea-state-5 record (the default verification length), one point per (payload, record seed),
 each point its own chain.  The same points run in each mode, each time into a fresh directory (nothing resumed).  Points per
-second = points / wall time of the ``run_study`` call; for the process pool that includes
-starting the worker processes (spawn, imports), for Dask only the tasks (the cluster is
-started before the clock, its workers import hyde on their first task).
+second = points / wall time of the ``run_study`` call; with 2 workers that includes starting
+and closing the local Dask cluster (spawning its worker processes, which import hyde on their
+first task).
 
 The issue names no target for this benchmark: the figures are reported, with the parallel
 efficiency (rate on 2 workers / 2 x serial rate), which is limited by a machine whose 2 cores
@@ -74,26 +78,19 @@ def main(argv=None):
     parser.add_argument("--out", default=str(DEFAULT_OUT))
     args = parser.parse_args(argv)
     n = args.points or (6 if args.quick else 24)
-    # worker processes (spawned, and Dask's) must import this module by name
+    # Dask's worker processes must import this module by name
     os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))
     import study_throughput
 
     evaluate = study_throughput.evaluate_point
-    m = print_header("benchmark 5: study throughput (run_study serial / 2 processes / Dask LocalCluster 2 workers)",
+    m = print_header("benchmark 5: study throughput (run_study serial / Dask LocalCluster 2 workers)",
                      {"points": n, "point": f"closed-loop verification simulation, {RECORD_S:g} s record"})
     chains = make_chains(n)
     modes = []
-    for label, kwargs in (("serial (workers=1)", {"workers": 1}), ("process pool (workers=2)", {"workers": 2})):
-        wall, rows = timed_study(chains, evaluate, **kwargs)
+    for label, workers in (("serial (workers=1)", 1), ("Dask LocalCluster (workers=2)", 2)):
+        wall, rows = timed_study(chains, evaluate, workers=workers)
         modes.append(mode_row(label, wall, rows))
-        print(f"  {label:28s}: {wall:6.1f} s, {n / wall:.2f} points/s, load {load()['loadavg']}", flush=True)
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        wall, rows = timed_study(chains, evaluate, scheduler=cluster.scheduler_address)
-    label = "Dask LocalCluster (2 workers)"
-    modes.append(mode_row(label, wall, rows))
-    print(f"  {label:28s}: {wall:6.1f} s, {n / wall:.2f} points/s, load {load()['loadavg']}", flush=True)
+        print(f"  {label:30s}: {wall:6.1f} s, {n / wall:.2f} points/s, load {load()['loadavg']}", flush=True)
 
     same = all(sorted(round(r["heave_error_mm"], 6) for r in mm["rows"]) ==
                sorted(round(r["heave_error_mm"], 6) for r in modes[0]["rows"]) for mm in modes)
@@ -109,8 +106,8 @@ def main(argv=None):
     figure = {"name": "study throughput", "target": "none named in the issue (reported)", "target_value": None,
               "value": modes[1]["points_per_s"], "met": None,
               "figure": ", ".join(f"{mm['points_per_s']:.2f}/s {mm['mode'].split(' (')[0]}" for mm in modes),
-              "note": f"{n} points of {RECORD_S:g} s simulation; x serial: pool {modes[1]['speedup']:.2f}, Dask "
-                      f"{modes[2]['speedup']:.2f}; pool time includes starting its processes; same results: {same}"}
+              "note": f"{n} points of {RECORD_S:g} s simulation; x serial: Dask {modes[1]['speedup']:.2f}; "
+                      f"Dask time includes starting its local cluster; same results: {same}"}
     write_result(args.out, "study_throughput" + ("_quick" if args.quick else ""),
                  {"benchmark": "study_throughput", "quick": args.quick, "machine": m, "points": n,
                   "modes": [{k: v for k, v in mm.items() if k != "rows"} for mm in modes],
