@@ -235,7 +235,7 @@ def _not_json(spec, previous):
     ({"workers": True}, ValueError, "workers = True must be an integer >= 1"),
     ({"scheduler": 8786}, TypeError, "scheduler = 8786 must be a Dask scheduler address string"),
     ({"scheduler": "localhost:8786"}, ValueError, "scheduler = 'localhost:8786' is not a Dask scheduler address"),
-    ({"scheduler": "tcp://h:1", "workers": 2}, ValueError, "workers = 2 applies to the local process pool"),
+    ({"scheduler": "tcp://h:1", "workers": 2}, ValueError, "workers = 2 sizes a local Dask cluster"),
     ({"progress": "stdout"}, TypeError, "progress = 'stdout' must be callable"),
     ({"evaluate": lambda spec, previous: {}, "workers": 2}, TypeError, "cannot be sent to worker processes"),
     ({"chains": [fast_chains(n_chains=1, n_points=2)[0]] * 2}, ValueError,
@@ -283,28 +283,28 @@ def test_a_row_that_cannot_be_stored_is_an_error_naming_the_point(tmp_path, eval
 # --------------------------------------------------------------------------- parallel runs
 
 
-def test_two_worker_processes_give_the_same_csv_bytes_as_a_serial_run(tmp_path, evaluations):
+def test_two_local_dask_workers_give_the_same_csv_bytes_as_a_serial_run(tmp_path, evaluations):
     chains = fast_chains(n_chains=4, n_points=5)
     write_csv_atomic(tmp_path / "serial.csv", run_study(tmp_path / "serial", chains, toy_study.evaluate,
                                                         progress=quiet))
     serial_count = len(evaluations())
     lines = []
-    pooled = run_study(tmp_path / "pool", chains, toy_study.evaluate, workers=2, label="toy", progress=lines.append)
-    write_csv_atomic(tmp_path / "pool.csv", pooled)
+    local = run_study(tmp_path / "local", chains, toy_study.evaluate, workers=2, label="toy", progress=lines.append)
+    write_csv_atomic(tmp_path / "local.csv", local)
 
-    assert (tmp_path / "pool.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
+    assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
     assert sorted(evaluations()[serial_count:]) == sorted(keys(chains))  # each point once
     assert os.getpid() not in evaluations(pids=True)[serial_count:]  # ... in the worker processes
-    assert lines[0].endswith("20 to compute in 2 worker processes")
+    assert lines[0].endswith("20 to compute on a local Dask cluster of 2 worker processes")
     assert sum(bool(PROGRESS.fullmatch(line)) for line in lines) == 20  # one line per point, from the workers
 
     # a point that raises in a worker: its exception comes back naming it; everything else is stored
     with pytest.raises(ValueError, match="toy failure requested at c2.p03") as info:
-        run_study(tmp_path / "pool_fail", fast_chains(n_chains=4, n_points=5, fail=("c2.p03",)),
+        run_study(tmp_path / "local_fail", fast_chains(n_chains=4, n_points=5, fail=("c2.p03",)),
                   toy_study.evaluate, workers=2, progress=quiet)
     assert "point 'c2.p03' (chain 3 of 4)" in "\n".join(info.value.__notes__)
-    assert stored_keys(tmp_path / "pool_fail") == sorted(k for k in keys(chains) if k not in ("c2.p03", "c2.p04"))
-    write_csv_atomic(tmp_path / "resumed.csv", run_study(tmp_path / "pool_fail", chains, toy_study.evaluate,
+    assert stored_keys(tmp_path / "local_fail") == sorted(k for k in keys(chains) if k not in ("c2.p03", "c2.p04"))
+    write_csv_atomic(tmp_path / "resumed.csv", run_study(tmp_path / "local_fail", chains, toy_study.evaluate,
                                                          progress=quiet))
     assert (tmp_path / "resumed.csv").read_bytes() == (tmp_path / "serial.csv").read_bytes()
 
@@ -355,6 +355,29 @@ def test_a_dask_cluster_gives_the_same_csv_bytes_as_a_serial_run(tmp_path, evalu
     assert after_interrupt <= stored_at_interrupt + 2  # at most the point each worker was on
 
 
+def test_a_chain_whose_worker_dies_is_rerun_from_its_first_unstored_point_or_reported_lost(tmp_path, evaluations):
+    distributed = pytest.importorskip("distributed")
+    dask = pytest.importorskip("dask")
+    lines = []
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # the first death loses the chain
+        with pytest.raises(distributed.KilledWorker) as info:
+            run_study(tmp_path / "lost", fast_chains(n_chains=2, n_points=4, die=("c1.p01",)), toy_study.evaluate,
+                      workers=2, label="toy", progress=lines.append)
+    assert ("[toy] chain 2 of 2 lost: the worker processes it ran on died (killed, out of memory or crashed); "
+            "its first unfinished point is 'c1.p01'") in lines
+    assert "a worker process died while the chains ran; 5 of 8 points are stored" in "\n".join(info.value.__notes__)
+    assert stored_keys(tmp_path / "lost") == ["c0.p00", "c0.p01", "c0.p02", "c0.p03", "c1.p00"]
+
+    # Dask's default: the chain goes on on another worker, from its first point not stored
+    before = len(evaluations())
+    retried = run_study(tmp_path / "retried", fast_chains(n_chains=2, n_points=4, die=("c1.p02",)),
+                        toy_study.evaluate, workers=2, progress=quiet)
+    chains = fast_chains(n_chains=2, n_points=4)
+    assert sorted(evaluations()[before:]) == sorted(keys(chains) + ["c1.p02"])  # only the cut-off point twice
+    serial = run_study(tmp_path / "serial", chains, toy_study.evaluate, progress=quiet)
+    assert public(retried) == public(serial)
+
+
 # --------------------------------------------------------------------------- killed runs
 
 
@@ -393,8 +416,9 @@ def _semaphores(pgid: int) -> set[int]:
 
 
 def _remove_semaphores(inodes: set[int]):
-    """SIGKILL takes multiprocessing's resource tracker down with the pool, so the pool's named semaphores
-    stay in /dev/shm; remove exactly those of the killed group (a shared machine should not fill up)."""
+    """SIGKILL of the group takes multiprocessing's resource tracker down with it, so the named semaphores
+    of the Dask nannies' queues stay in /dev/shm; remove exactly those of the killed group (a shared machine
+    should not fill up)."""
     for path in Path("/dev/shm").glob("sem.mp-*"):
         try:
             if path.stat().st_ino in inodes:
@@ -418,7 +442,7 @@ def _wait_for_new_points(proc, out: Path, count: int, timeout_s: float = 60.0):
         time.sleep(0.01)
 
 
-def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tmp_path):
+def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tmp_path, evaluations):
     rng = random.Random(20260513)
     total = len(keys(toy_study.chains()))
     # the uninterrupted reference: the same study, serially in this process, alongside the killed runs
@@ -429,7 +453,8 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     out, log = tmp_path / "killed", tmp_path / "killed.log"
     (out / "points").mkdir(parents=True)
 
-    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the parent stops its workers and says so
+    # Ctrl-C (SIGINT to the whole group, as a terminal sends it): the workers leave it to the parent,
+    # which lets them store the point they are on, closes the local cluster and says so
     proc = _start(out, log)
     _wait_for_new_points(proc, out, 1)
     os.killpg(proc.pid, signal.SIGINT)
@@ -438,8 +463,11 @@ def test_a_study_killed_five_times_resumes_to_the_csv_of_an_uninterrupted_run(tm
     interrupted = [line for line in log.read_text().splitlines() if line.startswith("[toy] interrupted: ")]
     assert interrupted == [(f"[toy] interrupted: {len(stored_keys(out))} of {total} points stored in "
                             f"{out.resolve()}; run the same command again to resume")]
+    assert log.read_text().count("Traceback") == 1  # the parent's KeyboardInterrupt, none from the workers
+    started = {name for name, pid in zip(evaluations(), evaluations(pids=True), strict=True) if pid != os.getpid()}
+    assert started <= set(stored_keys(out))  # no point was cut off by the Ctrl-C
 
-    # SIGKILL of the parent alone: each orphaned worker stores the point it is on, then ends
+    # SIGKILL of the parent alone: Dask's worker processes see their parent die and exit at once
     proc = _start(out, log)
     _wait_for_new_points(proc, out, len(stored_keys(out)) + 1)
     os.kill(proc.pid, signal.SIGKILL)
