@@ -31,6 +31,8 @@ class SolverOptions:
     exact_hessian : exact second derivatives (True) or limited-memory BFGS
     tolerance : Ipopt's relative convergence tolerance
     verbose : print Ipopt's iteration log
+    progress_every : print one line (iteration, objective, largest constraint violation) every
+        this many iterations; 0 prints nothing (a study's points are silent)
     """
 
     max_iterations: int = 400
@@ -38,6 +40,7 @@ class SolverOptions:
     exact_hessian: bool = False
     tolerance: float = 1e-6
     verbose: bool = False
+    progress_every: int = 0
     ipopt_options: dict = field(default_factory=dict)
     hard_limit_grace: float | None = 0.25
     hard_limit_extra_s: float = 10.0
@@ -125,7 +128,12 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     if not options.exact_hessian:
         ipopt["hessian_approximation"] = "limited-memory"
     ipopt.update(options.ipopt_options)
-    solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, {"ipopt": ipopt, "print_time": False})
+    opts = {"ipopt": ipopt, "print_time": False}
+    if options.progress_every > 0 and not options.verbose:
+        progress = IterationProgress(nlp["x"].numel(), g.numel(), options.progress_every, constraints.bounds(),
+                                     objective_scale)
+        opts.update(iteration_callback=progress, iteration_callback_step=options.progress_every)
+    solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, opts)
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()
     x0 = variables.scale(initial)
@@ -157,6 +165,54 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     return SolveOutcome(status, success, int(stats.get("iter_count", -1)), wall, variables.unscale(y),
                         f_val * objective_scale, reports, at_bounds, bound_mult, diagnosis=diagnosis,
                         solver_stats=[stats])
+
+
+class IterationProgress(ca.Callback):
+    """Ipopt's iteration callback: one line every ``every`` iterations with the objective (in its
+    own unit) and the largest violation of the constraint bounds (scaled rows)."""
+
+    def __init__(self, n_x: int, n_g: int, every: int, bounds, objective_scale: float = 1.0):
+        ca.Callback.__init__(self)
+        self.n_x, self.n_g, self.every, self.iteration = n_x, n_g, every, 0
+        self.objective_scale = objective_scale
+        self.lower, self.upper = (np.asarray(b, dtype=float).ravel() for b in bounds)
+        self.construct("hyde_progress", {})
+
+    def get_n_in(self):
+        """Ipopt passes every nlpsol output."""
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        """One flag; 0 lets Ipopt go on."""
+        return 1
+
+    def get_name_in(self, i):
+        """The nlpsol output names (x, f, g, lam_x, lam_g, lam_p)."""
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        """The flag's name."""
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        """Dense x, g and their multipliers, a scalar f, nothing for the parameters."""
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.n_x)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.n_g)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        """Print the line, flushed (Ipopt may run in a forked child); never stops the solve."""
+        g = np.asarray(arg[2], dtype=float).ravel()
+        violation = float(np.max(np.concatenate([[0.0], self.lower - g, g - self.upper])))
+        print(f"    Ipopt iteration {self.iteration}: objective {float(arg[1]) * self.objective_scale:.6g}, largest violation "
+              f"{violation:.2e}", flush=True)
+        self.iteration += self.every
+        return [0]
 
 
 def _run(solver, args, options: SolverOptions, at_start):

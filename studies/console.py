@@ -29,11 +29,15 @@ def add_solver_arguments(parser, max_time_s: float = SAFETY_WALL_TIME_S, max_ite
 
 
 def solver_options(args):
-    """SolverOptions from the parsed --max-time, --max-iterations, --exact-hessian, --verbose."""
+    """SolverOptions from the parsed --max-time, --max-iterations, --exact-hessian, --verbose;
+    a progress line every PROGRESS_EVERY iterations unless --verbose prints the whole log."""
     from optimize.solve import SolverOptions
 
     return SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
-                         exact_hessian=args.exact_hessian, verbose=args.verbose)
+                         exact_hessian=args.exact_hessian, verbose=args.verbose, progress_every=PROGRESS_EVERY)
+
+
+PROGRESS_EVERY = 50  # Ipopt iterations between progress lines of `hyde optimize` (about 15 s on the SMSP)
 
 
 def print_solve(solve, attempts, indent="  "):

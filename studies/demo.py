@@ -59,7 +59,8 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     designs.append(("paper design, eq. 11 feedback", paper, fb, FEEDBACK_ONLY, None))
     designs.append(("paper hardware, feedforward", paper, with_unit_feedforward(fb, paper), WITH_FEEDFORWARD, None))
     say(f"  [1/2] co-designing with Ipopt on {duty.design_records} design record(s) ...")
-    outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s))
+    outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s,
+                                                                                        progress_every=50))
     s = outcome.solve
     say(f"        Ipopt: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s")
     designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
