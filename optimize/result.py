@@ -33,8 +33,8 @@ def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure
                 duty: SMSPDuty, verification: Verification | None, label: str = "", certification=None) -> dict:
     """The SMSP result file's contents: the design, Ipopt's report (when ``outcome`` is given), the
     verification and the certification, and the sections :func:`load_result` rebuilds the case
-    from (structure, duty, requirements, params), with the objective (pump kW, accumulator L) and
-    :func:`loops_table`."""
+    from (structure, duty, requirements, params), with the objective (pump kW, accumulator L),
+    :func:`loops_table` and the reserves the optimiser kept (``design_margins``)."""
     from optimize.smsp import design_values as smsp_values
 
     return base_result(
@@ -42,7 +42,14 @@ def result_dict(outcome: CodesignOutcome | None, p: SMSPParams, gains, structure
         outcome.solve if outcome is not None else None, verification, certification,
         structure=structure, duty=asdict(duty), requirements=asdict(req), params=asdict(p),
         objective={"pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3},
-        loops=loops_table(p, gains, structure, req))
+        loops=loops_table(p, gains, structure, req),
+        **_margins_section(outcome))
+
+
+def _margins_section(outcome) -> dict:
+    """{"design_margins": the problem's DesignMargins as a table}, or nothing for an outcome without a problem."""
+    margins = getattr(getattr(outcome, "problem", None), "margins", None)
+    return {"design_margins": asdict(margins)} if margins is not None else {}
 
 
 _require = require

@@ -8,7 +8,8 @@ from pathlib import Path
 from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
 from design.profiles.seastate import ship_response
 from optimize.result import load_result, result_dict, write_json_atomic
-from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, optimize
+from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, design_values, optimize
+from optimize.smsp_point import MARGIN_RETRIES, describe_margins, tightened_margins
 from optimize.checks import Verification
 from optimize.smsp_certify import certify_design
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
@@ -30,6 +31,8 @@ def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
     opt.add_argument("--structure", default=WITH_FEEDFORWARD, help=f"controller structure: {', '.join(STRUCTURES)}")
     opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     opt.add_argument("--out", default="results/smsp", help="output directory")
+    opt.add_argument("--margin-retries", type=int, default=MARGIN_RETRIES,
+                     help=f"re-solves with the reserves a failed certification calls for; default {MARGIN_RETRIES}")
     add_solver_arguments(opt)
     add_certification_arguments(opt)
     return opt
@@ -62,23 +65,46 @@ def run_optimize(args) -> int:
         f"{args.structure} controller")
     say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
     options = solver_options(args)
+    if args.margin_retries < 0:
+        raise ValueError(f"margin_retries = {args.margin_retries} is not allowed; allowed 0 or more")
     try:
         outcome = optimize(problem, options)
     except InfeasibleRequirements as exc:
         for line in str(exc).splitlines():
             say(f"hyde: infeasible requirements: {line}")
         return EXIT_FAILED
+    cert = _solve_report_certify(outcome, req, duty, args)
+    for _ in range(args.margin_retries):
+        if cert.passed or not outcome.solve.success:
+            break
+        margins = tightened_margins(problem.margins, [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed])
+        if margins is None:
+            say("  no reserve of the formulation answers the failed checks: no re-solve")
+            break
+        say(f"  re-solving from this optimum with {describe_margins(margins)} ...")
+        retry_problem = replace(problem, margins=margins)
+        retry = optimize(retry_problem, options, design_values(outcome.params, outcome.gains))
+        if not retry.solve.success:
+            print_solve(retry.solve, retry.attempts)
+            say("  the tighter problem has no solution: the design above stands")
+            break
+        problem, outcome = retry_problem, retry
+        cert = _solve_report_certify(outcome, req, duty, args)
     s = outcome.solve
-    print_solve(s, outcome.attempts)
-    print_design(outcome.params, req)
-    print_constraints(s.constraints)
-    cert = certify_and_report(outcome.params, outcome.gains, args.structure, req, duty, args)
     data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty,
                        worst_record_verification(cert), "co-designed optimum", certification=cert)
     write_json_atomic(out / "result.json", data)
     figure = worst_record_figure(cert, req, out / "tracking.png", "SMSP optimum")
     say(f"  wrote {out / 'result.json'}" + (f" and {figure}" if figure else ""))
     return EXIT_OK if (s.success and cert.passed) else EXIT_FAILED
+
+
+def _solve_report_certify(outcome, req, duty, args):
+    """Print a solve's verdict, hardware and binding constraints, then certify it."""
+    print_solve(outcome.solve, outcome.attempts)
+    print_design(outcome.params, req)
+    print_constraints(outcome.solve.constraints)
+    return certify_and_report(outcome.params, outcome.gains, args.structure, req, duty, args)
 
 
 def certify_and_report(p, gains, structure, req, duty, args):
