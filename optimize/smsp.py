@@ -265,8 +265,8 @@ def decision_variables(req: SMSPRequirements, structure: str = WITH_FEEDFORWARD)
 
 def split_values(values: dict, params: SMSPParams, structure: str) -> tuple[SMSPParams, CartesianGains]:
     """Physical design (params and gains) from a dict of decision values."""
-    p = params.with_values(**{k: values.get(k, IMPLIED_BEFORE.get(k)) if k in IMPLIED_BEFORE else values[k]
-                              for k in HARDWARE_VARIABLES})
+    values = {**IMPLIED_BEFORE, **values}
+    p = params.with_values(**{k: values[k] for k in HARDWARE_VARIABLES})
     axes = {}
     for axis in AXES:
         g = {f: values.get(f"{axis}_{f}", 0.0) for f in AXIS_GAIN_FIELDS}
@@ -395,16 +395,10 @@ def demand_mean_supply_velocity(duty: "SMSPDuty", mast_spacing_m: float) -> floa
 ACCUMULATOR_SUBSTEPS = 4  # per duty sample: the supply pressure falls 2 MPa in one 0.1 s sample off a 16 L accumulator
 
 
-def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float,
-                           substeps: int = ACCUMULATOR_SUBSTEPS):
-    """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
-
-    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area), and
-    ``load_pressure_sum`` the sum of the two cylinder pressures, which sets the valves' land
-    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting).
-    Each duty interval takes ``substeps`` linearly implicit Euler steps, the flows interpolated
-    linearly between the samples.
-    """
+@lru_cache(maxsize=32)
+def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) -> ca.Function:
+    """The accumulator's step along ``steps`` duty intervals (``mapaccum``), symbolic in the
+    params vector: built once and called for every payload and record of that length."""
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
     ps_sym = SMSPParams.from_vector(pv)
     leak = supply_leakage_m3_s(ps_sym.valve_leakage_m3_s_pa, ps_sym.accumulator().pressure_pa(v), loads, 2)
@@ -427,9 +421,22 @@ def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_
         tau = (j + 0.5) / substeps
         oil = substep(oil, (1 - tau) * q_ends[0] + tau * q_ends[1], (1 - tau) * load_ends[0] + tau * load_ends[1], pv)
     step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil])
+    return step.mapaccum("accumulator_record", steps)
+
+
+def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float,
+                           substeps: int = ACCUMULATOR_SUBSTEPS):
+    """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
+
+    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area), and
+    ``load_pressure_sum`` the sum of the two cylinder pressures, which sets the valves' land
+    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting).
+    Each duty interval takes ``substeps`` linearly implicit Euler steps, the flows interpolated
+    linearly between the samples.
+    """
     n = len(supply_velocity_m_s)
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
-    trajectory = step.mapaccum("accumulator_record", n - 1)
+    trajectory = _accumulator_record(float(dt_s), float(width), int(substeps), n - 1)
     pvec = ca.vertcat(*p.to_list())
     supply_flow = p.area_m2 * ca.DM(np.vstack([supply_velocity_m_s[:-1], supply_velocity_m_s[1:]]))
     loads = ca.horzcat(load_pressure_sum[:-1], load_pressure_sum[1:]).T
