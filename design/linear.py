@@ -81,3 +81,15 @@ def cabs2(x):
 def tf_at_jw(num, den, omega):
     """(Re, Im) of num(j omega) / den(j omega)."""
     return cdiv(polyval_jw(num, omega), polyval_jw(den, omega))
+
+
+def hurwitz_minors(coeffs):
+    """Leading principal minors Delta_1 .. Delta_(n-1) of the Hurwitz matrix of the polynomial
+    ``coeffs`` (highest power first, degree n); floats or CasADi symbols.  With c[0] > 0, every
+    coefficient and every minor positive is the Routh-Hurwitz condition for all roots in the
+    left half-plane, which a grid of frequency-response rows alone cannot show."""
+    n = len(coeffs) - 1
+    rows = [[coeffs[2 * (j + 1) - (i + 1)] if 0 <= 2 * (j + 1) - (i + 1) <= n else 0.0 for j in range(n)]
+            for i in range(n)]
+    matrix = ca.vertcat(*[ca.horzcat(*row) for row in rows])
+    return [ca.det(matrix[:m, :m]) for m in range(1, n)]

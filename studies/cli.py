@@ -1,7 +1,10 @@
 """The ``hyde`` command line: optimize, verify, study, demo.
 
-Each system is a module (``SYSTEMS``) with its own options (``build_parser``),
-``run_optimize(args)`` and ``run_verify(path)``; a result file names its system, so
+``SYSTEMS`` is the registry.  A system written against the contract (optimize.system: a module
+with a ``SYSTEM``) needs nothing but its line here: ``hyde optimize NAME``, ``hyde verify`` and
+``hyde study NAME`` are derived from it (studies.system_app, studies.system_study).  The three
+published systems still have modules of their own options (``build_parser``),
+``run_optimize(args)`` and ``run_verify(path)``.  A result file names its system, so
 ``hyde verify`` needs nothing else.
 """
 from __future__ import annotations
@@ -34,6 +37,28 @@ STUDIES = {
     "flexjoint": "studies.flexjoint_study",
     "cabin": "studies.cabin_study",
 }
+
+
+def is_contract_system(module_name: str) -> bool:
+    """Whether a module defines a contract ``SYSTEM`` (read from its source, without importing it)."""
+    tree = ast.parse(Path(importlib.util.find_spec(module_name).origin).read_text(encoding="utf-8"))
+    return any(isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "SYSTEM" for t in node.targets)
+               for node in tree.body)
+
+
+def all_studies() -> dict[str, str]:
+    """The studies: the named study scripts, and one per contract system (its sweep)."""
+    return {**STUDIES, **{name: module for name, module in SYSTEMS.items()
+                          if name not in STUDIES and is_contract_system(module)}}
+
+
+def contract_system(name: str):
+    """The System of a registered contract system, or None for a system with its own app module."""
+    if name not in SYSTEMS or not is_contract_system(SYSTEMS[name]):
+        return None
+    from optimize.system_run import load_system
+
+    return load_system(SYSTEMS[name])
 
 
 def describe(module_name: str) -> str:
@@ -82,6 +107,12 @@ def run_optimize(args) -> int:
     """hyde optimize SYSTEM ...: hand the options to the system's own parser."""
     if args.system is None:
         return missing_choice(args, "system to optimize", "systems", SYSTEMS)
+    system = contract_system(args.system)
+    if system is not None:
+        from studies import system_app
+
+        parser = system_app.build_parser(system, f"hyde optimize {args.system}")
+        return system_app.run_optimize(system, parser.parse_args(args.system_args))
     app = system_module(args.system)
     return app.run_optimize(app.build_parser(f"hyde optimize {args.system}").parse_args(args.system_args))
 
@@ -94,6 +125,10 @@ def run_verify(args) -> int:
         raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
     if system == "smsp":
         return system_module(system).run_verify(args.result, args)
+    if contract_system(system) is not None:
+        from studies import system_app
+
+        return system_app.run_verify(contract_system(system), args.result, args)
     if args.records is not None or args.scheduler is not None or args.workers is not None:
         raise ValueError(f"records = {args.records}: certification over unseen records is available for smsp only; "
                          f"{system} verifies on its own record (leave out --records, --workers, --scheduler)")
@@ -102,10 +137,15 @@ def run_verify(args) -> int:
 
 def run_study_command(args) -> int:
     """hyde study NAME ...: run a study script with its own options."""
+    studies = all_studies()
     if args.name is None:
-        return missing_choice(args, "study to run", "studies", STUDIES)
+        return missing_choice(args, "study to run", "studies", studies)
+    if args.name not in studies:
+        raise ValueError(f"study = {args.name!r} is not known; choose one of: {', '.join(studies)}")
     if args.name not in STUDIES:
-        raise ValueError(f"study = {args.name!r} is not known; choose one of: {', '.join(STUDIES)}")
+        from studies import system_study
+
+        return system_study.main(contract_system(args.name), args.study_args)
     return importlib.import_module(STUDIES[args.name]).main(args.study_args)
 
 
@@ -144,8 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      "exit 0 if it passes, 1 if it fails, 2 if the file is unusable.")
     ver.add_argument("result", help="path to result.json")
     add_certification_arguments(ver)
-    _dispatcher(sub, "study", STUDIES, "NAME", "studies", "name", "study_args",
-                f"run a study ({', '.join(STUDIES)}); options after the name go to it",
+    _dispatcher(sub, "study", all_studies(), "NAME", "studies", "name", "study_args",
+                f"run a study ({', '.join(all_studies())}); options after the name go to it",
                 "Run a study: many certified co-design solves, stored as they finish (resumable), with tables, "
                 "figures and summary.md.")
     demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum",

@@ -5,7 +5,8 @@ CasADi. Counted as public: each module itself; module-level functions and classe
 included) whose names do not start with ``_``; and the methods of those classes whose names do
 not start with ``_`` (so ``__init__`` and the other dunders are left out). Left out as well:
 functions nested in functions, ``@<name>.setter`` / ``.deleter`` methods (the property's getter
-carries the docstring) and ``@overload`` stubs.
+carries the docstring), ``@overload`` stubs, and a contract system's implementations of the
+methods ``optimize.system.System`` documents (the contract says what each one returns).
 """
 import ast
 from pathlib import Path
@@ -38,6 +39,13 @@ def _exempt(node):
     return False
 
 
+def _contract_methods(root=ROOT):
+    """Names of the documented methods of the contract's base class, optimize.system.System."""
+    tree = ast.parse((root / "optimize" / "system.py").read_text(encoding="utf-8"))
+    base = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "System")
+    return {m.name for m in base.body if isinstance(m, ast.FunctionDef) and ast.get_docstring(m)}
+
+
 def missing_docstrings(root=ROOT, packages=PACKAGES):
     """``path:line name`` of each public definition without a docstring, path relative to ``root``."""
     missing = []
@@ -56,10 +64,13 @@ def missing_docstrings(root=ROOT, packages=PACKAGES):
                     missing.append(f"{relative}:{node.lineno} {node.name}")
                 if not isinstance(node, ast.ClassDef):
                     continue
+                contract = any(getattr(b, "id", None) == "System" for b in node.bases)
                 for item in node.body:
                     if not isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)):
                         continue
                     if item.name.startswith("_") or _exempt(item):
+                        continue
+                    if contract and item.name in _contract_methods(root):
                         continue
                     if ast.get_docstring(item) is None:
                         missing.append(f"{relative}:{item.lineno} {node.name}.{item.name}")

@@ -46,6 +46,22 @@ def oil_stiffness_n_m(bulk_modulus_pa, area_m2, volume_m3):
     return bulk_modulus_pa * area_m2**2 / volume_m3
 
 
+def moving_chamber_pressures(supply_pa, piston_area_m2, annulus_area_m2, force_n):
+    """(p1, p2) extending, then (p1, p2) retracting [Pa]: the chamber pressures of a single-rod
+    cylinder driven by a matched, symmetric four-way valve at any steady speed against
+    ``force_n`` (positive resists extension), tank at 0.
+
+    The metering lands pass A1 v and A2 v, so by the orifice law their drops stand in the
+    ratio r^2 = (A1 / A2)^2; with the force balance p1 A1 - p2 A2 = F that fixes both pressures
+    (an overrunning load starves the chamber the oil enters: cavitation).
+    """
+    r2 = (piston_area_m2 / annulus_area_m2) ** 2
+    span = r2 * piston_area_m2 + annulus_area_m2
+    p2_out = (supply_pa * piston_area_m2 - force_n) / span
+    p2_in = (r2 * supply_pa * piston_area_m2 - force_n) / span
+    return supply_pa - r2 * p2_out, p2_out, r2 * (supply_pa - p2_in), p2_in
+
+
 def euler_buckling_rod_m(force_n, length_m, safety_factor, youngs_modulus_pa=STEEL_YOUNGS_MODULUS_PA):
     """Smallest solid rod whose Euler load (pinned-pinned) is ``safety_factor`` x ``force_n`` [m].
 

@@ -271,3 +271,42 @@ def test_breakaway_load_is_the_weight_share_plus_eq_31_at_rest():
     p = cabin.CabinParams()
     friction = float(hyd.stribeck_friction_n(p, 1e-12, 0.0, extend=1.0))  # v -> 0+, extend seals
     assert p.breakaway_load_n == pytest.approx(p.cylinder_weight_n + friction, rel=1e-9)
+
+
+# --- the helpers the system contract's fourth system is built from ------------------------------
+def test_hurwitz_minors_agree_with_the_roots():
+    """Routh-Hurwitz: every coefficient and minor > 0 exactly when every root is in the left half-plane."""
+    from design.linear import hurwitz_minors
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        roots = rng.normal(size=5) + 1j * 0.0
+        pairs = rng.normal(size=2) + 1j * rng.normal(size=2)
+        coeffs = np.real(np.poly(np.concatenate([roots[:3], pairs, pairs.conj()])))
+        stable = bool(np.all(np.roots(coeffs).real < 0))
+        hurwitz = all(c > 0 for c in coeffs[1:]) and all(float(m) > 0 for m in hurwitz_minors(list(coeffs)))
+        assert hurwitz == stable
+
+
+def test_moving_chamber_pressures_balance_the_force_and_the_orifice_ratio():
+    from design.components.cylinder import moving_chamber_pressures
+
+    a1, a2, ps = 2.0e-3, 1.5e-3, 10e6
+    for force in (-5e3, 0.0, 3e3, 8e3):
+        p1, p2, q1, q2 = moving_chamber_pressures(ps, a1, a2, force)
+        r2 = (a1 / a2) ** 2
+        assert p1 * a1 - p2 * a2 == pytest.approx(force, abs=1e-6)  # extending
+        assert q1 * a1 - q2 * a2 == pytest.approx(force, abs=1e-6)  # retracting
+        assert (ps - p1) / p2 == pytest.approx(r2)  # drops in (A1 v / A2 v)^2: orifice law, same valve
+        assert q1 / (ps - q2) == pytest.approx(r2)
+
+
+def test_minimum_jerk_move_peaks():
+    from design.profiles.moves import PEAK_ACCELERATION, PEAK_VELOCITY, minimum_jerk
+
+    tau = np.linspace(0.0, 1.0, 200001)
+    position, velocity = minimum_jerk(tau)
+    assert position[0] == 0.0 and position[-1] == 1.0 and velocity[0] == 0.0 and velocity[-1] == 0.0
+    assert velocity.max() == pytest.approx(PEAK_VELOCITY, rel=1e-6)
+    assert np.max(np.abs(np.gradient(velocity, tau))) == pytest.approx(PEAK_ACCELERATION, rel=1e-4)
+    assert np.allclose(np.gradient(position, tau), velocity, atol=1e-4)

@@ -1,0 +1,126 @@
+"""``hyde optimize NAME`` and ``hyde verify`` for any contract system (optimize.system).
+
+The options are derived from the system's declared Requirements and Duty: one ``--name`` per
+field, with its unit, default and allowed range in the help; ``--config FILE`` (TOML with
+``[parameters]``, ``[requirements]``, ``[duty]`` tables) sets any field, and options given on
+the command line override the file.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from optimize.result_file import read_result_file, write_json_atomic
+from optimize.schema import load_config
+from optimize.system import System
+from optimize.system_run import Design, certify_design, design_and_certify, load_design, result_data
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
+                             certification_workers, print_certification, print_constraints, print_solve, say,
+                             solver_options)
+
+SECTIONS = ("requirements", "duty")  # the tables with an option per field; parameters come by --config
+
+
+def _option(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _allowed(spec) -> str:
+    if spec.choices:
+        return f"one of {', '.join(map(str, spec.choices))}"
+    low = "" if spec.low is None else f"{spec.low:g} <="
+    high = "" if spec.high is None else f"<= {spec.high:g}"
+    return f"allowed {low} value {high}".replace("  ", " ").strip()
+
+
+def build_parser(system: System, prog: str) -> argparse.ArgumentParser:
+    """The options of ``hyde optimize NAME``: each requirement and duty field, --config, --out,
+    the solver's and the certification's."""
+    parser = argparse.ArgumentParser(prog=prog, description=system.description)
+    for section, cls in zip(SECTIONS, (system.Requirements, system.Duty)):
+        group = parser.add_argument_group(section)
+        defaults = cls()
+        for name, spec in cls.fields().items():
+            unit = f" [{spec.unit}]" if spec.unit else ""
+            group.add_argument(_option(name), dest=f"{section}.{name}", type=spec.kind, default=None,
+                               metavar=spec.kind.__name__.upper(),
+                               help=f"{spec.description}{unit}; default {getattr(defaults, name)!r}, {_allowed(spec)}")
+    parser.add_argument("--config", default=None, help="TOML file with [parameters], [requirements], [duty] tables")
+    parser.add_argument("--out", default=f"results/{system.name}", help=f"output directory (default results/{system.name})")
+    parser.add_argument("--margin-retries", type=int, default=2,
+                        help="solve again with reserves on what the records failed, at most this often; default 2")
+    add_solver_arguments(parser)
+    add_certification_arguments(parser)
+    return parser
+
+
+def case_from_args(system: System, args):
+    """The Case of the command line: defaults, then --config, then the options given."""
+    schema = {"parameters": system.Parameters.fields(), "requirements": system.Requirements.fields(),
+              "duty": system.Duty.fields()}
+    tables = load_config(args.config, schema) if args.config else {}
+    for key, value in vars(args).items():
+        section, _, name = key.partition(".")
+        if section in SECTIONS and name and value is not None:
+            tables.setdefault(section, {})[name] = value
+    return system.case_from_tables(tables, args.config or "command line")
+
+
+def report_certification(system: System, design: Design, out: Path | None):
+    """The verdict and each requirement's tally; the worst record's figure in ``out``."""
+    from studies.system_plots import record_figure
+
+    cert = design.certification
+    print_certification(cert, "  ")
+    if out is not None and cert.traces:
+        figure = record_figure(cert.traces["worst record"], out / "worst_record",
+                               f"{system.name}: worst of {len(cert.seeds)} records (seed {cert.worst_seed})")
+        say(f"  wrote {figure}")
+
+
+def print_design(system: System, design: Design):
+    """The design's variables, and the model's outputs, one per line."""
+    for line in system.design_lines(design.case, design.values):
+        say(f"  {line}")
+
+
+def run_optimize(system: System, args) -> int:
+    """Co-design, certify, write ``--out``/result.json: exit 0 when solved and certified."""
+    case = case_from_args(system, args)
+    out = Path(args.out)
+    say(f"hyde: {system.name} co-design: " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
+                                                        for k, v in case.requirements.as_table().items()))
+    records = args.records if args.records is not None else case.duty.verify_records
+    say(f"  each solve is certified in the nonlinear closed loop on {records} unseen records "
+        f"(target P(pass) >= {args.target:g})")
+    design = design_and_certify(system, case, solver_options(args), records=records, target=args.target,
+                                workers=certification_workers(args), scheduler=args.scheduler,
+                                retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
+    print_solve(design.solve, design.attempts)
+    print_design(system, design)
+    print_constraints(design.solve.constraints)
+    if design.reserves:
+        say("  design reserves kept: " + ", ".join(f"{k} {v:+.4g}" for k, v in design.reserves.items()))
+    if design.certification is not None:
+        report_certification(system, design, out)
+    else:
+        say("  not certified: the solve failed")
+    write_json_atomic(out / "result.json", result_data(system, design))
+    say(f"  wrote {out / 'result.json'}")
+    return EXIT_OK if design.passed else EXIT_FAILED
+
+
+def run_verify(system: System, path, args) -> int:
+    """Certify a stored design again: exit 0 when it passes."""
+    data, where = read_result_file(path)
+    design = load_design(system, data, where)
+    say(f"hyde: verifying {path} ({system.name})")
+    print_design(system, design)
+    records = args.records if args.records is not None else design.case.duty.verify_records
+    say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {args.target:g})")
+    design.certification = certify_design(system, design.case, design.values, records, target=args.target,
+                                          workers=certification_workers(args), scheduler=args.scheduler,
+                                          progress=lambda line: say(f"    {line}"))
+    report_certification(system, design, None)
+    return EXIT_OK if design.certification.passed else EXIT_FAILED
+
