@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class Check:
@@ -16,6 +18,21 @@ class Check:
     where: str = ""
     frequency_hz: float | None = None  # where in frequency a frequency-domain check is measured
 
+    @classmethod
+    def at_most(cls, requirement: str, measured, limit: float, unit: str = "", where: str = "", *, t=None,
+                tolerance: float = 0.0) -> "Check":
+        """``measured`` <= ``limit`` (1 + ``tolerance``); given samples, their largest, and with their
+        times ``t`` [s] where it occurs."""
+        value, where = _extreme(measured, max, where, t)
+        return cls(requirement, value, limit, unit, bool(value <= limit * (1.0 + tolerance)), where)
+
+    @classmethod
+    def at_least(cls, requirement: str, measured, limit: float, unit: str = "", where: str = "", *, t=None,
+                 tolerance: float = 0.0) -> "Check":
+        """``measured`` >= ``limit`` (1 - ``tolerance``); given samples, their least (and where)."""
+        value, where = _extreme(measured, min, where, t)
+        return cls(requirement, value, limit, unit, bool(value >= limit - abs(limit) * tolerance), where)
+
     def line(self) -> str:
         """One line for the console and reports: PASS/FAIL, the measured value against the limit in
         ``unit``, and where (and at what frequency [Hz]) it was measured."""
@@ -24,6 +41,15 @@ class Check:
         if self.frequency_hz is not None:
             at += f" ({self.frequency_hz:.3g} Hz)" if self.where else f"  at {self.frequency_hz:.3g} Hz"
         return f"{flag}  {self.requirement}: {self.measured:.4g} {self.unit} (limit {self.limit:.4g} {self.unit}){at}"
+
+
+def _extreme(measured, pick, where: str, t):
+    """(the picked sample as a float, where): ``where`` or, with times ``t``, "t = ... s"."""
+    samples = np.ravel(np.asarray(measured, dtype=float))
+    index = int((np.argmax if pick is max else np.argmin)(samples))
+    if t is not None:
+        where = f"t = {float(np.ravel(t)[index]):.3f} s"
+    return float(samples[index]), where
 
 
 @dataclass
