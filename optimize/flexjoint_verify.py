@@ -32,6 +32,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from design.integrate import held_input_step
 from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams, VectorForm, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams
@@ -71,20 +72,15 @@ class VerificationSettings(VectorForm):
 @lru_cache(maxsize=None)
 def nonlinear_simulator(n_steps: int, dt_s: float) -> ca.Function:
     """(gen, sim, comp params, torque[1 x n]) -> monitored signals [len(MONITORED) x n] from rest,
-    sample k at t = k dt before step k; RK4 of :func:`optimize.flexjoint.closed_loop`, dead zone on,
-    saturations exact, torque held over each step."""
+    sample k at t = k dt before step k; RK4 (design.integrate) of :func:`optimize.flexjoint.closed_loop`,
+    dead zone on, saturations exact, torque held over each step."""
     x, u = ca.SX.sym("x", N_X), ca.SX.sym("u", 1)
     pg, ps, pc = ca.SX.sym("gen", flexjoint.N_PARAMS), ca.SX.sym("sim", flexjoint_sim.N_PARAMS), ca.SX.sym("comp", N_COMP)
     gen, sim, comp = FlexJointParams.from_vector(pg), SimulatorParams.from_vector(ps), LeadInverseCompensator.from_vector(pc)
-
-    def f(xx):
-        return closed_loop(gen, sim, comp, xx, u[0], EXACT, with_dead_zone=True)
-
-    k1, mon = f(x)
-    k2, _ = f(x + 0.5 * dt_s * k1)
-    k3, _ = f(x + 0.5 * dt_s * k2)
-    k4, _ = f(x + dt_s * k3)
-    step = ca.Function("flexjoint_rk4", [x, u, pg, ps, pc], [x + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), mon])
+    dx, mon = closed_loop(gen, sim, comp, x, u[0], EXACT, with_dead_zone=True)
+    p = ca.vertcat(pg, ps, pc)
+    step = held_input_step("flexjoint_rk4", x, u, p, dx, mon, dt_s=dt_s)
+    step = ca.Function("flexjoint_rk4", [x, u, pg, ps, pc], step(x, u, p))
     return step.mapaccum("flexjoint_nonlinear", n_steps)
 
 

@@ -11,8 +11,8 @@ or, for analysis, the true link acceleration in the same volts.  Two measures, o
   (:func:`relative_error_energy`; by Parseval the time-domain error energy over the
   reference's, for one pulse);
 * time domain: the generator, the simulator and the controller integrated together by
-  fixed-step RK4 (:func:`simulate_tracking`; the thesis's rig ran Simulink ode4 at 1 ms,
-  Table 4.4) and the MSE of eq. 5.1 over a window (:func:`mean_squared_error`; Table 5.1 uses
+  fixed-step RK4 (design.integrate, :func:`simulate_tracking`; the thesis's rig ran Simulink
+  ode4 at 1 ms, Table 4.4) and the MSE of eq. 5.1 over a window (:func:`mean_squared_error`; Table 5.1 uses
   1.4-2.0 s, the response to the second, negative pulse at 1.5 s).
 """
 from __future__ import annotations
@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from design.control.flexjoint_controllers import FirstOrderLaw, loop_coefficients
+from design.integrate import held_input_step
 from design.linear import cabs2, tf_at_jw
 from design.systems import flexjoint, flexjoint_sim
 from design.systems.flexjoint import FlexJointParams, PulsePair, numeric_or_none
@@ -151,22 +152,17 @@ def _closed_loop(gen: FlexJointParams, sim: SimulatorParams, law_vec, x, u, smoo
 def tracking_simulator(n_steps: int, dt_s: float, smoothing: Smoothing = EXACT) -> ca.Function:
     """(x0, U[2 x N], gen params, sim params, law vector) -> (X[N_X x N], monitored[8 x N]).
 
-    Classical RK4 with the inputs (torque, extra reference volts) held over each step.
+    Classical RK4 (design.integrate) with the inputs (torque, extra reference volts) held over
+    each step; the monitored signals at each step's start.
     """
     x, u = ca.SX.sym("x", N_X), ca.SX.sym("u", 2)
     pg, ps = ca.SX.sym("gen", flexjoint.N_PARAMS), ca.SX.sym("sim", flexjoint_sim.N_PARAMS)
     lv = ca.SX.sym("law", 4)
     gen, sim = FlexJointParams.from_vector(pg), SimulatorParams.from_vector(ps)
-
-    def f(xx):
-        return _closed_loop(gen, sim, lv, xx, u, smoothing)
-
-    k1, mon = f(x)
-    k2, _ = f(x + 0.5 * dt_s * k1)
-    k3, _ = f(x + 0.5 * dt_s * k2)
-    k4, _ = f(x + dt_s * k3)
-    x_next = x + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    step = ca.Function("flexjoint_rk4", [x, u, pg, ps, lv], [x_next, mon])
+    dx, mon = _closed_loop(gen, sim, lv, x, u, smoothing)
+    p = ca.vertcat(pg, ps, lv)
+    step = held_input_step("flexjoint_rk4", x, u, p, dx, mon, dt_s=dt_s)
+    step = ca.Function("flexjoint_rk4", [x, u, pg, ps, lv], step(x, u, p))
     return step.mapaccum("flexjoint_tracking", n_steps)
 
 
