@@ -1,7 +1,7 @@
 """Closed-loop simulation of the cabin rig with the exact command delay (seeds/003).
 
-Fixed-step, classical Runge-Kutta (RK4) on :func:`design.systems.cabin.dynamics`, 1 ms by
-default, with the controller run as a sampled-data law at the same step (zero-order hold on
+Fixed-step, classical Runge-Kutta (RK4, design.integrate) on :func:`design.systems.cabin.dynamics`,
+1 ms by default, with the controller run as a sampled-data law at the same step (zero-order hold on
 its command, forward-Euler integral state).  The command delay is exact: each command goes into
 a buffer and reaches the valves ``command_delay_s / step_s`` steps later, which must be an
 integer.  Why fixed-step: a variable-step integrator cannot carry a delay buffer without
@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from design.control import cabin_controllers as ctl
+from design.integrate import held_input_step, step_samples_interpolant
 from design.smooth import step
 from design.systems import cabin
 from design.systems import cabin_hydraulics as hyd
@@ -144,18 +145,23 @@ def step_function(n_delay: int, step_s: float, smoothing: Smoothing = EXACT, kin
     command = ca.vertcat(*command)
     applied = buffer[0:4] if n_delay > 0 else command
 
-    def f(z, k):
-        return cabin.dynamics(p, z, ca.vertcat(applied, lower[:, k]), smoothing)
-
-    k1 = f(plant, 0)
-    k2 = f(plant + h / 2 * k1, 1)
-    k3 = f(plant + h / 2 * k2, 1)
-    k4 = f(plant + h * k3, 2)
-    plant_next = plant + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    plant_next = _plant_step(step_s, smoothing)(plant, ca.vertcat(applied, ca.vec(lower)), pv)[0]
     buffer_next = ca.vertcat(buffer[4:], command) if n_delay > 0 else buffer
     x_next = ca.vertcat(plant_next, integral + h * ca.vertcat(*d_integral), buffer_next, comp_next)
     log = ca.vertcat(plant[4], lower[4, 0], measured, *positions, reference, command)
     return ca.Function("cabin_step", [x, lower, extra, pv, gv, mask, cv], [x_next, log])
+
+
+@cache
+def _plant_step(step_s: float, smoothing: Smoothing) -> ca.Function:
+    """(plant, [applied command (4), lower samples at t, t + h/2, t + h (6 each)], params) -> plant
+    after one RK4 step (design.integrate); the command is held, the lower frame's motion reaches
+    the RK4 stages at their own times through its three samples."""
+    z, held, pv = ca.SX.sym("plant", N_STATES), ca.SX.sym("held", 4 + 18), ca.SX.sym("params", N_PARAMS)
+    t = ca.SX.sym("t")
+    lower = step_samples_interpolant(held[4:10], held[10:16], held[16:22], t, step_s)
+    zdot = cabin.dynamics(CabinParams.from_vector(pv), z, ca.vertcat(held[0:4], lower), smoothing)
+    return held_input_step("cabin_plant", z, held, pv, zdot, dt_s=step_s, t=t)
 
 
 @cache
