@@ -3,13 +3,13 @@
 Every time-domain model in hyde is sampled: a controller, a buffer or a test signal changes
 between steps, and the plant's ODE is integrated over each step with those inputs held.  That
 step is :func:`held_input_step`, CasADi's ``"rk"`` integrator plugin (classical RK4, fixed
-step, the input held over the interval) flattened into a plain SX Function, so that it can be
+step, the input held over the interval) as a plain Function (``simplify``), so that it can be
 ``mapaccum``-ed over a record or embedded in an NLP like any expression.  The discrete matrices
 of a linear ODE come from the same step (:func:`linear_step_matrices`).
 
 Why fixed-step: the models carry sampled controllers and exact command delays, which a
-variable-step integrator cannot hold without interpolation, and a fixed step is what an NLP can
-differentiate through.
+variable-step integrator cannot hold without interpolation, and a fixed step is a plain
+expression graph that ``mapaccum`` and an NLP's exact derivatives go through.
 """
 from __future__ import annotations
 
@@ -25,17 +25,18 @@ def held_input_step(name: str, x, u, p, xdot, monitored=None, *, dt_s: float, su
     Parameters
     ----------
     name : the Function's name
-    x, u, p : SX column symbols: state, input held over the step, parameters (``u`` or ``p`` may
-        be empty, ``ca.SX.sym("u", 0)``)
-    xdot : SX expression of x, u, p (and ``t``)
-    monitored : optional SX expression of x, u, p: signals sampled at the step's start (the
+    x, u, p : column symbols: state, input held over the step, parameters (``u`` or ``p`` may
+        be empty, ``ca.SX.sym("u", 0)``).  SX inlines the RK4 stages into one SX Function (as
+        fast as a hand-written step); MX keeps the ODE's matrix operations as they are
+    xdot : expression of x, u, p (and ``t``)
+    monitored : optional expression of x, u, p: signals sampled at the step's start (the
         state before the step), as the first RK4 stage sees them
     dt_s : the step [s]
     substeps : RK4 steps within ``dt_s`` (CasADi's ``number_of_finite_elements``)
-    t : optional SX scalar, the time since the step's start, if ``xdot`` depends on it (see
+    t : optional scalar symbol, the time since the step's start, if ``xdot`` depends on it (see
         :func:`step_samples_interpolant`)
 
-    Returns the SX Function (x, u, p) -> (x_next, monitored); monitored is empty without
+    Returns the Function (x, u, p) -> (x_next, monitored); monitored is empty without
     ``monitored``.
     """
     dae = {"x": x, "u": u, "p": p, "ode": xdot}
@@ -43,8 +44,8 @@ def held_input_step(name: str, x, u, p, xdot, monitored=None, *, dt_s: float, su
         dae["t"] = t
     rk = ca.integrator(f"{name}_rk", "rk", dae, 0.0, float(dt_s),
                        {"number_of_finite_elements": int(substeps), "simplify": True})
-    x_next = rk(x0=x, u=u, p=p)["xf"]  # called with SX arguments: the steps are inlined (expanded)
-    mon = ca.SX(0, 1) if monitored is None else monitored
+    x_next = rk(x0=x, u=u, p=p)["xf"]  # with SX arguments the MX integrator is inlined (expanded)
+    mon = type(x)(0, 1) if monitored is None else monitored
     return ca.Function(name, [x, u, p], [x_next, mon], ["x", "u", "p"], ["x_next", "monitored"])
 
 
@@ -61,12 +62,14 @@ def step_samples_interpolant(start, middle, end, t, dt_s: float):
 
 
 def linear_step_matrices(a, b, dt_s: float, substeps: int = 1):
-    """(A_d, B_d) of x_{k+1} = A_d x_k + B_d u_k: :func:`held_input_step` of dx/dt = a x + b u over
-    ``dt_s`` with ``substeps`` RK4 steps (the samples of a fixed-step RK4 at dt_s / substeps).
+    """(A_d, B_d) of x_{k+1} = A_d x_k + B_d u_k: RK4 of dx/dt = a x + b u over ``dt_s`` with
+    ``substeps`` steps, u held (the samples of a fixed-step RK4 at dt_s / substeps).
 
-    The step is linear in (x, u), so its Jacobians are exactly these matrices.  ``a`` and ``b``
-    may be numbers (DM, numpy) or CasADi symbols (MX, SX): the structural zeros of ``a`` and
-    ``b`` are kept, and the matrices come from one SX Function of their nonzeros.
+    The same integrator (:func:`held_input_step`) carries the identity and the unit inputs,
+    [Phi, Gamma]' = a [Phi, Gamma] + [0, b] from [I, 0]: RK4 is linear in the state, so these are
+    its matrices to round-off.  ``a`` and ``b`` may be numbers (DM, numpy) or CasADi symbols (MX,
+    SX) and keep their structural zeros; the products stay matrix products (MX), whose
+    derivatives inside an NLP cost a few adjoint sweeps.
     """
     if substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be a positive integer")
@@ -81,11 +84,14 @@ def _casadi(m):
 
 @lru_cache(maxsize=None)
 def _linear_step_function(a_sparsity: str, b_sparsity: str, dt_s: float, substeps: int) -> ca.Function:
-    a = ca.SX.sym("a", ca.Sparsity.deserialize(a_sparsity))
-    b = ca.SX.sym("b", ca.Sparsity.deserialize(b_sparsity))
-    x, u = ca.SX.sym("x", a.size1()), ca.SX.sym("u", b.size2())
-    p = ca.vertcat(*a.nonzeros(), *b.nonzeros())
-    step = held_input_step("linear_step", x, u, p, ca.mtimes(a, x) + ca.mtimes(b, u), dt_s=dt_s, substeps=substeps)
-    x_next = step(x, u, p)[0]
-    return ca.Function("linear_step_matrices", [a, b], [ca.jacobian(x_next, x), ca.jacobian(x_next, u)],
-                       ["a", "b"], ["A_d", "B_d"])
+    sa, sb = ca.Sparsity.deserialize(a_sparsity), ca.Sparsity.deserialize(b_sparsity)
+    n, m = sa.size1(), sb.size2()
+    p = ca.MX.sym("ab", sa.nnz() + sb.nnz())  # the integrator's parameters: the nonzeros of a, b
+    a, b = ca.MX(sa, p[:sa.nnz()]), ca.MX(sb, p[sa.nnz():])
+    phi = ca.MX.sym("phi_gamma", n * (n + m))
+    ode = ca.vec(ca.mtimes(a, ca.reshape(phi, n, n + m)) + ca.horzcat(ca.MX(n, n), b))
+    step = held_input_step("linear_step", phi, ca.MX.sym("u", 0), p, ode, dt_s=dt_s, substeps=substeps)
+    a_in, b_in = ca.MX.sym("a", sa), ca.MX.sym("b", sb)
+    start = ca.vec(ca.horzcat(ca.DM.eye(n), ca.DM(n, m)))
+    phi_d = ca.reshape(step(start, ca.MX(0, 1), ca.vertcat(a_in.nz[:], b_in.nz[:]))[0], n, n + m)
+    return ca.Function("linear_step_matrices", [a_in, b_in], [phi_d[:, :n], phi_d[:, n:]], ["a", "b"], ["A_d", "B_d"])

@@ -29,8 +29,9 @@ Constraints, all from one model (``design.systems.flexjoint*``, exact Jacobians)
   4.2, and the valve's rated pressure), the peak command (+-10 V D/A, Table 4.4), the valve's
   commanded and delivered pressure (below the supply, sec. 4.2: no pressure saturation) and the
   accelerometer signal (+-10 V A/D, Table 4.4).  These come from the *linearised* closed loop
-  (generator + simulator + compensator, the Jacobian of :func:`closed_loop`) stepped by RK4 at
-  3 ms samples (:func:`response_dt_s`), and a smooth max over the samples per row;
+  (generator + simulator + compensator, the Jacobian of :func:`closed_loop`) stepped by RK4
+  (design.integrate.linear_step_matrices) at 3 ms samples (:func:`response_dt_s`), and a smooth
+  max over the samples per row;
 * the motor's dead zone, which the linear loop cannot see: per joint, the dead band at most
   ``max_dead_band_fraction`` of the peak load pressure, and the amplitude rows' lower bound raised
   by the gain that leaves (:attr:`FlexJointRequirements.dead_zone_loss_db`).
@@ -51,6 +52,7 @@ from design.components import fluid
 from design.control.flexjoint_controllers import (
     STEP_MODEL_CORNER_RAD_S, STEP_MODEL_GAIN, InverseCompensator, polymul,
 )
+from design.integrate import linear_step_matrices
 from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams, PulsePair, VectorForm, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams, Smoothing
@@ -231,29 +233,6 @@ def closed_loop_linearization() -> ca.Function:
     return ca.Function("flexjoint_closed_loop_linearization", [pg, ps, pc],
                        [ca.mtimes([d_inv, a, d]), ca.mtimes(d_inv, b), ca.mtimes(c, d)],
                        ["gen", "sim", "comp"], ["A", "B", "C"])
-
-
-def rk4_matrices(a, b, dt_s: float, substeps: int = 8):
-    """(M, N) of x_{k+1} = M x_k + N u_k: classical RK4 of dx/dt = A x + B u with u held, taken
-    ``substeps`` times (a power of two) per sample by repeated squaring.  For a linear system RK4
-    is exactly this truncated exponential, so the samples are those of a fixed-step RK4 at the
-    sub-step (numbers or symbols)."""
-    if substeps < 1 or substeps & (substeps - 1):
-        raise ValueError(f"substeps = {substeps!r} must be a power of two (1, 2, 4, ...)")
-    h = dt_s / substeps
-    n = a.shape[0]
-    eye = ca.DM.eye(n)
-    ha = h * a
-    ha2 = ca.mtimes(ha, ha)
-    ha3 = ca.mtimes(ha2, ha)
-    m = eye + ha + ha2 / 2.0 + ha3 / 6.0 + ca.mtimes(ha3, ha) / 24.0
-    nn = h * ca.mtimes(eye + ha / 2.0 + ha2 / 6.0 + ha3 / 24.0, b)
-    k = 1
-    while k < substeps:
-        nn = ca.mtimes(m, nn) + nn
-        m = ca.mtimes(m, m)
-        k *= 2
-    return m, nn
 
 
 @lru_cache(maxsize=None)
@@ -520,7 +499,7 @@ def linear_responses(sim: SimulatorParams, comp: LeadInverseCompensator, req: Fl
     out = {}
     for f, z in family or req.family():
         a, b, c = lin(FlexJointParams.from_frequency(f, z).to_list(), sim.to_list(), comp.to_list())
-        m, nn = rk4_matrices(a, b, dt, RESPONSE_SUBSTEPS)
+        m, nn = linear_step_matrices(a, b, dt, RESPONSE_SUBSTEPS)
         out[(f, z)] = np.array(resp(m, nn, c, ca.DM(u).T))
     return out
 
@@ -539,7 +518,7 @@ def peak_function(torque: tuple, dt_s: float) -> ca.Function:
     pg, ps, pc = ca.MX.sym("gen", flexjoint.N_PARAMS), ca.MX.sym("sim", flexjoint_sim.N_PARAMS), ca.MX.sym("comp", N_COMP)
     limits = ca.MX.sym("limits", len(PEAK_ROWS))
     a, b, c = closed_loop_linearization()(pg, ps, pc)
-    m, nn = rk4_matrices(a, b, dt_s, RESPONSE_SUBSTEPS)
+    m, nn = linear_step_matrices(a, b, dt_s, RESPONSE_SUBSTEPS)
     y = linear_response_function(len(torque))(m, nn, c, ca.DM(torque).T)
     peaks = [smooth_peak(y[k, :] / limits[i]) for i, k in enumerate(PEAK_SIGNALS)]
     return ca.Function("flexjoint_peaks", [pg, ps, pc, limits], [ca.vertcat(*peaks)],

@@ -160,14 +160,15 @@ def test_linear_step_matrices_are_rk4s_truncated_exponential():
 
 
 def test_linear_step_matrices_of_symbols_and_sparse_matrices():
-    """Symbolic a and b (MX, as inside the NLP) give a Function of them with the numeric result, and
-    sparse numeric matrices the same numbers as dense ones."""
-    a, b = ca.MX.sym("a", 2, 2), ca.MX.sym("b", 2, 1)
-    fn = ca.Function("disc", [a, b], list(linear_step_matrices(a, b, 0.01, 4)))
+    """Symbolic a and b (MX, as inside the NLP, or SX) give a Function of them with the numeric
+    result, and sparse numeric matrices the same numbers as dense ones."""
     m, n = linear_step_matrices(A, B, 0.01, 4)
-    ms, ns = fn(A, B)
-    assert np.array(ms) == pytest.approx(np.array(m), rel=1e-14)
-    assert np.array(ns) == pytest.approx(np.array(n), rel=1e-14)
+    for sym in (ca.MX, ca.SX):
+        a, b = sym.sym("a", 2, 2), sym.sym("b", 2, 1)
+        fn = ca.Function("disc", [a, b], list(linear_step_matrices(a, b, 0.01, 4)))
+        ms, ns = fn(A, B)
+        assert np.array(ms) == pytest.approx(np.array(m), rel=1e-14)
+        assert np.array(ns) == pytest.approx(np.array(n), rel=1e-14)
     sparse_b = ca.DM(ca.Sparsity.triplet(2, 1, [1], [0]), [2.0])
     _, n_sparse = linear_step_matrices(ca.sparsify(ca.DM(A)), sparse_b, 0.01, 4)
     assert np.array(n_sparse) == pytest.approx(np.array(n), rel=1e-14)
