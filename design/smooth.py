@@ -42,7 +42,8 @@ def saturation(x, limit, width):
 
     Written through ``clip01`` of (x / limit + 1) / 2, the form the SMSP spool and the cabin's
     flow command were optimised with: any other form of the same clip rounds differently, and
-    that round-off moves their co-design optima.
+    that round-off moves their co-design optima (within Ipopt's tolerance).  The flexible-joint
+    simulator's D/A and valve-pressure limits use it too.
     """
     return limit * (2.0 * clip01((x / limit + 1.0) / 2.0, width / (2.0 * limit)) - 1.0)
 

@@ -37,7 +37,7 @@ from functools import lru_cache
 import casadi as ca
 
 from design.linear import siso_coefficients
-from design.smooth import dead_zone
+from design.smooth import dead_zone, saturation
 from design.systems.flexjoint import VectorForm, check_range, numeric_or_none
 
 STATE_NAMES = ("link_angle_rad", "link_rate_rad_s", "coil_current_a", "valve_pressure_pa",
@@ -181,15 +181,6 @@ class Smoothing:
 
 EXACT = Smoothing()
 SMOOTH = Smoothing(command_v=0.05, pressure_pa=0.5e5, dead_band_pa=0.05e5)
-
-
-def saturation(x, limit, width=0.0):
-    """x limited to +-limit (smooth over ``width``): the identity minus the dead zone of the limit."""
-    # Not design.smooth.saturation, which equals this to round-off but goes through x / limit:
-    # its slope inside the band is 1 - 1 ulp for some limits and its derivative in the limit
-    # (the supply pressure, a decision variable) round-off instead of 0, which moves the
-    # co-design's optimum by about 1e-6 (``hyde optimize flexjoint --max-frequency-hz 8``).
-    return x - dead_zone(x, limit, width)
 
 
 def signals(p: SimulatorParams, z, smoothing: Smoothing = EXACT, with_dead_zone: bool = True):

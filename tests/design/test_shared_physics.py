@@ -18,7 +18,7 @@ from design.components.valve import (
 )
 from design.smooth import clip01, dead_zone, saturation
 from design.profiles.seastate import sea_state_profile
-from design.systems import cabin, flexjoint_sim, smsp
+from design.systems import cabin, smsp
 from design.systems import cabin_hydraulics as hyd
 from design.systems.circuits import Motion, lower_bound_w, mechanical_power_w
 from design.systems.smsp_other_dofs import mast_mean_positive_power_w
@@ -66,7 +66,7 @@ def test_smooth_dead_zone_is_odd_and_within_its_width_of_the_exact_one(width):
     assert np.all(np.diff(smooth) >= -1e-15)  # monotone, like the exact one
 
 
-# --- saturation (the SMSP spool, the cabin's flow command) ------------------------------------
+# --- saturation (the SMSP spool, the cabin's flow command, the flexjoint's D/A and valve) -----
 @pytest.mark.parametrize("limit", [1.0, 90.0 / 6e4, 86.25e5])
 @pytest.mark.parametrize("path", ["float", "sx"])
 def test_exact_saturation_is_the_identity_inside_and_the_limit_outside(limit, path):
@@ -99,15 +99,6 @@ def test_saturation_is_clip01_of_the_unit_interval(width):
     """The SMSP's spool limit: 2 clip01((u + 1) / 2, w) - 1 is saturation(u, 1, 2 w), to the bit."""
     for u in np.linspace(-1.7, 1.7, 69):
         assert float(saturation(u, 1.0, 2.0 * width)) == float(2.0 * clip01((u + 1.0) / 2.0, width) - 1.0)
-
-
-@pytest.mark.parametrize("width", [0.0, 0.05e5])
-def test_the_vane_motor_saturation_agrees_with_the_shared_one(width):
-    """flexjoint_sim keeps its own form (see its comment); it is the same function to round-off."""
-    limit = 86.25e5
-    for x in np.linspace(-3.0, 3.0, 121) * limit:
-        ours = via_sx(lambda a: flexjoint_sim.saturation(a, limit, width), x)
-        assert ours == pytest.approx(float(saturation(x, limit, width)), rel=1e-12, abs=1e-15 * limit)
 
 
 # --- cylinder: areas, oil column, rod buckling (the masts, the cabin, the Stewart legs) -------
