@@ -44,6 +44,6 @@ def test_the_rows_bind_where_the_closed_form_says():
     rows = {g.name.split(",")[0]: ca.Function("rows", [gain], [g.expr]) for g in cons.groups}
     for k in (20.0, 60.0, 200.0):
         bandwidth, peak = closed_form(k)
-        assert (float(np.max(rows["sensitivity peak"](k))) <= 1.5 ** 2) == (peak <= 1.5 * 0.999) or abs(peak - 1.5) < 0.02
-        assert (float(np.min(rows["bandwidth"](k))) >= 0.5) == (bandwidth >= 5.0)
-        assert float(np.min(rows["closed loop stable (Routh-Hurwitz)"](k))) > 0.0
+        assert (float(ca.mmax(rows["sensitivity peak"](k))) <= 1.5 ** 2) == (peak <= 1.5 * 0.999) or abs(peak - 1.5) < 0.02
+        assert (float(ca.mmin(rows["bandwidth"](k))) >= 0.5) == (bandwidth >= 5.0)
+        assert float(ca.mmin(rows["closed loop stable (Routh-Hurwitz)"](k))) > 0.0
