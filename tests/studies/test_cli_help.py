@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from studies import cli
-from studies.cli import STUDIES, SYSTEMS, describe, main
+from studies.cli import STUDIES, SYSTEMS, all_studies, describe, main
 
 
 @pytest.fixture(autouse=True)
@@ -30,7 +30,7 @@ def _flat(text: str) -> str:
 HELP_LEVELS = ([(["--help"], "hyde"), (["optimize", "--help"], "hyde optimize"), (["verify", "--help"], "hyde verify"),
                 (["study", "--help"], "hyde study"), (["demo", "--help"], "hyde demo")]
                + [(["optimize", name, "--help"], f"hyde optimize {name}") for name in SYSTEMS]
-               + [(["study", name, "--help"], f"hyde study {name}") for name in STUDIES])
+               + [(["study", name, "--help"], f"hyde study {name}") for name in all_studies()])
 
 
 @pytest.mark.parametrize("argv, prog", HELP_LEVELS, ids=[" ".join(a) for a, _ in HELP_LEVELS])
@@ -60,7 +60,7 @@ def test_descriptions_are_the_modules_own():
         assert describe(module)
 
 
-@pytest.mark.parametrize("command, title, table", [("optimize", "systems", SYSTEMS), ("study", "studies", STUDIES)])
+@pytest.mark.parametrize("command, title, table", [("optimize", "systems", SYSTEMS), ("study", "studies", all_studies())])
 def test_help_lists_the_choices_one_line_each(capsys, command, title, table):
     code, out, _ = _run(capsys, command, "--help")
     assert code == 0
@@ -83,7 +83,7 @@ def test_top_level_help_lists_the_commands(capsys):
 
 @pytest.mark.parametrize("command, what, title, table", [
     ("optimize", "system to optimize", "systems", SYSTEMS),
-    ("study", "study to run", "studies", STUDIES),
+    ("study", "study to run", "studies", all_studies()),
 ])
 def test_missing_choice_lists_the_choices_and_exits_2(capsys, command, what, title, table):
     code, out, err = _run(capsys, command)
@@ -101,7 +101,7 @@ def test_missing_choice_lists_the_choices_and_exits_2(capsys, command, what, tit
 def test_unknown_choices_keep_their_one_line(capsys):
     code, _, err = _run(capsys, "study", "smsp-paretto")
     assert code == 2
-    assert err.strip() == f"hyde: error: study = 'smsp-paretto' is not known; choose one of: {', '.join(STUDIES)}"
+    assert err.strip() == f"hyde: error: study = 'smsp-paretto' is not known; choose one of: {', '.join(all_studies())}"
 
 
 def test_a_studys_usage_error_names_hyde(capsys):
