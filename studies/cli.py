@@ -28,6 +28,7 @@ SYSTEMS = {
     "smsp": "studies.smsp_app",
     "flexjoint": "studies.flexjoint_app",
     "cabin": "studies.cabin_app",
+    "servo": "design.systems.merritt_servo",
 }
 STUDIES = {
     "smsp-pareto": "studies.smsp_pareto",
