@@ -18,7 +18,7 @@ def _run(capsys, *argv):
     (["optimize", "smsp", "--ship", "cruiser"], "ship = 'cruiser' is not a known ship; choose one of: carrier, destroyer, frigate"),
     (["optimize", "smsp", "--sea-state", "9"], "sea_state = 9 is not tabulated; allowed: 4, 5, 6"),
     (["optimize", "smsp", "--time-scale", "0"], "time_scale = 0.0 must be between 0.1 and 2.0"),
-    (["optimize", "rocket"], "system = 'rocket' is not available; choose one of: smsp, flexjoint, cabin"),
+    (["optimize", "rocket"], "system = 'rocket' is not available; choose one of: smsp, flexjoint, cabin, servo"),
     (["optimize", "smsp", "--structure", "pid"], "structure = 'pid' is not allowed; choose one of: feedback, feedforward"),
 ])
 def test_bad_arguments(capsys, argv, message):
