@@ -1,0 +1,80 @@
+"""When the requirements cannot all be met: the relaxed problem, and by how much each falls short.
+
+An infeasible co-design says little by itself: Ipopt stops at some point of least infeasibility,
+and its violated rows mix causes with consequences.  The relaxed problem keeps every constraint
+but the named requirement groups hard, gives each named group one slack s_g >= 0 (in the group's
+own unit, the same for all its rows) and minimises sum_g w_g s_g / scale_g: the least shortfall
+of each requirement the design can reach with everything else met.  Its optimum is local (Ipopt):
+a shortfall it reports can be reached, a smaller one is not proven impossible, so the caller
+states it as "best found".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from optimize.constraints import ConstraintSet
+from optimize.solve import SolveOutcome, SolverOptions, solve
+from optimize.variables import Variable, VariableSet
+
+SLACK_PREFIX = "shortfall of "
+
+
+@dataclass
+class Relaxation:
+    """The relaxed problem's answer: each group's least shortfall [its unit] and the design there."""
+
+    solve: SolveOutcome
+    shortfalls: dict = field(default_factory=dict)  # group name -> shortfall >= 0 in the group's unit
+    units: dict = field(default_factory=dict)
+
+    @property
+    def values(self) -> dict:
+        """The design at the relaxed optimum [SI], slacks left out."""
+        return {k: v for k, v in self.solve.values.items() if not k.startswith(SLACK_PREFIX)}
+
+    def lines(self) -> list[str]:
+        """One line per relaxed group: met, or short by how much."""
+        return [(f"{name}: met" if s <= 1e-6 * max(1.0, abs(s)) else f"{name}: short by {s:.4g} {self.units[name]}")
+                for name, s in self.shortfalls.items()]
+
+
+def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, initial: dict,
+          options: SolverOptions = SolverOptions(), max_shortfall: dict | None = None) -> Relaxation:
+    """Solve the relaxed problem of ``constraints`` with a slack on each group of ``groups``
+    ({group name: weight}); every other group and every variable bound stays hard.
+
+    ``max_shortfall`` ({group name: largest slack, in its unit}) bounds the slacks (default: 100 x
+    the group's scale).  Raises ValueError naming a group that is not in ``constraints``.
+    """
+    names = [g.name for g in constraints.groups]
+    for name in groups:
+        if name not in names:
+            raise ValueError(f"groups: {name!r} is not a constraint group; choose among: {', '.join(names)}")
+    by_name = {g.name: g for g in constraints.groups}
+    slacks = [Variable(SLACK_PREFIX + name, 0.0, (max_shortfall or {}).get(name, 100.0 * by_name[name].scale),
+                       by_name[name].scale, f"shortfall of {name}", by_name[name].unit) for name in groups]
+    relaxed_vars = VariableSet(list(variables.variables) + slacks)
+    n = len(variables)
+    y = relaxed_vars.scaled
+    old_to_new = lambda expr: ca.substitute(expr, variables.scaled, y[:n])  # noqa: E731
+    cons = ConstraintSet()
+    for g in constraints.groups:
+        expr = old_to_new(g.expr)
+        if g.name in groups:
+            s = y[n + list(groups).index(g.name)] * by_name[g.name].scale
+            if np.any(np.isfinite(g.lower)):
+                cons.add(g.name + " (relaxed, lower)", expr + s, lower=g.lower, upper=np.inf, unit=g.unit,
+                         scale=g.scale, labels=g.labels)
+            if np.any(np.isfinite(g.upper)):
+                cons.add(g.name + " (relaxed, upper)", expr - s, lower=-np.inf, upper=g.upper, unit=g.unit,
+                         scale=g.scale, labels=g.labels)
+        else:
+            cons.add(g.name, expr, g.lower, g.upper, g.unit, g.scale, g.labels, g.description)
+    objective = sum(w * y[n + i] for i, w in enumerate(groups.values()))
+    start = {**initial, **{v.name: v.upper * 0.5 for v in slacks}}
+    outcome = solve(relaxed_vars, objective, cons, start, options)
+    shortfalls = {name: outcome.values[SLACK_PREFIX + name] for name in groups}
+    return Relaxation(outcome, shortfalls, {name: by_name[name].unit for name in groups})
