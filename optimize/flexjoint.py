@@ -54,8 +54,9 @@ from design.control.flexjoint_controllers import (
 )
 from design.integrate import linear_step_matrices
 from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
-from design.systems.flexjoint import FlexJointParams, PulsePair, VectorForm, check_range
+from design.systems.flexjoint import FlexJointParams, PulsePair, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams, Smoothing
+from design.vector_form import VectorForm
 from optimize.codesign import run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions

@@ -19,13 +19,14 @@ thesis rounds the sine coefficient sigma / omega_d = 0.1005 to 0.1; hyde keeps t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
 from design.linear import siso_coefficients
+from design.vector_form import VectorForm
 
 STATE_NAMES = ("link_angle_rad", "motor_angle_rad", "link_rate_rad_s", "motor_rate_rad_s")
 N_STATES = len(STATE_NAMES)
@@ -54,28 +55,6 @@ def check_range(owner: str, name: str, value, low=None, high=None, low_inclusive
         hi = "inf" if high is None else f"{high:g}"
         bracket = "[" if low_inclusive else "("
         raise ValueError(f"{owner}.{name} = {value!r} is outside the allowed range {bracket}{lo}, {hi}]")
-
-
-class VectorForm:
-    """names() / to_list() / from_vector() / with_values() of a frozen dataclass (house style)."""
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
-        return tuple(f.name for f in fields(cls))
-
-    def to_list(self) -> list:
-        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
-        return [getattr(self, n) for n in self.names()]
-
-    @classmethod
-    def from_vector(cls, vec):
-        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
-        return cls(*[vec[i] for i in range(len(cls.names()))])
-
-    def with_values(self, **values):
-        """Copy with the given fields replaced (``dataclasses.replace``)."""
-        return replace(self, **values)
 
 
 # --- the single-link flexible-joint manipulator ------------------------------------------------

@@ -38,7 +38,8 @@ import casadi as ca
 
 from design.linear import siso_coefficients
 from design.smooth import dead_zone, saturation
-from design.systems.flexjoint import VectorForm, check_range, numeric_or_none
+from design.systems.flexjoint import check_range, numeric_or_none
+from design.vector_form import VectorForm
 
 STATE_NAMES = ("link_angle_rad", "link_rate_rad_s", "coil_current_a", "valve_pressure_pa",
                "valve_pressure_rate_pa_s", "accel_lowpass_v", "compensator_v")
