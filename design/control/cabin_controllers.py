@@ -28,7 +28,7 @@ rate with the cylinders locked: D = 1 - pp(thetadot_upper) / pp(thetadot_lower).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
@@ -36,10 +36,11 @@ import numpy as np
 from design.smooth import step
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_hydraulics as hyd
+from design.vector_form import VectorForm
 
 
 @dataclass(frozen=True)
-class RSTGains:
+class RSTGains(VectorForm):
     """Per-direction gains of the cylinder velocity loop (fig. 14; fig. 15 blocks 1, 2, 5).
 
     t0 : feedforward T [m^2] (flow command per reference velocity)
@@ -53,24 +54,6 @@ class RSTGains:
     retract_t0_m2: float
     retract_s0_m2: float
     retract_ki_m2_s: float
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
-        return tuple(f.name for f in fields(cls))
-
-    def to_list(self) -> list:
-        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
-        return [getattr(self, n) for n in self.names()]
-
-    @classmethod
-    def from_vector(cls, vec) -> RSTGains:
-        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
-        return cls(*[vec[i] for i in range(len(cls.names()))])
-
-    def with_values(self, **values) -> RSTGains:
-        """Copy with the given fields replaced (``dataclasses.replace``)."""
-        return replace(self, **values)
 
     def scaled(self, factor) -> RSTGains:
         """All gains times ``factor`` (0 locks the cylinders: no command at all)."""
@@ -161,7 +144,7 @@ def check_compensator_kind(kind):
 
 
 @dataclass(frozen=True)
-class DelayCompensator:
+class DelayCompensator(VectorForm):
     """A compensator for the 80 ms command delay (sec. 3.2.3), added to the RST loops.
 
     ``kind`` picks the structure; the numbers of the other structures are carried but unused.
@@ -198,18 +181,10 @@ class DelayCompensator:
         """The numeric fields (the vector form; ``kind`` is structural)."""
         return tuple(f.name for f in fields(cls) if f.name != "kind")
 
-    def to_list(self) -> list:
-        """The numeric fields' values in ``names()`` order (``kind`` is not in the vector)."""
-        return [getattr(self, n) for n in self.names()]
-
     @classmethod
     def from_vector(cls, kind: str, vec) -> DelayCompensator:
         """Compensator of structure ``kind`` with its numeric fields from a vector in ``names()`` order."""
         return cls(kind, *[vec[i] for i in range(len(cls.names()))])
-
-    def with_values(self, **values) -> DelayCompensator:
-        """Copy with the given fields replaced (``dataclasses.replace``; ``kind`` is checked again)."""
-        return replace(self, **values)
 
     @property
     def noise_gain(self):

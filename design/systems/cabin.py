@@ -25,7 +25,7 @@ What the thesis does not give is a field of :class:`CabinParams` with the reason
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
@@ -34,6 +34,7 @@ from design.components.fluid import Fluid
 from design.smooth import step
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_hydraulics as hyd
+from design.vector_form import VectorForm
 
 GRAVITY_M_S2 = 9.80665
 LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
@@ -52,7 +53,7 @@ _STROKE_M = 0.2
 
 
 @dataclass(frozen=True)
-class CabinParams:
+class CabinParams(VectorForm):
     """Hardware of the cabin damping rig in SI units (thesis values where it gives one)."""
 
     stroke_m: float = _STROKE_M
@@ -151,25 +152,6 @@ class CabinParams:
         """diag(m, J_roll, J_pitch) about the frame centre O: J = m (r_g^2 + h^2) [kg, kg m^2]."""
         m, h = self.cabin_mass_kg, self.cog_height_m
         return m, m * (self.roll_gyration_m**2 + h**2), m * (self.pitch_gyration_m**2 + h**2)
-
-    # --- vector form for CasADi -------------------------------------------------------
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
-        return tuple(f.name for f in fields(cls))
-
-    def to_list(self) -> list:
-        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
-        return [getattr(self, n) for n in self.names()]
-
-    @classmethod
-    def from_vector(cls, vec) -> CabinParams:
-        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
-        return cls(*[vec[i] for i in range(len(cls.names()))])
-
-    def with_values(self, **values) -> CabinParams:
-        """Copy with the given fields replaced (``dataclasses.replace``; the range checks run on the copy)."""
-        return replace(self, **values)
 
 
 # Plausible ranges for the check; a value outside is a typo or a unit slip, not a design.
