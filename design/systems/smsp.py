@@ -17,7 +17,7 @@ friction, valve rating, bandwidth and rated drop, accumulator pre-charge.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -29,6 +29,7 @@ from design.components.pump import CompensatedPump
 from design.components.valve import DOWN, UP, ThreeWayServoValve, land_leakage_m3_s
 from design.control.cartesian import AxisGains, CartesianGains
 from design.smooth import saturation, smooth_max, step
+from design.vector_form import VectorForm
 
 GRAVITY_M_S2 = 9.80665
 LPM = 1e-3 / 60.0  # one litre per minute in m^3/s
@@ -38,7 +39,7 @@ N_STATES = len(STATE_NAMES)
 
 
 @dataclass(frozen=True)
-class SMSPParams:
+class SMSPParams(VectorForm):
     """Hardware of the heave/pitch masts and its supply, in SI units.
 
     Defaults are the paper's design (seeds/000) where it gives a value:
@@ -149,25 +150,6 @@ class SMSPParams:
         share = min(payload_kg / self.rated_payload_kg, 1.0)
         fraction = fraction + (1.0 - fraction) * share
         return self.with_values(supply_pressure_pa=self.supply_pressure_pa * fraction)
-
-    # --- vector form for CasADi -------------------------------------------------------
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Field names in declaration order: the order of the vector form (``to_list``, ``from_vector``)."""
-        return tuple(f.name for f in fields(cls))
-
-    def to_list(self) -> list:
-        """Field values in ``names()`` order; numbers or CasADi symbols, as stored."""
-        return [getattr(self, n) for n in self.names()]
-
-    @classmethod
-    def from_vector(cls, vec) -> "SMSPParams":
-        """Instance from a vector (list, numpy array or CasADi column) in ``names()`` order."""
-        return cls(*[vec[i] for i in range(len(cls.names()))])
-
-    def with_values(self, **values) -> "SMSPParams":
-        """Copy with the given fields replaced (``dataclasses.replace``)."""
-        return replace(self, **values)
 
 
 # --- mechanics and hydraulics --------------------------------------------------------------
