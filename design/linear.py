@@ -11,6 +11,22 @@ from __future__ import annotations
 import casadi as ca
 
 
+def rest_linearization(name: str, params_class, n_states: int, model) -> ca.Function:
+    """params -> (A, B, C, D): exact Jacobians of a one-input model at rest (z = 0, u = 0).
+
+    ``model(p, z, u)`` returns (dz/dt, y) for ``p = params_class.from_vector(params)`` (a
+    :class:`design.vector_form.VectorForm`); the Functions are named ``<name>_jacobian`` and
+    ``<name>_linearization``.
+    """
+    n_params = len(params_class.names())
+    z, u, pv = ca.SX.sym("z", n_states), ca.SX.sym("u", 1), ca.SX.sym("params", n_params)
+    f, y = model(params_class.from_vector(pv), z, u)
+    jac = ca.Function(f"{name}_jacobian", [z, u, pv],
+                      [ca.jacobian(f, z), ca.jacobian(f, u), ca.jacobian(y, z), ca.jacobian(y, u)])
+    a, b, c, d = jac(ca.DM.zeros(n_states), ca.DM.zeros(1), pv)
+    return ca.Function(f"{name}_linearization", [pv], [a, b, c, d], ["params"], ["A", "B", "C", "D"])
+
+
 def char_poly_and_adjugate(a):
     """Coefficients of det(sI - A) and of adj(sI - A) (Faddeev-LeVerrier).
 

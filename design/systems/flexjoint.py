@@ -25,7 +25,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from design.linear import siso_coefficients
+from design.linear import rest_linearization, siso_coefficients
 from design.vector_form import VectorForm
 
 STATE_NAMES = ("link_angle_rad", "motor_angle_rad", "link_rate_rad_s", "motor_rate_rad_s")
@@ -139,13 +139,10 @@ DEFLECTION_PROJECTION = ca.DM([[1.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0, -1.0]])
 @lru_cache(maxsize=None)
 def linearization_function() -> ca.Function:
     """params -> (A, B, C, D) of :func:`dynamics`, output the link acceleration, at rest."""
-    z, u, pv = ca.SX.sym("z", N_STATES), ca.SX.sym("u", 1), ca.SX.sym("params", N_PARAMS)
-    p = FlexJointParams.from_vector(pv)
-    f, y = dynamics(p, z, u), link_acceleration(p, z)
-    jac = ca.Function("flexjoint_jacobian", [z, u, pv],
-                      [ca.jacobian(f, z), ca.jacobian(f, u), ca.jacobian(y, z), ca.jacobian(y, u)])
-    a, b, c, d = jac(ca.DM.zeros(N_STATES), ca.DM.zeros(1), pv)
-    return ca.Function("flexjoint_linearization", [pv], [a, b, c, d], ["params"], ["A", "B", "C", "D"])
+    def model(p, z, u):
+        return dynamics(p, z, u), link_acceleration(p, z)
+
+    return rest_linearization("flexjoint", FlexJointParams, N_STATES, model)
 
 
 def linearization(p: FlexJointParams):

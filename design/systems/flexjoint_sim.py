@@ -36,7 +36,7 @@ from functools import lru_cache
 
 import casadi as ca
 
-from design.linear import siso_coefficients
+from design.linear import rest_linearization, siso_coefficients
 from design.smooth import dead_zone, saturation
 from design.systems.flexjoint import check_range, numeric_or_none
 from design.vector_form import VectorForm
@@ -256,14 +256,10 @@ def linearization_function() -> ca.Function:
     Rest is z = 0, u = 0 (no gravity, no load).  The saturations are exact and inactive there;
     the dead zone is left out (its gain at rest would be zero).
     """
-    z, u, pv = ca.SX.sym("z", N_STATES), ca.SX.sym("u", 1), ca.SX.sym("params", N_PARAMS)
-    p = SimulatorParams.from_vector(pv)
-    f = dynamics(p, z, u, EXACT, with_dead_zone=False)
-    y = outputs(p, z, EXACT, with_dead_zone=False)
-    jac = ca.Function("flexjoint_sim_jacobian", [z, u, pv],
-                      [ca.jacobian(f, z), ca.jacobian(f, u), ca.jacobian(y, z), ca.jacobian(y, u)])
-    a, b, c, d = jac(ca.DM.zeros(N_STATES), ca.DM.zeros(1), pv)
-    return ca.Function("flexjoint_sim_linearization", [pv], [a, b, c, d], ["params"], ["A", "B", "C", "D"])
+    def model(p, z, u):
+        return dynamics(p, z, u, EXACT, with_dead_zone=False), outputs(p, z, EXACT, with_dead_zone=False)
+
+    return rest_linearization("flexjoint_sim", SimulatorParams, N_STATES, model)
 
 
 def linearization(p: SimulatorParams):
