@@ -36,7 +36,7 @@ predictor's model is the identified plant with the nominal delay, nothing to cho
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -79,9 +79,10 @@ class CabinRequirements:
         the thesis measured 63 / 48 / 19 / -6 %, sec. 5)
     command_delay_s : nominal command delay, 80 ms (sec. 3.2.3)
     delay_spread_s : the delay's +- spread the design must also hold for (sec. 3.2.3 gives
-        80 +- 10 ms).  Default 0: the targets are stated at 80 ms; the damping falls fast with
-        the delay (the delay front of studies/cabin_study.py), so a design for 80 ms need not
-        hold the 2 Hz target at 90 ms (``hyde optimize cabin --delay-spread-ms 10`` asks it to)
+        80 +- 10 ms).  Default 0 here, the targets stated at exactly 80 ms, as the study's
+        reproductions of the thesis use them; ``hyde optimize cabin`` asks for the thesis's
+        +- 10 ms by default, and when the 2 Hz target cannot hold at 90 ms it writes the best
+        compromise (:func:`relax_damping`, :func:`compromise_requirements`)
     max_roll_deg, max_pitch_deg : relative roll and pitch the frames allow, 11 and 6 deg (sec. 3.2.4)
     stroke_m : cylinder stroke, 0.2 m (sec. 2.3)
     max_valve_rated_flow_m3_s : largest valve rating allowed: the rig's 90 L/min spool (sec. 4.1.2)
@@ -514,3 +515,32 @@ def optimize(problem: CabinProblem, options: SolverOptions | None = None, initia
 def requirements_dict(req: CabinRequirements) -> dict:
     """``req`` as a JSON-ready dict (tuples as lists), for result files."""
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(req).items()}
+
+
+# --- when the targets cannot all be met --------------------------------------------------------
+TARGET_PRIORITY = 10.0
+"""Weight of the damping targets (> 0: the rig's main task, 0.5 and 1 Hz) against the no-amplification
+targets (= 0, weight 1) in the relaxed problem: a shortfall goes where it costs the rig least."""
+COMPROMISE_ALLOWANCE = 0.005
+"""A compromise target sits this far below the relaxed optimum's damping, so that the re-solve
+for least power starts feasible (half a point)."""
+
+
+def relax_damping(problem: CabinProblem, options: SolverOptions | None = None, initial: dict | None = None):
+    """The relaxed problem of ``problem`` (optimize.relaxed): every constraint hard but the damping
+    targets, each given the least shortfall it needs; returns the Relaxation."""
+    from optimize.relaxed import relax
+
+    variables, _, cons = problem.build()
+    groups = {damping_label(f, t): (TARGET_PRIORITY if t > 0 else 1.0) for f, _, t in problem.requirements.test_points()}
+    return relax(variables, cons, groups, initial or problem.initial_guess(), options or SolverOptions())
+
+
+def compromise_requirements(req: CabinRequirements, relaxation) -> CabinRequirements:
+    """``req`` with each target the relaxed problem could not meet lowered to what it reached,
+    less COMPROMISE_ALLOWANCE; the others unchanged."""
+    targets = []
+    for f, _, target in req.test_points():
+        short = relaxation.shortfalls[damping_label(f, target)]
+        targets.append(target if short <= 1e-6 else round(target - short - COMPROMISE_ALLOWANCE, 4))
+    return replace(req, min_damping=tuple(targets))

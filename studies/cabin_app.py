@@ -12,8 +12,11 @@ from optimize.cabin import (
     CabinDesign,
     CabinProblem,
     CabinRequirements,
+    compromise_requirements,
+    damping_label,
     decision_variables,
     optimize,
+    relax_damping,
     requirements_dict,
     split_values,
 )
@@ -30,6 +33,7 @@ from optimize.result_file import (
 from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
                              say, solver_options)
 
+DEFAULT_DELAY_SPREAD_MS = 10.0
 NAME = "cabin"
 DESCRIPTION = "forwarder cabin active damping rig: cylinders, valves, supply, velocity loops, delay compensator (seeds/003)"
 
@@ -38,12 +42,14 @@ def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
     """The options of ``hyde optimize cabin`` (``prog`` names the command in usage lines)."""
     opt = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     opt.add_argument("--out", default="results/cabin", help="output directory")
-    opt.add_argument("--compensator", default=ctl.NO_COMPENSATOR,
-                     help=f"delay compensator: {', '.join(ctl.COMPENSATORS)} (default none: the thesis's loops)")
+    opt.add_argument("--compensator", default=ctl.FEEDFORWARD,
+                     help=f"delay compensator: {', '.join(ctl.COMPENSATORS)} (default feedforward; none: the thesis's "
+                          f"loops)")
     opt.add_argument("--objective", default="hydraulic_power", help=f"one of: {', '.join(OBJECTIVES)}")
     opt.add_argument("--delay-ms", type=float, default=80.0, help="command delay [ms], whole ms; default 80 (sec. 3.2.3)")
-    opt.add_argument("--delay-spread-ms", type=float, default=0.0,
-                     help="also design and verify at delay +- this [ms] (the thesis: +-10 ms); default 0")
+    opt.add_argument("--delay-spread-ms", type=float, default=DEFAULT_DELAY_SPREAD_MS,
+                     help=f"also design and verify at delay +- this [ms]; default {DEFAULT_DELAY_SPREAD_MS:g}, the "
+                          f"thesis's 80 +- 10 ms (sec. 3.2.3); 0 designs for the nominal delay only")
     add_solver_arguments(opt)
     return opt
 
@@ -104,15 +110,54 @@ def run_optimize(args) -> int:
     print_constraints(s.constraints)
     if not s.success and outcome.infeasible:
         say("  not met at the solver's last point: " + "; ".join(outcome.infeasible))
+    unmet = []
+    if not s.success and any(name.startswith("roll damping") for name in outcome.infeasible):
+        outcome, req, unmet = _best_compromise(problem, options)
+        s = outcome.solve
     say("  verifying in the nonlinear simulation (exact delay, valve lags, low-flow map, friction) ...")
     v = verify(outcome.design, req)
     print_verification(v, "    ")
     out = Path(args.out)
-    data = result_data(outcome.design, req, base, "co-designed optimum", s, v, args.objective)
+    data = result_data(outcome.design, req, base, "best compromise" if unmet else "co-designed optimum", s, v,
+                       args.objective)
     data["outputs"] = outcome.outputs
+    if unmet:
+        data["unmet_requirements"] = unmet
     write_json_atomic(out / "result.json", data)
     say(f"  wrote {out / 'result.json'}")
-    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
+    return EXIT_OK if (s.success and v.passed and not unmet) else EXIT_FAILED
+
+
+def _best_compromise(problem: CabinProblem, options):
+    """The damping targets cannot all be met: the relaxed problem's least shortfall of each, then
+    the least-power design for the targets lowered to what it reached (outcome, those
+    requirements, the unmet targets for result.json)."""
+    say("  the damping targets cannot all be met: solving the relaxed problem (each target given the least "
+        "shortfall it needs, the 0.5 and 1 Hz targets first) ...")
+    relaxation = relax_damping(problem, options)
+    say(f"  relaxed problem: {relaxation.solve.status}, {relaxation.solve.iterations} iterations")
+    req = problem.requirements
+    unmet = []
+    for f, _, target in req.test_points():
+        short = relaxation.shortfalls[damping_label(f, target)]
+        if short > 1e-6:
+            best = target + req.damping_reserve - short
+            unmet.append({"requirement": damping_label(f, target), "target": target, "best_found": best,
+                          "shortfall": short - req.damping_reserve})
+            say(f"    cannot be met: {damping_label(f, target)}: best found {100 * best:.1f} % in the linear design "
+                f"estimate at the worst delay (short by {100 * (target - best):.1f} points; a local optimum of "
+                f"the relaxed problem)")
+    if not unmet:
+        say("    every target met in the relaxed problem: solving again from its design")
+    compromise = compromise_requirements(req, relaxation)
+    say("  best compromise: least power with the targets " + ", ".join(
+        f"{f:g} Hz >= {100 * t:.1f} %" for f, t in zip(compromise.frequencies_hz, compromise.min_damping)))
+    problem = replace(problem, requirements=compromise)
+    outcome = optimize(problem, options, initial=relaxation.values)
+    print_solve(outcome.solve, outcome.attempts)
+    print_design(outcome.design)
+    print_constraints(outcome.solve.constraints)
+    return outcome, compromise, unmet
 
 
 def _section(data, key, where) -> dict:

@@ -159,3 +159,31 @@ def test_cli_usage_errors_exit_2(capsys):
     assert "delays must be whole milliseconds" in capsys.readouterr().err
     assert cli.main(["optimize", "cabin", "--delay-ms", "500"]) == 2
     assert "CabinRequirements.command_delay_s = 0.5 is outside the allowed range [0, 0.3]" in capsys.readouterr().err
+
+
+def test_a_compromise_lowers_only_the_targets_the_relaxed_problem_missed():
+    from optimize.cabin import COMPROMISE_ALLOWANCE, compromise_requirements, damping_label
+    from optimize.relaxed import Relaxation
+
+    short = {damping_label(f, t): (0.2 if f == 2.0 else 0.0) for f, _, t in REQ.test_points()}
+    relaxed = compromise_requirements(REQ, Relaxation(None, short))
+    assert relaxed.min_damping == (0.70, 0.55, 0.0, round(-0.2 - COMPROMISE_ALLOWANCE, 4))
+    assert relaxed.frequencies_hz == REQ.frequencies_hz and relaxed.delay_spread_s == REQ.delay_spread_s
+
+
+@pytest.mark.slow
+def test_the_default_80_plus_minus_10_ms_gives_a_verified_best_compromise(tmp_path, capsys):
+    """Issue "Calibrate models ...", item 4: ``hyde optimize cabin`` with its defaults (feedforward,
+    80 +- 10 ms, sec. 3.2.3) meets 70 % at 0.5 Hz and 55 % at 1 Hz at 70, 80 and 90 ms in the
+    nonlinear simulation; the 2 Hz no-amplification target cannot be met with them (the relaxed
+    problem's least shortfall, measured 21.6 points in the linear estimate at 90 ms), and the
+    result says so; exit code 1 because a user's target is unmet.  About 2.5 min."""
+    assert cli.main(["optimize", "cabin", "--out", str(tmp_path)]) == 1
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert data["label"] == "best compromise" and data["verification"]["passed"]
+    assert [u["requirement"] for u in data["unmet_requirements"]] == ["roll damping at 2 Hz (target 0 %)"]
+    checks = {c["requirement"]: c["measured"] for c in data["verification"]["checks"]}
+    for delay in (70, 80, 90):
+        assert checks[f"roll damping at 0.5 Hz (target 70 %) (delay {delay} ms)"] >= 70.0
+        assert checks[f"roll damping at 1 Hz (target 55 %) (delay {delay} ms)"] >= 55.0
+    assert "cannot be met: roll damping at 2 Hz" in capsys.readouterr().out
