@@ -46,7 +46,10 @@ def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
                      help=f"delay compensator: {', '.join(ctl.COMPENSATORS)} (default feedforward; none: the thesis's "
                           f"loops)")
     opt.add_argument("--objective", default="hydraulic_power", help=f"one of: {', '.join(OBJECTIVES)}")
-    opt.add_argument("--delay-ms", type=float, default=80.0, help="command delay [ms], whole ms; default 80 (sec. 3.2.3)")
+    opt.add_argument("--delay-ms", type=float, default=None,
+                     help="command delay [ms], whole ms; default 80 (sec. 3.2.3), or the --params file's, rounded")
+    opt.add_argument("--params", default=None, help="TOML parameter file, e.g. written by hyde calibrate cabin: its "
+                                                    "[parameters] replace the rig's defaults")
     opt.add_argument("--delay-spread-ms", type=float, default=DEFAULT_DELAY_SPREAD_MS,
                      help=f"also design and verify at delay +- this [ms]; default {DEFAULT_DELAY_SPREAD_MS:g}, the "
                           f"thesis's 80 +- 10 ms (sec. 3.2.3); 0 designs for the nominal delay only")
@@ -54,10 +57,40 @@ def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
     return opt
 
 
-def requirements_from_args(args) -> CabinRequirements:
-    """The default requirements with the command line's delay (checked by CabinRequirements)."""
-    return replace(CabinRequirements(), command_delay_s=round(args.delay_ms * 1e-3, 9),
+def requirements_from_args(args, base: CabinParams | None = None) -> CabinRequirements:
+    """The default requirements with the command line's delay, else ``base``'s rounded to whole ms
+    (checked by CabinRequirements)."""
+    delay_s = args.delay_ms * 1e-3 if args.delay_ms is not None else (base or CabinParams()).command_delay_s
+    return replace(CabinRequirements(), command_delay_s=round(delay_s, 3) if args.delay_ms is None else round(delay_s, 9),
                    delay_spread_s=round(args.delay_spread_ms * 1e-3, 9))
+
+
+def params_from_file(path) -> tuple[CabinParams, dict]:
+    """(the rig's parameters with the file's [parameters], what result.json records of the file);
+    ResultFileError naming the file and the key for an unknown field or a value out of range."""
+    from optimize.calibrate import file_sha256
+    from optimize.schema import tomllib
+
+    where = str(path)
+    try:
+        table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ResultFileError(f"{where}: cannot read a TOML parameter file ({exc})") from None
+    values = table.get("parameters")
+    if not isinstance(values, dict):
+        raise ResultFileError(f"{where}: missing table [parameters]")
+    known = {f.name for f in fields(CabinParams)}
+    for key, value in values.items():
+        if key not in known:
+            raise ResultFileError(f"{where}: parameters.{key} is not a field of CabinParams; allowed: {', '.join(sorted(known))}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ResultFileError(f"{where}: parameters.{key} = {value!r} must be a number")
+    numbers = {k: float(v) for k, v in values.items()}
+    if "command_delay_s" in numbers:  # the simulation steps in whole milliseconds
+        numbers["command_delay_s"] = round(numbers["command_delay_s"], 3)
+    base = _build(CabinParams, numbers, where, "parameters")
+    return base, {"params_file": where, "params_sha256": file_sha256(path), "parameters": values,
+                  **{k: v for k, v in table.get("calibration", {}).items()}}
 
 
 def print_design(design: CabinDesign):
@@ -97,8 +130,9 @@ def run_optimize(args) -> int:
     ctl.check_compensator_kind(args.compensator)
     if args.objective not in OBJECTIVES:
         raise ValueError(f"objective = {args.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
-    req = requirements_from_args(args)
-    base = CabinParams(command_delay_s=req.command_delay_s)
+    base, calibration = params_from_file(args.params) if args.params else (CabinParams(), None)
+    req = requirements_from_args(args, base)
+    base = base.with_values(command_delay_s=req.command_delay_s)
     problem = CabinProblem(base, req, args.compensator, args.objective)
     say(f"hyde: cabin co-design, {args.compensator} compensator, objective {args.objective}, delay "
         f"{req.command_delay_s * 1e3:g} ms" + (f" +- {req.delay_spread_s * 1e3:g} ms" if req.delay_spread_s else ""))
@@ -123,6 +157,8 @@ def run_optimize(args) -> int:
     data["outputs"] = outcome.outputs
     if unmet:
         data["unmet_requirements"] = unmet
+    if calibration:
+        data["calibration"] = calibration
     write_json_atomic(out / "result.json", data)
     say(f"  wrote {out / 'result.json'}")
     return EXIT_OK if (s.success and v.passed and not unmet) else EXIT_FAILED

@@ -30,6 +30,7 @@ SYSTEMS = {
     "cabin": "studies.cabin_app",
     "servo": "design.systems.merritt_servo",
 }
+CALIBRATIONS = {"cabin": "optimize.cabin_calibration"}
 STUDIES = {
     "smsp-pareto": "studies.smsp_pareto",
     "smsp-batch": "studies.smsp_batch",
@@ -150,6 +151,15 @@ def run_study_command(args) -> int:
     return importlib.import_module(STUDIES[args.name]).main(args.study_args)
 
 
+def run_calibrate(args) -> int:
+    """hyde calibrate NAME [DATA] ...: fit a system's model to measurements."""
+    if args.name is None:
+        return missing_choice(args, "system to calibrate", "calibrations", CALIBRATIONS)
+    from studies.calibrate_app import run
+
+    return run([args.name, *args.calibrate_args])
+
+
 def run_demo(args) -> int:
     """hyde demo: the paper's SMSP design against the co-designed optimum."""
     from studies.demo import main as demo_main
@@ -189,6 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
                 f"run a study ({', '.join(all_studies())}); options after the name go to it",
                 "Run a study: many certified co-design solves, stored as they finish (resumable), with tables, "
                 "figures and summary.md.")
+    _dispatcher(sub, "calibrate", CALIBRATIONS, "NAME", "calibrations", "name", "calibrate_args",
+                f"fit a system's model parameters to measurements ({', '.join(CALIBRATIONS)})",
+                "Fit a system's model parameters to measured data: estimates with 95 % intervals, correlation, "
+                "residuals, a figure, and a parameter file for hyde optimize NAME --params.")
     demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum",
                           description="The SMSP paper's design (seeds/000) verified beside hyde's co-designed optimum, "
                                       "sea state 5, destroyer, time scale 0.5.")
@@ -201,7 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMANDS = {"optimize": run_optimize, "verify": run_verify, "study": run_study_command, "demo": run_demo}
+COMMANDS = {"optimize": run_optimize, "verify": run_verify, "study": run_study_command, "demo": run_demo,
+            "calibrate": run_calibrate}
 
 
 def main(argv=None) -> int:

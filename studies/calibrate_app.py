@@ -1,0 +1,105 @@
+"""hyde calibrate NAME [DATA]: fit a system's model parameters to measurements (optimize/calibrate.py).
+
+Writes ``--out``/calibrated_params.toml (read by ``hyde optimize NAME --params``), calibration.json
+(estimates, 95 % intervals, correlation, residuals, the nonlinear simulation's check) and
+calibration.png (measured against fitted).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+
+import numpy as np
+
+from optimize.calibrate import file_sha256, fit, params_toml
+from optimize.result_file import write_json_atomic
+from studies.cli import CALIBRATIONS
+from studies.console import EXIT_FAILED, EXIT_OK, say
+from studies.reporting import save_figure_atomic, write_text_atomic
+
+AGREEMENT = 0.05  # a calibrated model "reproduces" a point within 5 points (issue: calibrate the rigs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """NAME, DATA (default: the measurements hyde ships for NAME), --out, --starts."""
+    parser = argparse.ArgumentParser(prog="hyde calibrate", description=__doc__.splitlines()[0])
+    parser.add_argument("name", metavar="NAME", help=f"one of: {', '.join(CALIBRATIONS)}")
+    parser.add_argument("data", nargs="?", default=None, help="CSV of measurements (default: the shipped thesis data)")
+    parser.add_argument("--out", default=None, help="output directory (default results/calibrate-NAME)")
+    parser.add_argument("--starts", type=int, default=6, help="fit starts (the priors first, then random); default 6")
+    return parser
+
+
+def run(argv=None) -> int:
+    """Fit, report, write the parameter file, the report and the figure; exit 0 when every point
+    agrees within AGREEMENT in the fitted model."""
+    args = build_parser().parse_args(argv)
+    if args.name not in CALIBRATIONS:
+        raise ValueError(f"name = {args.name!r} has no calibration; choose one of: {', '.join(CALIBRATIONS)}")
+    if args.starts < 1:
+        raise ValueError(f"starts = {args.starts} must be at least 1")
+    model = importlib.import_module(CALIBRATIONS[args.name])
+    path = Path(args.data) if args.data else Path(str(model.shipped_data_path()))
+    out = Path(args.out or f"results/calibrate-{args.name}")
+    data = model.load(path)
+    measured, sigma = model.observations(data)
+    quantity, unit, factor = model.DISPLAY
+    say(f"hyde: calibrating {args.name} to {path} ({len(measured)} points, {len(model.PARAMETERS)} parameters: "
+        f"{', '.join(p.name for p in model.PARAMETERS)})")
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=args.starts)
+    for line in result.lines(unit, factor):
+        say(f"  {line}")
+    prior = {p.name: p.prior_mean for p in model.PARAMETERS if p.prior_mean is not None}
+    before = np.array(model.simulated(data, prior)) if prior else None
+    after = np.array(model.simulated(data, result.estimates))
+    say("  nonlinear simulation with the calibrated parameters: " + ", ".join(
+        f"{lab}: {m * factor:.3g} -> {a * factor:.3g} {unit}" for lab, m, a in zip(result.labels, measured, after)))
+    worst = float(np.max(np.abs(result.residuals)))
+    worst_sim = float(np.max(np.abs(after - measured)))
+    verdict = (f"the fitted model reproduces every point within {AGREEMENT * factor:g} {unit} (worst {worst * factor:.2g})"
+               if worst <= AGREEMENT else f"the fit misses by up to {worst * factor:.3g} {unit}: physics is missing")
+    say(f"  {verdict}; the nonlinear simulation's worst is {worst_sim * factor:.3g} {unit}")
+    shown = args.data if args.data else f"shipped: {path.name}"  # no machine's absolute path in the file
+    calibration = {"system": args.name, "data": shown, "data_sha256": file_sha256(path), "status": result.status,
+                   "cost": result.cost, "worst_residual": worst, "worst_simulated_residual": worst_sim}
+    write_text_atomic(out / "calibrated_params.toml", params_toml(result.estimates, calibration))
+    write_json_atomic(out / "calibration.json", {
+        **calibration, "parameters": {p.name: {"estimate": result.estimates[p.name], "half_width_95": result.half_widths[p.name],
+                                               "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
+                                               "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
+        "correlation": result.correlation.tolist(),
+        "points": [{"label": lab, "measured": m, "sigma": s, "fitted": f, "simulated": a,
+                    "simulated_before": None if before is None else b}
+                   for lab, m, s, f, a, b in zip(result.labels, measured, sigma, result.predicted, after,
+                                                 before if before is not None else [None] * len(after))]})
+    figure(result, after, before, quantity, unit, factor, out / "calibration", f"{args.name}: measured against fitted")
+    say(f"  wrote {out / 'calibrated_params.toml'}, calibration.json and calibration.png")
+    return EXIT_OK if worst <= AGREEMENT else EXIT_FAILED
+
+
+def figure(result, simulated, before, quantity, unit, factor, stem, title):
+    """Measured (with sigma bars), fitted (the calibrated model), the nonlinear simulation before
+    and after the calibration, one column per point."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from studies.axes import engineering_axis
+
+    x = np.arange(len(result.labels))
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    ax.errorbar(x, result.measured * factor, yerr=result.sigma * factor, fmt="ko", capsize=4, label="measured")
+    ax.plot(x, result.predicted * factor, "s-", color="C0", label="calibrated model (linear estimate, fitted)")
+    ax.plot(x, simulated * factor, "^--", color="C2", label="calibrated model, nonlinear simulation")
+    if before is not None:
+        ax.plot(x, before * factor, "v:", color="C3", label="model before calibration, nonlinear simulation")
+    ax.set_xticks(x, result.labels)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
+    engineering_axis(ax, "y", label=f"{quantity} [{unit}]")
+    ax.set_title(title)
+    fig.tight_layout()
+    save_figure_atomic(fig, stem)
+    plt.close(fig)

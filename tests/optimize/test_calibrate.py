@@ -1,0 +1,93 @@
+"""Calibration (optimize/calibrate.py, hyde calibrate) on a model with a known answer, bad data,
+and the cabin rig's measured damping (seeds/003, sec. 4.2: 63 / 48 / 19 / -6 % at 0.5-2 Hz)."""
+import json
+import casadi as ca
+import numpy as np
+import pytest
+
+from optimize.calibrate import DataError, FitParameter, fit, read_measurements
+from optimize.schema import tomllib
+from studies import cli
+
+COLUMNS = {"x": "s", "y": "-"}
+
+
+def write(tmp_path, text):
+    path = tmp_path / "data.csv"
+    path.write_text(text)
+    return path
+
+
+def test_measurements_are_read_in_si_and_bad_files_are_named(tmp_path):
+    data = read_measurements(write(tmp_path, "# a comment\nx [ms],y [%]\n10,50\n20,25\n"), COLUMNS)
+    assert np.allclose(data["x"], [0.01, 0.02]) and np.allclose(data["y"], [0.5, 0.25])
+    with pytest.raises(DataError, match=r"missing column 'y \[-\]'"):
+        read_measurements(write(tmp_path, "x [s]\n1\n"), COLUMNS)
+    with pytest.raises(DataError, match=r"column 'x' has unit \[furlong\], which does not parse as a time; allowed: s, ms"):
+        read_measurements(write(tmp_path, "x [furlong],y [-]\n1,2\n"), COLUMNS)
+    with pytest.raises(DataError, match=r"line 3, column 'y': nan is not a finite number"):
+        read_measurements(write(tmp_path, "x [s],y [-]\n1,2\n2,nan\n"), COLUMNS)
+    with pytest.raises(DataError, match=r"line 2, column 'x': 'one' is not a number"):
+        read_measurements(write(tmp_path, "x [s],y [-]\none,2\n"), COLUMNS)
+
+
+def test_the_fit_recovers_known_parameters_and_states_their_uncertainty():
+    x = np.linspace(0.0, 1.0, 9)
+    truth = {"a": 0.3, "b": 2.0}
+    noise = np.random.default_rng(1).normal(0.0, 0.01, x.size)
+    y = truth["a"] + truth["b"] * x ** 2 + noise
+    params = [FitParameter("a", "", -5, 5, 1.0, "offset"), FitParameter("b", "", -5, 5, 1.0, "gain")]
+    result = fit(params, lambda th: th["a"] + th["b"] * ca.DM(x) ** 2, y, np.full(x.size, 0.01), [f"{v:g}" for v in x])
+    for name, value in truth.items():
+        assert abs(result.estimates[name] - value) < result.half_widths[name]  # inside its 95 % interval
+        assert result.half_widths[name] < 0.05
+    assert result.correlation[0, 1] < -0.5  # offset and gain trade against each other on x >= 0
+    assert np.allclose(result.residuals, result.predicted - y)
+
+
+def test_too_few_points_for_the_parameters_is_one_line():
+    params = [FitParameter(n, "", 0, 1, 0.5, n) for n in "abc"]
+    with pytest.raises(DataError, match="2 measured points cannot fit 3 parameters without priors"):
+        fit(params, lambda th: ca.vertcat(th["a"], th["b"] + th["c"]), np.array([0.1, 0.2]), np.ones(2), ["1", "2"])
+
+
+def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
+    """seeds/003 sec. 4.2: the rig damped 63 / 48 / 19 / -6 %.  Before calibration the nonlinear
+    simulation of the thesis's controller gives 72 / 43 / 8 / -40 %; fitted (delay and valve gains,
+    priors 80 +- 10 ms and the eq. 10-11 gains +- 20 %), the optimiser's linear model meets every
+    point within 5 points, and the nonlinear simulation meets 1, 1.5 and 2 Hz within 5 but damps
+    0.5 Hz (6 deg) about 11 points more than the rig: the amplitude-dependent loss the report names."""
+    assert cli.main(["calibrate", "cabin", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "calibration.json").read_text())
+    points = report["points"]
+    assert all(abs(p["fitted"] - p["measured"]) <= 0.05 for p in points)
+    assert all(abs(p["simulated"] - p["measured"]) <= 0.05 for p in points[1:])
+    assert points[0]["simulated"] - points[0]["measured"] > 0.05
+    assert points[3]["simulated_before"] < -0.30 and points[3]["simulated"] > -0.12  # 2 Hz: 33 points closer
+    delay = report["parameters"]["command_delay_s"]
+    assert 0.05 < delay["estimate"] < 0.075 and delay["half_width_95"] < 0.02
+    params = tomllib.loads((tmp_path / "calibrated_params.toml").read_text())
+    assert set(params["parameters"]) == {"command_delay_s", "valve_extend_gain", "valve_retract_gain"}
+    assert params["calibration"]["data"] == "shipped: cabin_roll_damping_measured.csv"
+    assert (tmp_path / "calibration.png").is_file()
+    out = capsys.readouterr().out
+    assert "the fitted model reproduces every point within 5 %" in out
+
+
+def test_the_parameter_file_is_checked_where_hyde_optimize_reads_it(tmp_path):
+    from optimize.result_file import ResultFileError
+    from studies.cabin_app import params_from_file
+
+    good = tmp_path / "good.toml"
+    good.write_text("[parameters]\ncommand_delay_s = 0.0635\nvalve_extend_gain = 0.65\n[calibration]\nsystem = 'cabin'\n")
+    base, recorded = params_from_file(good)
+    assert base.command_delay_s == 0.064 and base.valve_extend_gain == 0.65  # whole ms: the simulation's step
+    assert recorded["system"] == "cabin" and len(recorded["params_sha256"]) == 64
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[parameters]\nvalve_gain = 0.65\n")
+    with pytest.raises(ResultFileError, match="parameters.valve_gain is not a field of CabinParams"):
+        params_from_file(bad)
+    with pytest.raises(ValueError, match="name = 'smsp' has no calibration; choose one of: cabin"):
+        from studies.calibrate_app import run
+
+        run(["smsp"])
