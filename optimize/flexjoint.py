@@ -200,6 +200,8 @@ def closed_loop(gen: FlexJointParams, sim: SimulatorParams, comp: LeadInverseCom
     v_d = sim.conversion_gain_v_s2_rad * alpha_d
     sig = flexjoint_sim.signals(sim, sz, smoothing, with_dead_zone)
     v_e = comp.output(xc, v_d)
+    if with_dead_zone:  # the inverse goes with the dead zone it undoes (off in the linearisation)
+        v_e = v_e + flexjoint_sim.dead_band_inverse_v(sim, v_e)
     dx = ca.vertcat(flexjoint.dynamics(gen, gz, torque_nm),
                     flexjoint_sim.dynamics(sim, sz, v_e, smoothing, with_dead_zone),
                     comp.state_derivative(xc, v_d))
@@ -293,6 +295,10 @@ class FlexJointRequirements:
         pressure: the linear model cannot see the dead zone, so the NLP keeps the signal well above
         it, and raises the lower bound of its amplitude rows by the dead zone's loss at this
         fraction (:attr:`dead_zone_loss_db`, 0.04: 0.94 dB)
+    dead_band_inverse_error : 1 (the default): no dead-zone inverse, the thesis's loop; below 1: the
+        compensator adds a dead-zone inverse whose estimate of the band is off by up to this
+        fraction, so that only this fraction of the band is left for the rows above to tolerate
+        (:attr:`residual_dead_band_pa`); the verification simulates both ends of the estimate
     """
 
     min_frequency_hz: float = 5.0
@@ -311,6 +317,7 @@ class FlexJointRequirements:
     min_lead_filter_s: float = 1.0e-3
     motor_dead_band_pa: float = 1.3e5
     max_dead_band_fraction: float = 0.04
+    dead_band_inverse_error: float = 1.0
 
     def __post_init__(self):
         own = "FlexJointRequirements"
@@ -328,11 +335,27 @@ class FlexJointRequirements:
         check_range(own, "min_lead_filter_s", self.min_lead_filter_s, low=0.0, high=0.1)
         check_range(own, "motor_dead_band_pa", self.motor_dead_band_pa, low=0.0, high=50e5, low_inclusive=True)
         check_range(own, "max_dead_band_fraction", self.max_dead_band_fraction, low=0.0, high=0.3)
+        check_range(own, "dead_band_inverse_error", self.dead_band_inverse_error, low=0.0, high=1.0,
+                    low_inclusive=True)
         if self.tracked_signal not in TRACKED_SIGNALS:
             raise ValueError(f"{own}.tracked_signal = {self.tracked_signal!r} is not allowed; choose one of: "
                              f"{', '.join(TRACKED_SIGNALS)}")
         for f in self.family_frequencies_hz:
             check_range(own, "family_frequencies_hz", f, low=0.0, high=100.0)
+
+    @property
+    def residual_dead_band_pa(self) -> float:
+        """The part of the dead band the design must tolerate [Pa]: all of it without an inverse,
+        the inverse's error with one."""
+        return self.motor_dead_band_pa * self.dead_band_inverse_error
+
+    def inverse_estimates_pa(self) -> tuple[float, ...]:
+        """The dead-zone inverse's band estimates the verification simulates: none without an
+        inverse, else both ends of its error (under- and over-compensated) [Pa]."""
+        if self.dead_band_inverse_error >= 1.0 or self.motor_dead_band_pa == 0.0:
+            return (0.0,)
+        e = self.dead_band_inverse_error
+        return (self.motor_dead_band_pa * (1.0 - e), self.motor_dead_band_pa * (1.0 + e))
 
     @property
     def dead_zone_loss_db(self) -> float:
@@ -342,7 +365,7 @@ class FlexJointRequirements:
         weighted by the energy of a decaying envelope A0 e^(-sigma t) the loss doubles,
         (8/pi) delta/A0, which is what the nonlinear verification measures at the resonance
         (0.94 dB at 4 %, hyde's 5-10 Hz optimum)."""
-        if self.motor_dead_band_pa == 0.0:
+        if self.residual_dead_band_pa == 0.0:
             return 0.0
         return -20.0 * math.log10(1.0 - 8.0 / math.pi * self.max_dead_band_fraction)
 
@@ -486,7 +509,9 @@ PEAK_ROWS = (
 def peak_limits(sim: SimulatorParams, req: FlexJointRequirements) -> dict:
     """{limit key of PEAK_ROWS: limit}: motor and valve rated pressures [Pa], D/A range [V],
     supply pressure [Pa], accelerometer A/D range [V]."""
-    return {"motor": sim.motor_rated_pressure_pa, "valve": sim.valve_rated_pressure_pa, "command": sim.command_limit_v,
+    inverse = flexjoint_sim.dead_band_inverse_v(sim.with_values(dead_band_inverse_pa=max(req.inverse_estimates_pa())), 1e9)
+    return {"motor": sim.motor_rated_pressure_pa, "valve": sim.valve_rated_pressure_pa,
+            "command": sim.command_limit_v - inverse,  # the linear loop's command leaves room for the inverse
             "supply": sim.supply_pressure_pa, "accelerometer": req.accelerometer_range_v}
 
 
@@ -582,9 +607,9 @@ class FlexJointProblem:
         for i, (name, _, _, note) in enumerate(PEAK_ROWS):
             cons.add(name, peaks[i, :].T, -np.inf, mar.peak_fraction, "-", 1.0, member_labels,
                      f"smooth max over the pulse pair of |signal| / limit ({note}), linear loop")
-        if req.motor_dead_band_pa > 0.0:
+        if req.residual_dead_band_pa > 0.0:
             load = PEAK_ROWS.index(next(r for r in PEAK_ROWS if r[2] == "motor"))
-            cons.add("dead band / peak load pressure", req.motor_dead_band_pa / (peaks[load, :].T * limits["motor"]),
+            cons.add("dead band / peak load pressure", req.residual_dead_band_pa / (peaks[load, :].T * limits["motor"]),
                      -np.inf, req.max_dead_band_fraction, "-", 0.01, member_labels,
                      "the motor's dead zone a small part of every joint's signal (linear loop)")
         cons.add("lead ratio", comp.lead_time_constant_s - req.max_lead_ratio * comp.lead_filter_s, -np.inf, 0.0, "s",

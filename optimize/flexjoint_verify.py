@@ -99,11 +99,13 @@ PAIR_RECORD_S = flexjoint_tracking.TABLE_5_1_WINDOW_S[1]
 
 def simulate(gen: FlexJointParams, sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
              t_end_s: float = PAIR_RECORD_S, settings: VerificationSettings = VerificationSettings(),
-             single_pulse: bool = False) -> dict:
+             single_pulse: bool = False, inverse_pa: float | None = None) -> dict:
     """Nonlinear closed loop for the pulse pair of ``req`` (or its first pulse only): numpy arrays
     keyed by MONITORED, plus "t" [s] and "error_v" (compensated accelerometer - K_con alpha_d).
-    The dead zone of ``req`` (motor_dead_band_pa) replaces the one in ``sim``."""
-    sim = sim.with_values(motor_dead_band_pa=req.motor_dead_band_pa)
+    The dead zone of ``req`` (motor_dead_band_pa) replaces the one in ``sim``, and the dead-zone
+    inverse estimates ``inverse_pa`` (default: the lower of ``req.inverse_estimates_pa()``)."""
+    inverse = min(req.inverse_estimates_pa()) if inverse_pa is None else inverse_pa
+    sim = sim.with_values(motor_dead_band_pa=req.motor_dead_band_pa, dead_band_inverse_pa=inverse)
     n = int(round(t_end_s / settings.dt_s))
     t = np.arange(n) * settings.dt_s
     torque = torque_samples(req.signal(), n * settings.dt_s, settings.dt_s)
@@ -158,16 +160,17 @@ def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointReq
     t_single = settling_record_s(req, settings, family)
     traces, amps, lags = {}, [], []
     peaks = {name: [] for name, *_ in PEAK_ROWS}
-    limits = peak_limits(sim, req)
-    for f_n, zeta in family:
-        label = f"{f_n:g} Hz, zeta {zeta:g}"
+    limits = {**peak_limits(sim, req), "command": sim.command_limit_v}  # the simulated command includes the inverse
+    estimates = req.inverse_estimates_pa()
+    for (f_n, zeta), inverse in ((member, est) for member in family for est in estimates):
+        label = f"{f_n:g} Hz, zeta {zeta:g}" + (f", inverse {inverse / BAR:.3g} bar" if len(estimates) > 1 else "")
         gen = FlexJointParams.from_frequency(f_n, zeta)
-        tr = simulate(gen, sim, comp, req, PAIR_RECORD_S, settings)
+        tr = simulate(gen, sim, comp, req, PAIR_RECORD_S, settings, inverse_pa=inverse)
         tr["mse_v2"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"])
         traces[label] = tr
         freqs = resonance_frequencies_hz(f_n, zeta, req)
         if freqs:
-            single = simulate(gen, sim, comp, req, t_single, settings, single_pulse=True)
+            single = simulate(gen, sim, comp, req, t_single, settings, single_pulse=True, inverse_pa=inverse)
             ratio = measured_response(single, 2.0 * math.pi * np.array(freqs))
             for f, r in zip(freqs, ratio):
                 amps.append((20.0 * math.log10(abs(r)), f"{label}, {f:.3g} Hz"))
@@ -175,7 +178,8 @@ def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointReq
         for name, signal, key, _ in PEAK_ROWS:
             k = int(np.argmax(np.abs(tr[signal])))
             peaks[name].append((float(abs(tr[signal][k]) / limits[key]), f"{label}, t = {tr['t'][k]:.3f} s"))
-    dz = f"dead zone +-{req.motor_dead_band_pa / BAR:.3g} bar"
+    dz = f"dead zone +-{req.motor_dead_band_pa / BAR:.3g} bar" + (
+        f", inverse within +-{100 * req.dead_band_inverse_error:.0f} %" if len(estimates) > 1 else "")
     if amps:
         a, a_at = _worst(amps)
         p, p_at = _worst(lags)

@@ -38,6 +38,9 @@ def build_parser(prog: str = "hyde optimize flexjoint") -> argparse.ArgumentPars
                      help="allowed |phase lag| over the band [deg]; default 20")
     opt.add_argument("--dead-band-bar", type=float, default=defaults.motor_dead_band_pa / BAR,
                      help="motor dead-zone half-width the design must tolerate [bar]; default 1.3")
+    opt.add_argument("--dead-zone-inverse-error", type=float, default=defaults.dead_band_inverse_error,
+                     help="1 (default): no dead-zone inverse; below 1: the compensator inverts the dead band, its "
+                          "estimate off by up to this fraction (verified at both ends)")
     opt.add_argument("--out", default="results/flexjoint", help="output directory")
     add_solver_arguments(opt)
     return opt
@@ -50,7 +53,8 @@ def requirements_from_args(args) -> FlexJointRequirements:
                                  damping_low=args.damping_low, damping_high=args.damping_high,
                                  amplitude_tolerance_db=args.amplitude_tolerance_db,
                                  phase_tolerance_deg=args.phase_tolerance_deg,
-                                 motor_dead_band_pa=args.dead_band_bar * BAR)
+                                 motor_dead_band_pa=args.dead_band_bar * BAR,
+                                 dead_band_inverse_error=args.dead_zone_inverse_error)
 
 
 def result_data(problem: FlexJointProblem, values: dict, settings: VerificationSettings, solve=None, verification=None,

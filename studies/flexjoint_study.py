@@ -6,7 +6,9 @@
 (a) Pareto front (epsilon-constraint continuation through ``studies.runner``, resumable):
     hydraulic power P_s Q_r against the highest joint natural frequency reproduced within spec
     (the band 5 Hz .. epsilon, joints up to epsilon), each point verified in the nonlinear loop
-    with the motor's dead zone on; failed and dominated points are marked, not dropped.
+    with the motor's dead zone on; three fronts: the dead zone tolerated, the dead zone with a
+    dead-zone inverse in the compensator (band estimate within +-25 %, verified at both ends), and
+    an ideal motor; failed and dominated points are marked, not dropped.
 (b) Table 5.1 (seeds/001): MSE of eq. 5.1 over 1.4-2.0 s at 5, 10, 15 Hz, damping 0.1, for the
     thesis's hardware uncompensated and with its (s + 15.71)/(0.8 s), and for hyde's verified
     design, all simulated by hyde (dead zone on and off), beside the rig's numbers.
@@ -45,15 +47,26 @@ FRONTS = (
           "max_frequency_hz", "highest joint natural frequency reproduced within spec [Hz]",
           "hydraulic power P_s Q_r [kW]", (6.0, 8.0, 10.0, 12.0, 15.0), "hydraulic_power", "kW per Hz", anchor=10.0,
           y_column="power_kw"),
+    Front("dead_zone_inverse", "Hydraulic power against the highest joint frequency reproduced: motor dead zone "
+          "+-1.3 bar and a dead-zone inverse in the compensator (its band estimate within +-25 %)",
+          "max_frequency_hz", "highest joint natural frequency reproduced within spec [Hz]",
+          "hydraulic power P_s Q_r [kW]", (6.0, 8.0, 10.0, 12.0, 15.0), "hydraulic_power", "kW per Hz", anchor=10.0,
+          y_column="power_kw"),
     Front("ideal_motor", "Hydraulic power against the highest joint frequency reproduced: ideal motor (no dead zone)",
           "max_frequency_hz", "highest joint natural frequency reproduced within spec [Hz]",
           "hydraulic power P_s Q_r [kW]", (8.0, 10.0, 12.0, 15.0, 18.0), "hydraulic_power", "kW per Hz", anchor=10.0,
           y_column="power_kw"),
 )
-FRONT_REQUIREMENTS = {"dead_zone": {}, "ideal_motor": {"motor_dead_band_pa": 0.0}}
+INVERSE_ERROR = 0.25
+"""The dead-zone inverse's estimate of the band is taken to be off by up to 25 %: the 1.3 bar is a
+reading of Table 4.2's stall torques, not a measurement of the band itself."""
+FRONT_REQUIREMENTS = {"dead_zone": {}, "dead_zone_inverse": {"dead_band_inverse_error": INVERSE_ERROR},
+                      "ideal_motor": {"motor_dead_band_pa": 0.0}}
 """What each front changes in FlexJointRequirements: the dead-zone front keeps the default
-1.3 bar (the verification simulates it); the ideal-motor front shows what the dead zone costs."""
-QUICK_VALUES = {"dead_zone": (10.0,), "ideal_motor": (15.0,)}
+1.3 bar (the verification simulates it); the inverse front adds a dead-zone inverse to the
+compensator (verified at both ends of its estimate); the ideal-motor front shows what the dead
+zone costs."""
+QUICK_VALUES = {"dead_zone": (10.0,), "dead_zone_inverse": (15.0,), "ideal_motor": (15.0,)}
 QUICK_SETTINGS = {"dt_s": 5e-4, "max_record_s": 3.5, "n_band_points": 100}
 """--quick: one point a front, a coarser and shorter verification record."""
 TABLE_5_1_FREQUENCIES_HZ = (5.0, 10.0, 15.0)
@@ -179,7 +192,7 @@ def chosen_rows(rows: list[dict]) -> dict[str, dict]:
 
 def design_label(front: str, row: dict) -> str:
     """Legend and table name of a chosen design: its front's motor and band, 5 Hz to epsilon."""
-    what = "dead-zone-tolerant" if front == "dead_zone" else "ideal-motor"
+    what = {"dead_zone": "dead-zone-tolerant", "dead_zone_inverse": "dead-zone-inverse"}.get(front, "ideal-motor")
     return f"hyde {what} design (5-{number(row['epsilon']):g} Hz)"
 
 
@@ -205,7 +218,8 @@ def table_5_1(chosen: dict[str, dict], dead_band_pa: float, settings: Verificati
             r = {"frequency_hz": f, "damping": TABLE_5_1_DAMPING, "case": design_label(name, row),
                  "design": f"{hardware_text(row)}, {number(row['power_kw']):.3g} kW", "rig_mse_v2": None}
             for tag, band in (("dead_zone", dead_band_pa), ("no_dead_zone", 0.0)):
-                tr = simulate(gen, sim_h, comp_h, dataclasses.replace(req, motor_dead_band_pa=band), window[1], settings)
+                tr = simulate(gen, sim_h, comp_h, with_inverse(dataclasses.replace(req, motor_dead_band_pa=band), name),
+                              window[1], settings)
                 r[f"hyde_mse_v2_{tag}"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"], window)
             out.append(r)
     return out
@@ -236,7 +250,14 @@ def thesis_band_edge_hz(req: FlexJointRequirements, controller=THESIS_COMPENSATO
 
 
 # --- (c) figures --------------------------------------------------------------------------------
-DESIGN_COLORS = {"dead_zone": "tab:blue", "ideal_motor": "tab:purple"}
+DESIGN_COLORS = {"dead_zone": "tab:blue", "dead_zone_inverse": "tab:green", "ideal_motor": "tab:purple"}
+
+
+def with_inverse(req: FlexJointRequirements, front: str) -> FlexJointRequirements:
+    """``req`` with the dead-zone inverse of ``front``'s designs, if they have one (their
+    simulations must run the compensator they were designed with)."""
+    error = FRONT_REQUIREMENTS[front].get("dead_band_inverse_error", 1.0)
+    return dataclasses.replace(req, dead_band_inverse_error=error)
 
 
 def _pyplot():
@@ -301,7 +322,7 @@ def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_
         ax.plot(thesis["t"], thesis["output_v"], color="tab:orange", lw=1, label="thesis hardware, (s+15.71)/(0.8 s)")
         for name, row in chosen.items():
             sim_h, comp_h = split_values(design_from_row(row), THESIS_HARDWARE, ValveSizeRule())
-            tr = simulate(gen, sim_h, comp_h, req, window[1], settings)
+            tr = simulate(gen, sim_h, comp_h, with_inverse(req, name), window[1], settings)
             ax.plot(tr["t"], tr["output_v"], color=DESIGN_COLORS[name], lw=1, label=design_label(name, row))
         ax.set_xlim(*window)
         engineering_axis(ax, "y", label=f"{f:g} Hz [V]")

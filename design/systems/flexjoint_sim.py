@@ -99,10 +99,13 @@ class SimulatorParams(VectorForm):
     """Accelerometer compensator (s + 7.85)/(s + 5.00) (sec. 4.9, 5.3); set zero = pole to
     switch it off."""
     compensator_pole_rad_s: float = 5.0
+    dead_band_inverse_pa: float = 0.0
+    """The controller's estimate of the motor's dead band, which a dead-zone inverse adds to the
+    command in the command's sign (:func:`dead_band_inverse_v`); 0 = no inverse (the thesis's loop)."""
 
     def __post_init__(self):
         for name in self.names():
-            if name == "motor_damping_nms_rad" or name == "motor_dead_band_pa":
+            if name in ("motor_damping_nms_rad", "motor_dead_band_pa", "dead_band_inverse_pa"):
                 check_range("SimulatorParams", name, getattr(self, name), low=0.0, low_inclusive=True)
             elif name == "valve_damping_ratio":
                 check_range("SimulatorParams", name, getattr(self, name), low=0.0, high=5.0)
@@ -208,6 +211,22 @@ def signals(p: SimulatorParams, z, smoothing: Smoothing = EXACT, with_dead_zone:
         "accel_raw_v": raw,
         "accel_compensated_v": raw + x_comp,  # (s + b)/(s + c) raw, x_comp = (b - c)/(s + c) raw
     }
+
+
+INVERSE_RAMP = 0.1
+"""A dead-zone inverse reaches its full offset within +-10 % of that offset of command (tanh): a
+jump at zero would chatter the fixed-step simulation and has no derivative for the optimiser."""
+
+
+def dead_band_inverse_v(p: SimulatorParams, command_v):
+    """The command [V] a dead-zone inverse adds to ``command_v``: the estimated band
+    (``dead_band_inverse_pa``) in volts at the valve's static gain (valve gain / amplifier
+    resistance), in the command's sign, ramped over INVERSE_RAMP of the offset."""
+    offset = p.dead_band_inverse_pa * p.amplifier_resistance_ohm / p.valve_gain_pa_a
+    if numeric_or_none(offset) == 0.0:
+        return 0.0 * command_v
+    # a symbolic offset may be 0 at run time (no inverse): the floor keeps 0 * tanh(v / ramp) finite
+    return offset * ca.tanh(command_v / ca.fmax(INVERSE_RAMP * offset, 1e-12))
 
 
 def outputs(p: SimulatorParams, z, smoothing: Smoothing = EXACT, with_dead_zone: bool = True):

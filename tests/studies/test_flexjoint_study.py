@@ -69,12 +69,24 @@ def test_table_5_1_comparison(results):
     assert (ideal < thesis).all()
 
 
+def test_a_dead_zone_inverse_reaches_15_hz_with_the_dead_zone(results):
+    """Issue "Calibrate models ...", item 3: the top of the thesis's 5-15 Hz range (sec. 1) with
+    the motor's 1.3 bar dead zone on, which the compensator without an inverse does not reach
+    (the peak-pressure rows at 15 Hz, zeta 0.05 and the dead band at 5 Hz, zeta 0.2 conflict):
+    with a dead-zone inverse whose band estimate is off by up to 25 %, verified at both ends of
+    that estimate in the nonlinear loop."""
+    df = pd.read_csv(results / "flexjoint" / "pareto.csv")
+    point = df[(df["front"] == "dead_zone_inverse") & (df["epsilon"] == 15.0)].iloc[0]
+    assert point["solved"] and point["verified"], point.get("reason")
+    assert point["power_kw"] < 7.78  # the thesis's hardware, Tables 4.1-4.2 at 86.25 bar
+
+
 def test_resume_gives_identical_csv(results, capsys):
     out = results / "flexjoint"
     before = {n: (out / n).read_bytes() for n in ("pareto.csv", "table_5_1.csv", "summary.md")}
     capsys.readouterr()
     assert cli.main(["study", "flexjoint", "--quick", "--out", str(out)]) == 0
-    assert "2 already stored" in capsys.readouterr().out
+    assert f"{len(flexjoint_study.FRONTS)} already stored" in capsys.readouterr().out
     for name, data in before.items():
         assert (out / name).read_bytes() == data, name
 
