@@ -207,6 +207,7 @@ class DesignMargins:
     gain_margin_reserve_db: float = 0.5
     spool_reserve: float = 0.0  # taken off the requirement's spool headroom for the duty's feedforward
     margin_grid_refined_at_hz: tuple[float, ...] = ()  # where verification found a margin short (MARGIN_REFINEMENT)
+    pump_reserve_m3_s: float = 0.0  # added to the mean supply demand of the pump capacity rows
     coincident_peaks: bool = False  # hold the supply above the record's highest load at every sample
 
     def spool_headroom(self, req: "SMSPRequirements") -> float:
@@ -459,7 +460,8 @@ def smooth_peak(values_pa, sharpness_per_mpa: float = 20.0):
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
                          reserve_pa: float = 0.0, spool_headroom: float | None = None, record: str = "",
                          coincident: bool = False, supply_reserve_pa: float | None = None,
-                         demand_mean_velocity_m_s: float = 0.0, precharge_reserve_pa: float = 0.0):
+                         demand_mean_velocity_m_s: float = 0.0, precharge_reserve_pa: float = 0.0,
+                         pump_reserve_m3_s: float = 0.0):
     """The duty's pressure, pre-charge and pump rows over one record; ``record`` tags their
     labels when the problem has several.  ``coincident`` adds the rows that hold the supply,
     at every sample, above the record's highest load pressure, and the light load above the
@@ -505,7 +507,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
             cons.add(f"load pressure above the record's highest Ps fraction, mast {i + 1}",
                      p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps_light), reserve_pa, np.inf, "Pa", 1e6,
                      labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
-    demand = area * max(float(np.mean(supply_flow_per_area)), demand_mean_velocity_m_s)
+    demand = area * max(float(np.mean(supply_flow_per_area)), demand_mean_velocity_m_s) + pump_reserve_m3_s
     for name, run, ps, loads in runs:
         cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa,
                  precharge_reserve_pa, np.inf,
@@ -671,7 +673,7 @@ class SMSPProblem:
                                                       self._record_tag(k), self.margins.coincident_peaks,
                                                       self.margins.supply_reserve_pa,
                                                       demand_mean_supply_velocity(self.duty, self.params.mast_spacing_m),
-                                                      self.margins.precharge_reserve_pa)
+                                                      self.margins.precharge_reserve_pa, self.margins.pump_reserve_m3_s)
             energy = energy + duty_energy_kwh_per_h(p, req, samples, ps_light) / len(self.all_samples)
             supply.append(ps_heavy)
         self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),

@@ -7,7 +7,7 @@ import time
 from dataclasses import replace
 
 from design.control.cartesian import WITH_FEEDFORWARD
-from design.systems.smsp import SMSPParams
+from design.systems.smsp import LPM, SMSPParams
 from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
                            decision_variables, optimize)
 from optimize.solve import SolverOptions
@@ -75,7 +75,8 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     plus 2 % (at least 5 %) to the spool reserve, a load pressure above the supply adds the
     shortfall plus 0.2 MPa (at least 0.5 MPa) to the supply reserve, one below Ps/6 the same to
     the pressure reserve, a pre-charge above 0.9 x the lowest working pressure the same to the
-    pre-charge reserve, a damping check adds 0.02.
+    pre-charge reserve, a damping check adds 0.02, a pump short over the record adds 1.5 x its
+    shortfall (at least 0.5 L/min) to the pump rows' demand.
     A gain- or phase-margin check measured at a frequency the margin grid is not yet refined
     around refines it there (``DesignMargins.margin_grid_refined_at_hz``): the grid missed the
     peak, and no reserve can help then.  At a frequency already refined, a gain margin adds 1 dB
@@ -106,6 +107,9 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
             changes["gain_margin_reserve_db"] = margins.gain_margin_reserve_db + 1.0
         elif "damping" in r:
             changes["damping_reserve"] = margins.damping_reserve + 0.02
+        elif r.startswith("pump capacity over the record"):  # the simulation drew more than the rows' demand
+            changes["pump_reserve_m3_s"] = max(changes.get("pump_reserve_m3_s", 0.0), margins.pump_reserve_m3_s
+                                               + max(0.5, -1.5 * c.measured) * LPM)
     if len(refined) > len(margins.margin_grid_refined_at_hz):
         changes["margin_grid_refined_at_hz"] = tuple(refined)
     return replace(margins, **changes) if changes else None
@@ -127,6 +131,7 @@ def describe_margins(m: DesignMargins) -> str:
             f"supply reserve {supply / 1e6:.3g} MPa, pre-charge reserve {m.precharge_reserve_pa / 1e6:.3g} MPa, "
             f"spool reserve {m.spool_reserve:.3g}, damping reserve {m.damping_reserve:.3g}, "
             f"gain-margin reserve {m.gain_margin_reserve_db:.3g} dB"
+            + (f", pump reserve {m.pump_reserve_m3_s / LPM:.3g} L/min" if m.pump_reserve_m3_s else "")
             + ("".join(f", margin grid refined at {f:.4g} Hz" for f in m.margin_grid_refined_at_hz)))
 
 

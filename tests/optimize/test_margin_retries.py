@@ -42,3 +42,13 @@ def test_a_pressure_shortfall_adds_to_the_pressure_reserve():
 
 def test_a_failure_no_reserve_can_help_stops_the_retries():
     assert tightened_margins(DesignMargins(), [failed("mast within travel (payload 0 kN)", 1.6, 1.5, "m")]) is None
+
+
+def test_a_pump_short_over_the_record_adds_one_and_a_half_times_its_shortfall_to_the_demand():
+    """The batch's SS4 / time-scale-1 cases: the simulated valves drew 0.63 L/min more over the
+    record than the pump could give; a retry asks the pump rows for 1.5 x that (at least 0.5 L/min)."""
+    lpm = 1e-3 / 60.0
+    m = tightened_margins(DesignMargins(), [failed("pump capacity over the record (payload 22 kN)", -0.6312, 0.0, "L/min")])
+    assert m.pump_reserve_m3_s == pytest.approx(1.5 * 0.6312 * lpm)
+    small = tightened_margins(m, [failed("pump capacity over the record (payload 0 kN)", -0.1, 0.0, "L/min")])
+    assert small.pump_reserve_m3_s == pytest.approx(m.pump_reserve_m3_s + 0.5 * lpm)
