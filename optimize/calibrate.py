@@ -29,7 +29,8 @@ UNITS = {"Hz": ("frequency", 1.0), "%": ("ratio", 0.01), "-": ("ratio", 1.0), ""
          "s": ("time", 1.0), "ms": ("time", 1e-3), "Pa": ("pressure", 1.0), "kPa": ("pressure", 1e3),
          "MPa": ("pressure", 1e6), "bar": ("pressure", 1e5), "m": ("length", 1.0), "mm": ("length", 1e-3),
          "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180.0), "V": ("voltage", 1.0), "V^2": ("voltage^2", 1.0),
-         "N": ("force", 1.0), "kN": ("force", 1e3)}
+         "N": ("force", 1.0), "kN": ("force", 1e3),
+         "1/s": ("rate", 1.0), "rad/s": ("rate", 1.0)}
 """Units a data file may use: (quantity, factor to the quantity's SI unit; a fraction for %)."""
 Z95 = 1.959964
 
@@ -131,10 +132,15 @@ class Fit:
         return out
 
 
-def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0) -> Fit:
+def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0,
+        hessian: str = "exact") -> Fit:
     """Fit ``parameters`` so that ``predict(theta)`` (theta: name -> MX, SI) meets ``measured``
     (weights 1 / ``sigma``); ``starts`` starts (the priors' means or the bounds' midpoints first,
-    then uniform draws of ``seed``); the lowest cost wins."""
+    then uniform draws of ``seed``); the lowest cost wins.  ``hessian`` "exact" or
+    "limited-memory" (Ipopt's quasi-Newton, for predictions whose second derivatives are costly,
+    e.g. long simulations; the gradients and the intervals' Jacobian stay exact)."""
+    if hessian not in ("exact", "limited-memory"):
+        raise ValueError(f"hessian = {hessian!r} is not allowed; choose one of: exact, limited-memory")
     n = len(parameters)
     if len(measured) + sum(p.prior_mean is not None for p in parameters) < n:
         raise DataError(f"{len(measured)} measured points cannot fit {n} parameters without priors; "
@@ -145,7 +151,8 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     priors = [(theta[p.name] - p.prior_mean) / p.prior_sd for p in parameters if p.prior_mean is not None]
     rows = ca.vertcat(residual, *priors)
     solver = ca.nlpsol("hyde_calibrate", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)},
-                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10})
+                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
+                        "ipopt.hessian_approximation": hessian})
     lower = np.array([p.lower / p.nominal for p in parameters])
     upper = np.array([p.upper / p.nominal for p in parameters])
     first = np.array([(p.prior_mean if p.prior_mean is not None else 0.5 * (p.lower + p.upper)) / p.nominal

@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(argv=None) -> int:
     """Fit, report, write the parameter file, the report and the figure; exit 0 when every point
-    agrees within AGREEMENT in the fitted model."""
+    agrees within the model's AGREEMENT (default AGREEMENT) in the fitted model."""
     args = build_parser().parse_args(argv)
     if args.name not in CALIBRATIONS:
         raise ValueError(f"name = {args.name!r} has no calibration; choose one of: {', '.join(CALIBRATIONS)}")
@@ -47,7 +47,9 @@ def run(argv=None) -> int:
     quantity, unit, factor = model.DISPLAY
     say(f"hyde: calibrating {args.name} to {path} ({len(measured)} points, {len(model.PARAMETERS)} parameters: "
         f"{', '.join(p.name for p in model.PARAMETERS)})")
-    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=args.starts)
+    agreement = getattr(model, "AGREEMENT", AGREEMENT)  # in the measurement's SI unit
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=args.starts,
+                 hessian=getattr(model, "HESSIAN", "exact"))
     for line in result.lines(unit, factor):
         say(f"  {line}")
     prior = {p.name: p.prior_mean for p in model.PARAMETERS if p.prior_mean is not None}
@@ -57,8 +59,8 @@ def run(argv=None) -> int:
         f"{lab}: {m * factor:.3g} -> {a * factor:.3g} {unit}" for lab, m, a in zip(result.labels, measured, after)))
     worst = float(np.max(np.abs(result.residuals)))
     worst_sim = float(np.max(np.abs(after - measured)))
-    verdict = (f"the fitted model reproduces every point within {AGREEMENT * factor:g} {unit} (worst {worst * factor:.2g})"
-               if worst <= AGREEMENT else f"the fit misses by up to {worst * factor:.3g} {unit}: physics is missing")
+    verdict = (f"the fitted model reproduces every point within {agreement * factor:g} {unit} (worst {worst * factor:.2g})"
+               if worst <= agreement else f"the fit misses by up to {worst * factor:.3g} {unit}: physics is missing")
     say(f"  {verdict}; the nonlinear simulation's worst is {worst_sim * factor:.3g} {unit}")
     shown = args.data if args.data else f"shipped: {path.name}"  # no machine's absolute path in the file
     calibration = {"system": args.name, "data": shown, "data_sha256": file_sha256(path), "status": result.status,
@@ -75,7 +77,7 @@ def run(argv=None) -> int:
                                                  before if before is not None else [None] * len(after))]})
     figure(result, after, before, quantity, unit, factor, out / "calibration", f"{args.name}: measured against fitted")
     say(f"  wrote {out / 'calibrated_params.toml'}, calibration.json and calibration.png")
-    return EXIT_OK if worst <= AGREEMENT else EXIT_FAILED
+    return EXIT_OK if worst <= agreement else EXIT_FAILED
 
 
 def figure(result, simulated, before, quantity, unit, factor, stem, title):
