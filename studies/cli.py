@@ -30,7 +30,7 @@ SYSTEMS = {
     "cabin": "studies.cabin_app",
     "servo": "design.systems.merritt_servo",
 }
-CALIBRATIONS = {"cabin": "optimize.cabin_calibration"}
+CALIBRATIONS = {"cabin": "optimize.cabin_calibration", "flexjoint": "optimize.flexjoint_calibration"}
 STUDIES = {
     "smsp-pareto": "studies.smsp_pareto",
     "smsp-batch": "studies.smsp_batch",

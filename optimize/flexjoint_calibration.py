@@ -1,0 +1,209 @@
+"""The flexible-joint simulator's model fitted to the rig's tracking errors, seeds/001 Table 5.1 (hyde calibrate flexjoint).
+
+The prediction is the MSE of eq. 5.1 over 1.4-2.0 s of the shared simulator (design/systems/
+flexjoint_sim.py ``dynamics``, RK4 at the rig's 1 ms through a CasADi mapaccum, exact
+derivatives; smoothed dead zone) driven by the generator (zeta 0.1, 5/10/15 Hz) through each of
+Table 5.1's compensators 1, (s + 4)/(0.8 s), (s + 8)/(0.8 s), (s + 15.71)/(0.8 s), the thesis
+hardware ``optimize.flexjoint.THESIS_HARDWARE``.  The generator and the open-loop compensator do
+not depend on the fitted hardware, so their command is computed once and held over each step, as
+the rig's D/A holds it; against flexjoint_tracking.tracking_mse (one RK4 loop, exact dead zone)
+the two agree within 1 % (0.1251 / 0.1251, 0.3363 / 0.3362 V^2 at 5 / 15 Hz, dead band 1.3 bar).
+
+Fitted, chosen by measuring how each candidate the thesis points to moves the sign of MSE(s +
+15.71) - MSE(1), which Table 5.1 has at +0.078 / +0.068 / +0.038 V^2 at 5 / 10 / 15 Hz:
+
+* the motor dead band (prior 1.3 +- 0.4 bar: Table 4.2's stall torques, sec. 5.4.5 "severe
+  dead-zone"); 0-5 bar keeps the 5 Hz sign at -0.049 .. -0.035 V^2;
+* the valve bandwidth omega_nv (prior 60 +- 10 Hz, sec. 5.2) and gain K_v (prior 207 +- 41 bar
+  per 10 mA, Table 4.1): a slow valve (15 Hz) or a gain of 600 bar flips 10 and 15 Hz (25 Hz or
+  400 bar: 15 Hz only) but never 5 Hz (-0.032 .. -0.061 V^2);
+* a noise floor on the accelerometer signal (no prior; "noise in the output signals", sec. 6.1),
+  the same for every case: it sets the level, not the direction.
+
+Not fitted, measured the same way: the accelerometer corner (3-25 rad/s: 5 Hz sign -0.041 ..
+-0.051), link inertia (0.5-6 kg m^2) and motor damping (5-80 N m s/rad), all negative at 5 Hz;
+a transport delay on the command (10 ms: 15 Hz MSE 0.60 V^2 against the rig's 0.24; 40 ms turns
+5 Hz positive, +0.035, but 10 Hz reaches 0.62-0.73 V^2).
+
+Result (4 parameters, 12 points, sigma 0.015 V^2 assumed): dead band 1.38 bar (at its prior),
+omega_nv 93 Hz and K_v 356 bar (each pulled 3-4 prior sd away), noise floor 0.155 V^2; cost 135
+(chi^2 270 on 8 degrees of freedom), residuals up to 0.10 V^2, and compensation still LOWERS the
+MSE at every frequency (-0.063 / -0.039 / -0.013 V^2 against the rig's +0.078 / +0.068 /
++0.038).  No parameter of the model explains Table 5.1's direction.
+
+The missing effect, named and sized (:func:`equivalent_response`): read each frequency's four
+rows as one complex response T at the generator's frequency, MSE = |T C(jw) - 1|^2 times the
+reference's mean square in the window (0.203 / 0.415 / 0.621 V^2).  The rig's rows give T =
+0.345 at -60 deg (5 Hz, all four rows within 0.005 V^2), 0.37 at -50.5 deg (10 Hz, within
+0.031), 0.525 at -33.5 deg (15 Hz, within 0.019); the linearised model's T is 0.343 at +22 deg,
+0.366 at -8 deg, 0.361 at -27 deg.  The gain agrees at 5 and 10 Hz; the rig LAGS the model by 82
+deg at 5 Hz, 42 deg at 10 Hz and 7 deg at 15 Hz.  The compensator's integral part adds lag
+(26.6 deg at 5 Hz), which helps a model that leads and hurts a rig that lags.  A lag that falls as
+the frequency, and with it the signal's amplitude, rises is neither a delay (its lag would grow)
+nor the memoryless dead zone (no lag): it is what hysteresis or stiction in the vane motor gives,
+the effects sec. 6.1 names beside the dead zone ("time delay in some of the peaks").  hyde's motor
+has neither; adding one is the next step, and its target is this lag.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib import resources
+
+import casadi as ca
+import numpy as np
+
+from design.control.flexjoint_controllers import FeedforwardGain, InverseCompensator
+from design.integrate import held_input_step
+from design.systems import flexjoint_sim, flexjoint_tracking
+from design.systems.flexjoint import FlexJointParams
+from design.systems.flexjoint_sim import SMOOTH, SimulatorParams
+from optimize.calibrate import DataError, FitParameter, read_measurements
+from optimize.flexjoint import THESIS_HARDWARE
+
+NAME = "flexjoint"
+COLUMNS = {"frequency": "Hz", "damping": "-", "compensator_zero": "1/s", "mse": "V^2", "sigma": "V^2"}
+SHIPPED_DATA = "flexjoint_table_5_1.csv"
+DT_S = 1e-3
+"""The rig's Simulink step, ode4 at 1 ms (Table 4.4), and the simulation's."""
+WINDOW_S = flexjoint_tracking.TABLE_5_1_WINDOW_S
+EXTRA = {"noise_floor_v2": "the mean square of the noise on the compensated accelerometer signal (sec. 6.1)"}
+"""Fitted quantities that are not fields of SimulatorParams: effects the shared simulator lacks."""
+PARAMETERS = (
+    FitParameter("motor_dead_band_pa", "Pa", 0.0, 5.0e5, 1.3e5,
+                 "motor dead band (half-width on the load pressure)", 1.3e5, 0.4e5),
+    FitParameter("valve_natural_frequency_hz", "Hz", 10.0, 150.0, 60.0,
+                 "valve bandwidth omega_nv of eq. 3.1", 60.0, 10.0),
+    FitParameter("valve_rated_pressure_pa", "Pa", 50.0e5, 600.0e5, 207.0e5,
+                 "valve gain K_v = rated pressure / 10 mA (Table 4.1)", 207.0e5, 41.0e5),
+    FitParameter("noise_floor_v2", "V^2", 0.0, 0.3, 0.1, EXTRA["noise_floor_v2"]),
+)
+HESSIAN = "limited-memory"
+"""Second derivatives through 12 x 2000 RK4 steps cost about 5 times the quasi-Newton fit (55 s
+against 13 s a start, measured); gradients and the intervals' Jacobian stay exact."""
+AGREEMENT = 0.03
+"""A fitted point "agrees" within 0.03 V^2: twice the assumed sigma of the data file."""
+
+
+def shipped_data_path():
+    """The thesis's Table 5.1, shipped with hyde (design/systems/data)."""
+    return resources.files("design.systems.data").joinpath(SHIPPED_DATA)
+
+
+def load(path) -> dict:
+    """The measurements of ``path``: generator frequency [Hz] and damping, the compensator's zero
+    z of (s + z)/(0.8 s) [read as 1/s; 0 = not compensated], MSE and sigma [V^2]; DataError for a
+    frequency outside 1-30 Hz, a negative zero, or an MSE or sigma that is not positive."""
+    data = read_measurements(path, COLUMNS)
+    if np.any((data["frequency"] < 1.0) | (data["frequency"] > 30.0)):
+        raise DataError(f"{path}: column 'frequency' must lie in 1 to 30 Hz (the generator's joints, sec. 1.3)")
+    if np.any(data["damping"] <= 0.0) or np.any(data["damping"] >= 1.0):
+        raise DataError(f"{path}: column 'damping' must lie in (0, 1)")
+    if np.any(data["compensator_zero"] < 0.0):
+        raise DataError(f"{path}: column 'compensator_zero' must be 0 (not compensated) or positive")
+    if np.any(data["mse"] <= 0.0) or np.any(data["sigma"] <= 0.0):
+        raise DataError(f"{path}: columns 'mse' and 'sigma' must be positive")
+    return data
+
+
+def controller(zero_1_s: float):
+    """Table 5.1's compensator: 1 (FeedforwardGain) for zero 0, else (s + zero)/(0.8 s)."""
+    return FeedforwardGain() if zero_1_s == 0.0 else InverseCompensator.tuned(float(zero_1_s))
+
+
+def drive(frequency_hz: float, damping: float, zero_1_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(reference K_con alpha_d [V], command v_e [V]) at each 1 ms step over 0-2 s: the generator
+    and the compensator, integrated by flexjoint_tracking's simulator (they do not depend on the
+    simulator's hardware: the compensator is open loop).  The command is the step's mean (the
+    average of its two ends), held over the step as the rig's D/A holds it."""
+    gen = FlexJointParams.from_frequency(frequency_hz, damping)
+    n = int(round(WINDOW_S[1] / DT_S))
+    res = flexjoint_tracking.simulate_tracking(gen, THESIS_HARDWARE, controller(zero_1_s), (n + 1) * DT_S, DT_S)
+    cmd = res["command_v"]
+    return res["reference_v"][:n], 0.5 * (cmd[:n] + cmd[1:n + 1])
+
+
+@lru_cache(maxsize=None)
+def _simulator(n_steps: int) -> ca.Function:
+    """(z0, [command; reference] 2 x N, sim params) -> compensated accelerometer minus
+    the reference at each step's start [V], RK4 at DT_S, smoothed dead zone (SMOOTH)."""
+    z, u = ca.SX.sym("z", flexjoint_sim.N_STATES), ca.SX.sym("u", 2)
+    ps = ca.SX.sym("sim", flexjoint_sim.N_PARAMS)
+    sim = SimulatorParams.from_vector(ps)
+    dz = flexjoint_sim.dynamics(sim, z, u[0], SMOOTH)
+    err = flexjoint_sim.signals(sim, z, SMOOTH)["accel_compensated_v"] - u[1]
+    step = held_input_step("flexjoint_cal_rk4", z, u, ps, dz, err, dt_s=DT_S)
+    return step.mapaccum("flexjoint_cal", n_steps)
+
+
+def _split(theta: dict, base: SimulatorParams):
+    fields = {k: v for k, v in theta.items() if k not in EXTRA}
+    return base.with_values(**fields), theta.get("noise_floor_v2", 0.0)
+
+
+def predictor(data: dict, base: SimulatorParams = THESIS_HARDWARE):
+    """theta (name -> MX) -> the MSE [V^2] over Table 5.1's window of every measured case."""
+    n = int(round(WINDOW_S[1] / DT_S))
+    t = np.arange(n) * DT_S
+    mask = ca.DM(((t >= WINDOW_S[0]) & (t < WINDOW_S[1])).astype(float) / np.count_nonzero(
+        (t >= WINDOW_S[0]) & (t < WINDOW_S[1])))
+    drives = [drive(f, z, c) for f, z, c in zip(data["frequency"], data["damping"], data["compensator_zero"])]
+    fn = _simulator(n)
+
+    def predict(theta):
+        sim, noise = _split(theta, base)
+        out = []
+        for ref, cmd in drives:
+            u = ca.vertcat(ca.DM(cmd).T, ca.DM(ref).T)
+            err = fn(ca.DM.zeros(flexjoint_sim.N_STATES), u, ca.vertcat(*sim.to_list()))[1]
+            out.append(ca.mtimes(err ** 2, mask) + noise)
+        return ca.vertcat(*out)
+
+    return predict
+
+
+def simulated(data: dict, values: dict, base: SimulatorParams = THESIS_HARDWARE) -> np.ndarray:
+    """The cross-check: flexjoint_tracking.tracking_mse (generator, compensator and simulator in one
+    RK4 loop, exact dead zone) with the simulator fields of ``values``, plus the noise floor."""
+    sim, noise = _split(values, base)
+    return np.array([flexjoint_tracking.tracking_mse(FlexJointParams.from_frequency(float(f), float(z)), sim,
+                                                     controller(float(c)), WINDOW_S) + float(noise)
+                     for f, z, c in zip(data["frequency"], data["damping"], data["compensator_zero"])])
+
+
+def equivalent_response(data: dict, frequency_hz: float) -> tuple[float, float, float]:
+    """(gain, phase [deg], worst residual [V^2]) of the one complex number T that, read as the
+    response at ``frequency_hz`` and multiplied by each compensator's C(j w), best reproduces the
+    measured MSEs of that frequency as |T C - 1|^2 times the reference's mean square in the
+    window (a single-frequency reading of Table 5.1; grid search, 0.005 in gain, 0.5 deg)."""
+    rows = np.isclose(data["frequency"], frequency_hz)
+    ref, _ = drive(frequency_hz, float(data["damping"][rows][0]), 0.0)
+    t = np.arange(ref.size) * DT_S
+    power = float(np.mean(ref[(t >= WINDOW_S[0]) & (t < WINDOW_S[1])] ** 2))
+    w = 2.0 * np.pi * frequency_hz
+    comp = np.array([1.0 if z == 0.0 else (1j * w + z) / (0.8j * w) for z in data["compensator_zero"][rows]])
+    gain, phase = np.meshgrid(np.arange(0.0, 2.0, 0.005), np.radians(np.arange(-180.0, 180.0, 0.5)), indexing="ij")
+    t_jw = (gain * np.exp(1j * phase))[..., None]
+    pred = np.abs(t_jw * comp - 1.0) ** 2 * power
+    cost = np.sum(((pred - data["mse"][rows]) / data["sigma"][rows]) ** 2, axis=-1)
+    i, j = np.unravel_index(np.argmin(cost), cost.shape)
+    return float(gain[i, j]), float(np.degrees(phase[i, j])), float(np.max(np.abs(pred[i, j] - data["mse"][rows])))
+
+
+def model_response(frequency_hz: float, sim: SimulatorParams = THESIS_HARDWARE) -> tuple[float, float]:
+    """(gain, phase [deg]) of the linearised model's T(j w), not compensated (compensated accelerometer)."""
+    amp, lag = flexjoint_tracking.tracking_error(*flexjoint_tracking.tracking_coefficients(sim, FeedforwardGain()),
+                                                 [2.0 * np.pi * frequency_hz])
+    return float(10.0 ** (amp[0] / 20.0)), float(-lag[0])
+
+
+def labels(data: dict) -> list[str]:
+    """One label per case: the frequency and the compensator."""
+    return [f"{f:g} Hz, " + ("1" if c == 0.0 else f"(s+{c:g})/0.8s") for f, c in zip(data["frequency"], data["compensator_zero"])]
+
+
+def observations(data: dict):
+    """(measured, sigma) the fit weighs: the MSE and its uncertainty [V^2]."""
+    return data["mse"], data["sigma"]
+
+
+DISPLAY = ("tracking MSE 1.4-2.0 s", "V^2", 1.0)
