@@ -78,8 +78,9 @@ PARAMETERS = (
     FitParameter("noise_floor_v2", "V^2", 0.0, 0.3, 0.1, EXTRA["noise_floor_v2"]),
 )
 HESSIAN = "limited-memory"
-"""Second derivatives through 12 x 2000 RK4 steps cost about 5 times the quasi-Newton fit (55 s
-against 13 s a start, measured); gradients and the intervals' Jacobian stay exact."""
+"""Second derivatives through 12 x 2000 RK4 steps are costly: exact, 27 s a start with 2 of the
+parameters; limited-memory, 13 s a start with all 4 (measured).  Gradients and the intervals'
+Jacobian stay exact."""
 AGREEMENT = 0.03
 """A fitted point "agrees" within 0.03 V^2: twice the assumed sigma of the data file."""
 
@@ -197,8 +198,8 @@ def model_response(frequency_hz: float, sim: SimulatorParams = THESIS_HARDWARE) 
 
 
 def labels(data: dict) -> list[str]:
-    """One label per case: the frequency and the compensator."""
-    return [f"{f:g} Hz, " + ("1" if c == 0.0 else f"(s+{c:g})/0.8s") for f, c in zip(data["frequency"], data["compensator_zero"])]
+    """One label per case: the frequency and the compensator ("1", or s+z for (s + z)/(0.8 s)), short for the figure."""
+    return [f"{f:g} Hz " + ("1" if c == 0.0 else f"s+{c:g}") for f, c in zip(data["frequency"], data["compensator_zero"])]
 
 
 def observations(data: dict):
