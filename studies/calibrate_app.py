@@ -93,7 +93,7 @@ def figure(result, simulated, before, quantity, unit, factor, stem, title):
     x = np.arange(len(result.labels))
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     ax.errorbar(x, result.measured * factor, yerr=result.sigma * factor, fmt="ko", capsize=4, label="measured")
-    ax.plot(x, result.predicted * factor, "s-", color="C0", label="calibrated model (linear estimate, fitted)")
+    ax.plot(x, result.predicted * factor, "s-", color="C0", label="calibrated model (the fitted prediction)")
     ax.plot(x, simulated * factor, "^--", color="C2", label="calibrated model, nonlinear simulation")
     if before is not None:
         ax.plot(x, before * factor, "v:", color="C3", label="model before calibration, nonlinear simulation")
