@@ -46,7 +46,7 @@ from design.control import cabin_controllers as ctl
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_linear as lin
 from design.systems.cabin import GRAVITY_M_S2, LPM, CabinParams
-from optimize.codesign import run_codesign
+from optimize.codesign import SolvedRun, run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
 from optimize.variables import Variable, VariableSet, narrowed
@@ -483,7 +483,7 @@ class CabinProblem:
 
 
 @dataclass
-class CabinOutcome:
+class CabinOutcome(SolvedRun):
     """A cabin co-design run: the problem, Ipopt's outcome, the design it found and the outputs there."""
 
     problem: CabinProblem
@@ -491,11 +491,6 @@ class CabinOutcome:
     design: CabinDesign
     outputs: dict = field(default_factory=dict)
     attempts: list = field(default_factory=list)
-
-    @property
-    def success(self) -> bool:
-        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
-        return self.solve.success
 
     @property
     def infeasible(self) -> list[str]:

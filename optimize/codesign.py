@@ -19,8 +19,17 @@ import casadi as ca
 from optimize.solve import KILLED_STATUS, SolveOutcome, SolverOptions, solve
 
 
+class SolvedRun:
+    """Mixin of every co-design outcome that holds Ipopt's ``solve`` (a SolveOutcome)."""
+
+    @property
+    def success(self) -> bool:
+        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
+        return self.solve.success
+
+
 @dataclass
-class CodesignRun:
+class CodesignRun(SolvedRun):
     """What :func:`run_codesign` gives back: Ipopt's outcome (the exact-Hessian retry's when there was
     one, iterations and wall time summed over both), the problem's ``outputs`` evaluated at its
     design, and one line per Ipopt run."""
@@ -28,11 +37,6 @@ class CodesignRun:
     solve: SolveOutcome
     outputs: dict = field(default_factory=dict)
     attempts: list = field(default_factory=list)  # one line per Ipopt run
-
-    @property
-    def success(self) -> bool:
-        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
-        return self.solve.success
 
 
 WALL_TIME_STATUSES = ("Maximum_WallTime_Exceeded", KILLED_STATUS)

@@ -57,7 +57,7 @@ from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams, PulsePair, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams, Smoothing
 from design.vector_form import VectorForm
-from optimize.codesign import run_codesign
+from optimize.codesign import SolvedRun, run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
 from optimize.variables import Variable, VariableSet, narrowed
@@ -631,7 +631,7 @@ class FlexJointProblem:
 
 
 @dataclass
-class CodesignOutcome:
+class CodesignOutcome(SolvedRun):
     """A flexible-joint co-design run: the problem, Ipopt's outcome, the simulator and compensator
     it found and the outputs there."""
 
@@ -641,11 +641,6 @@ class CodesignOutcome:
     compensator: LeadInverseCompensator
     outputs: dict = field(default_factory=dict)
     attempts: list = field(default_factory=list)
-
-    @property
-    def success(self) -> bool:
-        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
-        return self.solve.success
 
 
 POWER_SCALE_W = 1e3

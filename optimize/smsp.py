@@ -31,7 +31,7 @@ from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
 from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
 from optimize.certify import DEFAULT_RECORDS
-from optimize.codesign import run_codesign
+from optimize.codesign import SolvedRun, run_codesign
 from optimize.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
 from optimize.variables import Variable, VariableSet, narrowed
@@ -787,7 +787,7 @@ class SMSPProblem:
 
 
 @dataclass
-class CodesignOutcome:
+class CodesignOutcome(SolvedRun):
     """An SMSP co-design solve: the solver's outcome and the optimum split into parameters and gains."""
     problem: SMSPProblem
     solve: SolveOutcome
@@ -795,11 +795,6 @@ class CodesignOutcome:
     gains: CartesianGains
     outputs: dict = field(default_factory=dict)  # energy_kwh_per_h, pump_power_kw, accumulator_volume_l at the optimum
     attempts: list = field(default_factory=list)  # one line per Ipopt run
-
-    @property
-    def success(self) -> bool:
-        """True when Ipopt converged and no constraint is violated."""
-        return self.solve.success
 
 
 def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
