@@ -195,3 +195,35 @@ def params_toml(table: dict, calibration: dict) -> str:
     lines += [f"{k} = {fmt(v)}" for k, v in table.items()]
     lines += ["", "[calibration]"] + [f"{k} = {fmt(v)}" for k, v in calibration.items()]
     return "\n".join(lines) + "\n"
+
+
+def read_params_file(path, fields: set, *, owner: str, measurement_only: tuple = ()) -> tuple[dict, dict]:
+    """(the numbers of ``[parameters]``, what result.json records of the file: its path, SHA-256,
+    ``[parameters]`` and ``[calibration]``) of a parameter file (``hyde optimize NAME --params``).
+
+    Every key must name one of ``fields`` (of the dataclass ``owner``) or one of
+    ``measurement_only`` (fitted to explain the data, not a model parameter: recorded, not
+    returned); anything else, a value that is not a number or a file that is not TOML raises
+    ResultFileError naming the file and the key."""
+    from optimize.result_file import ResultFileError
+    from optimize.schema import tomllib
+
+    where = str(path)
+    try:
+        table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ResultFileError(f"{where}: cannot read a TOML parameter file ({exc})") from None
+    values = table.get("parameters")
+    if not isinstance(values, dict):
+        raise ResultFileError(f"{where}: missing table [parameters]")
+    out = {}
+    for key, value in values.items():
+        if key not in fields and key not in measurement_only:
+            raise ResultFileError(f"{where}: parameters.{key} is not a field of {owner}; allowed: {', '.join(sorted(fields))}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ResultFileError(f"{where}: parameters.{key} = {value!r} must be a finite number")
+        if key in fields:
+            out[key] = float(value)
+    recorded = {"params_file": where, "params_sha256": file_sha256(path), "parameters": values,
+                **dict(table.get("calibration", {}))}
+    return out, recorded

@@ -68,29 +68,12 @@ def requirements_from_args(args, base: CabinParams | None = None) -> CabinRequir
 def params_from_file(path) -> tuple[CabinParams, dict]:
     """(the rig's parameters with the file's [parameters], what result.json records of the file);
     ResultFileError naming the file and the key for an unknown field or a value out of range."""
-    from optimize.calibrate import file_sha256
-    from optimize.schema import tomllib
+    from optimize.calibrate import read_params_file
 
-    where = str(path)
-    try:
-        table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ResultFileError(f"{where}: cannot read a TOML parameter file ({exc})") from None
-    values = table.get("parameters")
-    if not isinstance(values, dict):
-        raise ResultFileError(f"{where}: missing table [parameters]")
-    known = {f.name for f in fields(CabinParams)}
-    for key, value in values.items():
-        if key not in known:
-            raise ResultFileError(f"{where}: parameters.{key} is not a field of CabinParams; allowed: {', '.join(sorted(known))}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ResultFileError(f"{where}: parameters.{key} = {value!r} must be a number")
-    numbers = {k: float(v) for k, v in values.items()}
+    numbers, recorded = read_params_file(path, {f.name for f in fields(CabinParams)}, owner="CabinParams")
     if "command_delay_s" in numbers:  # the simulation steps in whole milliseconds
         numbers["command_delay_s"] = round(numbers["command_delay_s"], 3)
-    base = _build(CabinParams, numbers, where, "parameters")
-    return base, {"params_file": where, "params_sha256": file_sha256(path), "parameters": values,
-                  **{k: v for k, v in table.get("calibration", {}).items()}}
+    return _build(CabinParams, numbers, str(path), "parameters"), recorded
 
 
 def print_design(design: CabinDesign):

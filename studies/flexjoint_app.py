@@ -8,8 +8,8 @@ from pathlib import Path
 
 from design.systems.flexjoint_sim import SimulatorParams
 from optimize.flexjoint import (
-    THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, LeadInverseCompensator, ValveSizeRule, hydraulic_power_w,
-    optimize, split_values,
+    HARDWARE_VARIABLES, THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, LeadInverseCompensator, ValveSizeRule,
+    hydraulic_power_w, optimize, split_values,
 )
 from optimize.flexjoint_verify import VerificationSettings, verify
 from optimize.result_file import ResultFileError, base_result, design_values, read_result_file, require, write_json_atomic
@@ -36,24 +36,30 @@ def build_parser(prog: str = "hyde optimize flexjoint") -> argparse.ArgumentPars
                      help="allowed |amplitude error| over the band [dB]; default 1")
     opt.add_argument("--phase-tolerance-deg", type=float, default=defaults.phase_tolerance_deg,
                      help="allowed |phase lag| over the band [deg]; default 20")
-    opt.add_argument("--dead-band-bar", type=float, default=defaults.motor_dead_band_pa / BAR,
-                     help="motor dead-zone half-width the design must tolerate [bar]; default 1.3")
+    opt.add_argument("--dead-band-bar", type=float, default=None,
+                     help="motor dead-zone half-width the design must tolerate [bar]; default 1.3, or the --params "
+                          "file's motor_dead_band_pa")
     opt.add_argument("--dead-zone-inverse-error", type=float, default=defaults.dead_band_inverse_error,
                      help="1 (default): no dead-zone inverse; below 1: the compensator inverts the dead band, its "
                           "estimate off by up to this fraction (verified at both ends)")
+    opt.add_argument("--params", default=None, help="TOML parameter file, e.g. written by hyde calibrate flexjoint: its "
+                                                    "[parameters] replace the simulator's defaults (the co-design still "
+                                                    "sizes valve, supply and motor; a dead band becomes the requirement's "
+                                                    "unless --dead-band-bar is given)")
     opt.add_argument("--out", default="results/flexjoint", help="output directory")
     add_solver_arguments(opt)
     return opt
 
 
-def requirements_from_args(args) -> FlexJointRequirements:
+def requirements_from_args(args, dead_band_pa: float = FlexJointRequirements().motor_dead_band_pa) -> FlexJointRequirements:
     """FlexJointRequirements from the command line (band, dampings, tolerances, dead band [bar]);
     its own checks reject bad values."""
     return FlexJointRequirements(min_frequency_hz=args.min_frequency_hz, max_frequency_hz=args.max_frequency_hz,
                                  damping_low=args.damping_low, damping_high=args.damping_high,
                                  amplitude_tolerance_db=args.amplitude_tolerance_db,
                                  phase_tolerance_deg=args.phase_tolerance_deg,
-                                 motor_dead_band_pa=args.dead_band_bar * BAR,
+                                 motor_dead_band_pa=(args.dead_band_bar * BAR if args.dead_band_bar is not None
+                                                     else dead_band_pa),
                                  dead_band_inverse_error=args.dead_zone_inverse_error)
 
 
@@ -127,6 +133,20 @@ def load_result(path):
     return problem, values, settings, data
 
 
+def params_from_file(path) -> tuple[SimulatorParams, dict]:
+    """(the simulator's parameters with the file's [parameters], what result.json records of the
+    file); the calibration's noise floor is recorded, not a parameter of the co-design."""
+    from optimize.calibrate import read_params_file
+    from optimize.flexjoint_calibration import EXTRA
+
+    numbers, recorded = read_params_file(path, set(SimulatorParams.names()), owner="SimulatorParams",
+                                         measurement_only=tuple(EXTRA))
+    try:
+        return SimulatorParams().with_values(**numbers), recorded
+    except ValueError as exc:
+        raise ResultFileError(f"{path}: parameters: {exc}") from None
+
+
 def print_design(sim: SimulatorParams, comp: LeadInverseCompensator, indent: str = "  "):
     """Print a design in two lines: hardware (valve, supply, motor; power beside the thesis's) and
     compensator."""
@@ -145,8 +165,14 @@ def run_optimize(args) -> int:
     Exit code 0 when Ipopt solved and the verification passed, 1 otherwise (the file is written
     either way).
     """
-    req = requirements_from_args(args)
-    problem = FlexJointProblem(requirements=req)
+    base, calibration = params_from_file(args.params) if args.params else (SimulatorParams(), None)
+    req = requirements_from_args(args, base.motor_dead_band_pa if args.params and base.motor_dead_band_pa
+                                 else FlexJointRequirements().motor_dead_band_pa)
+    problem = FlexJointProblem(params=base.with_values(motor_dead_band_pa=0.0), requirements=req)
+    if calibration:
+        sized = [k for k in calibration["parameters"] if k in (*HARDWARE_VARIABLES, "valve_natural_frequency_hz")]
+        if sized:
+            say(f"  note: {', '.join(sized)} from {args.params} describe the thesis's valve; the co-design sizes its own")
     settings = VerificationSettings()
     out = Path(args.out)
     say(f"hyde: flexible-joint simulator co-design, joints {req.min_frequency_hz:g}-{req.max_frequency_hz:g} Hz, "
@@ -163,7 +189,10 @@ def run_optimize(args) -> int:
     say("  verifying in the nonlinear closed loop (dead zone on, every joint of the family) ...")
     v = verify(outcome.params, outcome.compensator, req, settings)
     print_verification(v, "    ")
-    write_json_atomic(out / "result.json", result_data(problem, s.values, settings, s, v, outputs=outcome.outputs))
+    data = result_data(problem, s.values, settings, s, v, outputs=outcome.outputs)
+    if calibration:
+        data["calibration"] = calibration
+    write_json_atomic(out / "result.json", data)
     say(f"  wrote {out / 'result.json'}")
     return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
 
