@@ -140,21 +140,96 @@ def _worst(items):
     return max(items, key=lambda vw: abs(vw[0]))
 
 
-def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
-           settings: VerificationSettings = VerificationSettings()) -> Verification:
-    """Checks of every requirement (names as above); traces {"f_n Hz, zeta z": simulation dict}."""
+def _joint_run(sim, comp, req, settings, f_n, zeta, inverse, label, t_single, limits, traces, amps, lags, peaks):
+    """One joint of the nonlinear loop: its pulse pair (traces, peaks) and, where its resonance
+    lies in the band, the measured response there (amps, lags); appends to the lists given."""
+    gen = FlexJointParams.from_frequency(f_n, zeta)
+    tr = simulate(gen, sim, comp, req, PAIR_RECORD_S, settings, inverse_pa=inverse)
+    tr["mse_v2"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"])
+    traces[label] = tr
+    freqs = resonance_frequencies_hz(f_n, zeta, req)
+    if freqs:
+        single = simulate(gen, sim, comp, req, t_single, settings, single_pulse=True, inverse_pa=inverse)
+        ratio = measured_response(single, 2.0 * math.pi * np.array(freqs))
+        for f, r in zip(freqs, ratio):
+            amps.append((20.0 * math.log10(abs(r)), f"{label}, {f:.3g} Hz"))
+            lags.append((-math.degrees(math.atan2(r.imag, r.real)), f"{label}, {f:.3g} Hz"))
+    for name, signal, key, _ in PEAK_ROWS:
+        k = int(np.argmax(np.abs(tr[signal])))
+        peaks[name].append((float(abs(tr[signal][k]) / limits[key]), f"{label}, t = {tr['t'][k]:.3f} s"))
+
+
+def unseen_joint(req: FlexJointRequirements, seed: int) -> tuple[float, float, float]:
+    """(natural frequency [Hz], damping, the inverse's band estimate [Pa]) of record ``seed``: a joint
+    drawn uniformly from the requirement's band and damping range, and an estimate uniform between
+    the inverse's two ends (0 without an inverse)."""
+    rng = np.random.default_rng(seed)
+    estimates = req.inverse_estimates_pa()
+    return (float(rng.uniform(req.min_frequency_hz, req.max_frequency_hz)),
+            float(rng.uniform(req.damping_low, req.damping_high)), float(rng.uniform(min(estimates), max(estimates))))
+
+
+def record_checks(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+                  settings: VerificationSettings, seed: int) -> list[Check]:
+    """The nonlinear checks on an unseen joint (:func:`unseen_joint`): the response at its
+    resonance (where in the band) and every peak; names independent of the seed, so that
+    optimize.certify can count them over records."""
+    f_n, zeta, inverse = unseen_joint(req, seed)
+    label = f"{f_n:.3f} Hz, zeta {zeta:.3f}" + (f", inverse {inverse / BAR:.3g} bar" if inverse else "")
+    limits = {**peak_limits(sim, req), "command": sim.command_limit_v}
+    traces, amps, lags, peaks = {}, [], [], {name: [] for name, *_ in PEAK_ROWS}
+    t_single = settling_record_s(req, settings, [(f_n, zeta)])
+    _joint_run(sim, comp, req, settings, f_n, zeta, inverse, label, t_single, limits, traces, amps, lags, peaks)
     checks = []
-    # linear loop, fine grid over the band
+    if amps:
+        a, a_at = _worst(amps)
+        p, p_at = _worst(lags)
+        checks.append(Check("amplitude error at the joint's resonance, nonlinear loop", float(abs(a)),
+                            req.amplitude_tolerance_db, "dB", abs(a) <= req.amplitude_tolerance_db, a_at))
+        checks.append(Check("phase lag at the joint's resonance, nonlinear loop", float(abs(p)),
+                            req.phase_tolerance_deg, "deg", abs(p) <= req.phase_tolerance_deg, p_at))
+    for name, _, _, note in PEAK_ROWS:
+        value, where = max(peaks[name])
+        checks.append(Check(f"{name}, nonlinear loop ({note})", value, 1.0, "-", value <= 1.0, where))
+    return checks
+
+
+UNSEEN_SEED = 2001  # the first unseen joint; the verification's family is its own set
+
+
+def certify_design(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+                   settings: VerificationSettings = VerificationSettings(), records: int = 50, *, workers: int = 1,
+                   scheduler: str | None = None, progress=None):
+    """The design certified on ``records`` unseen joints (optimize.certify: records passed, the
+    worst, the Clopper-Pearson bound): the linear band checks once, then each joint's nonlinear loop."""
+    from functools import partial
+
+    from optimize.certify import certify
+
+    static = verify_linear(sim, comp, req, settings)
+    return certify(static, partial(record_checks, sim, comp, req, settings), range(UNSEEN_SEED, UNSEEN_SEED + records),
+                   workers=workers, scheduler=scheduler, progress=progress)
+
+
+def verify_linear(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+                  settings: VerificationSettings = VerificationSettings()) -> list[Check]:
+    """The linearised loop's amplitude and phase over the band, on the fine grid."""
     grid = req.band_grid_rad_s(settings.n_band_points)
     amp, lag = flexjoint_tracking.tracking_error(*flexjoint_tracking.tracking_coefficients(sim, comp, req.tracked_signal),
                                                  grid)
     hz = grid / (2.0 * math.pi)
     a, a_at = _worst(zip(amp, (f"{f:.3g} Hz" for f in hz)))
     p, p_at = _worst(zip(lag, (f"{f:.3g} Hz" for f in hz)))
-    checks.append(Check(f"amplitude error over the band, linearised loop ({settings.n_band_points} frequencies)",
-                        float(abs(a)), req.amplitude_tolerance_db, "dB", abs(a) <= req.amplitude_tolerance_db, a_at))
-    checks.append(Check(f"phase lag over the band, linearised loop ({settings.n_band_points} frequencies)",
-                        float(abs(p)), req.phase_tolerance_deg, "deg", abs(p) <= req.phase_tolerance_deg, p_at))
+    return [Check(f"amplitude error over the band, linearised loop ({settings.n_band_points} frequencies)",
+                  float(abs(a)), req.amplitude_tolerance_db, "dB", abs(a) <= req.amplitude_tolerance_db, a_at),
+            Check(f"phase lag over the band, linearised loop ({settings.n_band_points} frequencies)",
+                  float(abs(p)), req.phase_tolerance_deg, "deg", abs(p) <= req.phase_tolerance_deg, p_at)]
+
+
+def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
+           settings: VerificationSettings = VerificationSettings()) -> Verification:
+    """Checks of every requirement (names as above); traces {"f_n Hz, zeta z": simulation dict}."""
+    checks = verify_linear(sim, comp, req, settings)
 
     family = req.family(req.verification_dampings())
     t_single = settling_record_s(req, settings, family)
@@ -164,20 +239,7 @@ def verify(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointReq
     estimates = req.inverse_estimates_pa()
     for (f_n, zeta), inverse in ((member, est) for member in family for est in estimates):
         label = f"{f_n:g} Hz, zeta {zeta:g}" + (f", inverse {inverse / BAR:.3g} bar" if len(estimates) > 1 else "")
-        gen = FlexJointParams.from_frequency(f_n, zeta)
-        tr = simulate(gen, sim, comp, req, PAIR_RECORD_S, settings, inverse_pa=inverse)
-        tr["mse_v2"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"])
-        traces[label] = tr
-        freqs = resonance_frequencies_hz(f_n, zeta, req)
-        if freqs:
-            single = simulate(gen, sim, comp, req, t_single, settings, single_pulse=True, inverse_pa=inverse)
-            ratio = measured_response(single, 2.0 * math.pi * np.array(freqs))
-            for f, r in zip(freqs, ratio):
-                amps.append((20.0 * math.log10(abs(r)), f"{label}, {f:.3g} Hz"))
-                lags.append((-math.degrees(math.atan2(r.imag, r.real)), f"{label}, {f:.3g} Hz"))
-        for name, signal, key, _ in PEAK_ROWS:
-            k = int(np.argmax(np.abs(tr[signal])))
-            peaks[name].append((float(abs(tr[signal][k]) / limits[key]), f"{label}, t = {tr['t'][k]:.3f} s"))
+        _joint_run(sim, comp, req, settings, f_n, zeta, inverse, label, t_single, limits, traces, amps, lags, peaks)
     dz = f"dead zone +-{req.motor_dead_band_pa / BAR:.3g} bar" + (
         f", inverse within +-{100 * req.dead_band_inverse_error:.0f} %" if len(estimates) > 1 else "")
     if amps:

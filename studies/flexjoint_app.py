@@ -11,10 +11,12 @@ from optimize.flexjoint import (
     HARDWARE_VARIABLES, THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, LeadInverseCompensator, ValveSizeRule,
     hydraulic_power_w, optimize, split_values,
 )
-from optimize.flexjoint_verify import VerificationSettings, verify
+from optimize.certify import DEFAULT_RECORDS
+from optimize.flexjoint_verify import VerificationSettings, certify_design, verify
 from optimize.result_file import ResultFileError, base_result, design_values, read_result_file, require, write_json_atomic
-from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
-                             say, solver_options)
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
+                             certification_workers, print_certification, print_constraints, print_solve,
+                             print_verification, say, solver_options)
 
 NAME = "flexjoint"
 DESCRIPTION = ("flexible-joint robot simulator: servovalve, supply, vane motor and compensator reproducing a "
@@ -48,6 +50,7 @@ def build_parser(prog: str = "hyde optimize flexjoint") -> argparse.ArgumentPars
                                                     "unless --dead-band-bar is given)")
     opt.add_argument("--out", default="results/flexjoint", help="output directory")
     add_solver_arguments(opt)
+    add_certification_arguments(opt)
     return opt
 
 
@@ -64,12 +67,12 @@ def requirements_from_args(args, dead_band_pa: float = FlexJointRequirements().m
 
 
 def result_data(problem: FlexJointProblem, values: dict, settings: VerificationSettings, solve=None, verification=None,
-                label: str = "co-designed optimum", outputs: dict | None = None) -> dict:
+                label: str = "co-designed optimum", outputs: dict | None = None, certification=None) -> dict:
     """The result file of a design: base_result plus the sections hyde verify rebuilds it from."""
     parameters = {"simulator": dataclasses.asdict(problem.params), "valve_size_rule": dataclasses.asdict(problem.rule),
                   "verification": dataclasses.asdict(settings),
                   "bounds": {k: list(v) for k, v in sorted(problem.bounds.items())}}
-    return base_result(NAME, label, problem.variables(), values, solve, verification, parameters=parameters,
+    return base_result(NAME, label, problem.variables(), values, solve, verification, certification, parameters=parameters,
                        requirements=dataclasses.asdict(problem.requirements), outputs=outputs or {})
 
 
@@ -189,15 +192,27 @@ def run_optimize(args) -> int:
     say("  verifying in the nonlinear closed loop (dead zone on, every joint of the family) ...")
     v = verify(outcome.params, outcome.compensator, req, settings)
     print_verification(v, "    ")
-    data = result_data(problem, s.values, settings, s, v, outputs=outcome.outputs)
+    cert = certify_and_report(outcome.params, outcome.compensator, req, settings, args)
+    data = result_data(problem, s.values, settings, s, v, outputs=outcome.outputs, certification=cert)
     if calibration:
         data["calibration"] = calibration
     write_json_atomic(out / "result.json", data)
     say(f"  wrote {out / 'result.json'}")
-    return EXIT_OK if (s.success and v.passed) else EXIT_FAILED
+    return EXIT_OK if (s.success and v.passed and cert.passed) else EXIT_FAILED
 
 
-def run_verify(path) -> int:
+def certify_and_report(sim, comp, req, settings, args):
+    """Certify on --records (default DEFAULT_RECORDS) unseen joints of the band, with progress lines."""
+    records = args.records if args.records is not None else DEFAULT_RECORDS
+    say(f"  certifying on {records} unseen joints (frequency and damping uniform in the band"
+        + (", the inverse's estimate uniform in its error" if req.dead_band_inverse_error < 1.0 else "") + ") ...")
+    cert = certify_design(sim, comp, req, settings, records, workers=certification_workers(args),
+                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
+    print_certification(cert, "  ")
+    return cert
+
+
+def run_verify(path, args=None) -> int:
     """``hyde verify`` of a flexjoint result file: exit code 0 when every requirement passes, 1 otherwise."""
     problem, values, settings, _ = load_result(path)
     req = problem.requirements
@@ -207,4 +222,5 @@ def run_verify(path) -> int:
     print_design(sim, comp)
     v = verify(sim, comp, req, settings)
     print_verification(v, "  ")
-    return EXIT_OK if v.passed else EXIT_FAILED
+    cert = certify_and_report(sim, comp, req, settings, args or build_parser().parse_args([]))
+    return EXIT_OK if (v.passed and cert.passed) else EXIT_FAILED

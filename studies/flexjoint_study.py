@@ -34,7 +34,8 @@ from design.systems.flexjoint import FlexJointParams
 from optimize.flexjoint import (
     THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, ValveSizeRule, hydraulic_power_w, optimize, split_values,
 )
-from optimize.flexjoint_verify import VerificationSettings, simulate, verify
+from optimize.certify import DEFAULT_RECORDS, QUICK_RECORDS
+from optimize.flexjoint_verify import VerificationSettings, certify_design, simulate, verify
 from optimize.pareto import Front, dominated
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, write_text_atomic
@@ -87,7 +88,8 @@ def point_requirements(spec: dict) -> FlexJointRequirements:
 
 def evaluate_point(spec: dict, previous: dict | None) -> dict:
     """One front point (a runner task): solve cold, from the previous point or from the anchor's
-    optimum as ``spec['start']`` says, then verify in the nonlinear loop."""
+    optimum as ``spec['start']`` says, then verify in the nonlinear loop (the family's corners) and
+    certify on ``spec['records']`` unseen joints of the band."""
     req = point_requirements(spec)
     problem = FlexJointProblem(requirements=req)
     anchor = (previous or {}).get("_anchor")
@@ -97,15 +99,20 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     s = outcome.solve
     settings = VerificationSettings(**spec["verification"])
     v = verify(outcome.params, outcome.compensator, req, settings)
+    cert = certify_design(outcome.params, outcome.compensator, req, settings, spec["records"]) if s.success else None
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, "status": s.status,
-           "solved": bool(s.success), "verified": bool(v.passed), "iterations": s.iterations,
+           "solved": bool(s.success), "verified": bool(v.passed and cert is not None and cert.passed),
+           "iterations": s.iterations,
            "power_kw": hydraulic_power_w(outcome.params) / 1e3, **design_columns(outcome.params, outcome.compensator),
            "binding": "; ".join(c.name for c in s.constraints if c.binding),
            "variables_at_bounds": "; ".join(s.at_bounds),
-           "failed_checks": "; ".join(c.requirement for c in v.failed)}
+           "failed_checks": "; ".join([c.requirement for c in v.failed] + ([t.requirement for t in cert.tallies
+                                                                               if t.passed < t.records] if cert else [])),
+           "records_passed": cert.every.passed if cert else None, "records": cert.every.records if cert else None,
+           "p_pass_lower": cert.every.lower_bound if cert else None}
     for c in v.checks:
         row[f"check.{short_check_name(c.requirement)}"] = c.measured
-    row["reason"] = ("" if s.success and v.passed else
+    row["reason"] = ("" if row["verified"] else
                      (f"solver: {s.status}" if not s.success else f"verification: {row['failed_checks']}"))
     row.update({f"x.{k}": val for k, val in s.values.items()})
     row["_anchor"] = anchor if spec["start"] != "cold" else dict(s.values)
@@ -149,6 +156,7 @@ def chains(quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
         pts = [Point(front.point_key(i, eps) + ("-quick" if quick else ""),
                      {"front": front.name, "epsilon": eps, "start": start, "max_time_s": max_time_s,
                       "max_iterations": max_iterations, "verification": settings,
+                      "records": QUICK_RECORDS if quick else DEFAULT_RECORDS,
                       "requirements": FRONT_REQUIREMENTS[front.name]})
                for i, (eps, start) in enumerate(front.sequence())]
         out.append(Chain(tuple(pts)))

@@ -256,3 +256,21 @@ def test_optimum_does_not_depend_on_the_variable_scales(solved):
     assert outcome.outputs["hydraulic_power_w"] == pytest.approx(data["outputs"]["hydraulic_power_w"], rel=1e-5)
     for v in problem.variables():
         assert abs(outcome.solve.values[v.name] - data["design"][v.name]["value"]) <= 1e-4 * (v.upper - v.lower), v.name
+
+
+def test_the_optimum_is_certified_on_unseen_joints_of_the_band(solved, design):
+    """Issue "Calibrate models ...", item 5: beside the family's corners, the verification runs on
+    50 joints drawn uniformly from the band (5-8 Hz) and the damping range (0.05-0.2), with the
+    exact (Clopper-Pearson) bound; the same seeds give the same verdict."""
+    from optimize.flexjoint_verify import certify_design, unseen_joint
+
+    _, _, data = solved
+    cert = data["certification"]
+    assert cert["passed"] and cert["every_requirement"]["passed"] == cert["records"] == 50
+    assert cert["every_requirement"]["lower_bound"] > 0.94
+    req, sim, comp, settings = design
+    f_n, zeta, inverse = unseen_joint(req, 2001)
+    assert 5.0 <= f_n <= 8.0 and 0.05 <= zeta <= 0.2 and inverse == 0.0  # no inverse by default
+    again = certify_design(sim, comp, req, settings, 29)
+    assert [t.worst_value for t in again.tallies] == pytest.approx(
+        [t.worst_value for t in certify_design(sim, comp, req, settings, 29).tallies])
