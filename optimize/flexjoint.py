@@ -509,7 +509,7 @@ PEAK_ROWS = (
 def peak_limits(sim: SimulatorParams, req: FlexJointRequirements) -> dict:
     """{limit key of PEAK_ROWS: limit}: motor and valve rated pressures [Pa], D/A range [V],
     supply pressure [Pa], accelerometer A/D range [V]."""
-    inverse = flexjoint_sim.dead_band_inverse_v(sim.with_values(dead_band_inverse_pa=max(req.inverse_estimates_pa())), 1e9)
+    inverse = flexjoint_sim.dead_band_inverse_offset_v(sim.with_values(dead_band_inverse_pa=max(req.inverse_estimates_pa())))
     return {"motor": sim.motor_rated_pressure_pa, "valve": sim.valve_rated_pressure_pa,
             "command": sim.command_limit_v - inverse,  # the linear loop's command leaves room for the inverse
             "supply": sim.supply_pressure_pa, "accelerometer": req.accelerometer_range_v}

@@ -10,8 +10,6 @@ import math
 from dataclasses import dataclass, field, replace
 from functools import partial
 
-import casadi as ca
-
 from optimize.certify import DEFAULT_TARGET, Certification, certify, shortfall
 from optimize.checks import Verification
 from optimize.codesign import run_codesign
@@ -179,13 +177,3 @@ def load_design(system: System, data: dict, where: str) -> Design:
         raise ResultFileError(str(exc)) from None
     return Design(system.name, case, design_values(data, system.variables(case), where))
 
-
-def evaluate_outputs(system: System, case: Case, values: dict) -> dict:
-    """The model's named outputs at ``values`` (a design loaded from a file or given by hand)."""
-    variables = VariableSet(system.variables(case))
-    model = system.model(case, variables.symbols())
-    if not model.outputs:
-        return {}
-    at = ca.Function("outputs", [variables.scaled], list(model.outputs.values()))(variables.scale(values))
-    at = [at] if isinstance(at, ca.DM) else at
-    return {k: float(v) for k, v in zip(model.outputs, at)}

@@ -58,10 +58,10 @@ def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
 
 
 def requirements_from_args(args, base: CabinParams | None = None) -> CabinRequirements:
-    """The default requirements with the command line's delay, else ``base``'s rounded to whole ms
-    (checked by CabinRequirements)."""
+    """The default requirements with the command line's delay, else ``base``'s (a parameter file's
+    delay is whole ms already, :func:`params_from_file`; CabinRequirements checks both)."""
     delay_s = args.delay_ms * 1e-3 if args.delay_ms is not None else (base or CabinParams()).command_delay_s
-    return replace(CabinRequirements(), command_delay_s=round(delay_s, 3) if args.delay_ms is None else round(delay_s, 9),
+    return replace(CabinRequirements(), command_delay_s=round(delay_s, 9),
                    delay_spread_s=round(args.delay_spread_ms * 1e-3, 9))
 
 

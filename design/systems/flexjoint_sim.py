@@ -218,12 +218,17 @@ INVERSE_RAMP = 0.1
 jump at zero would chatter the fixed-step simulation and has no derivative for the optimiser."""
 
 
+def dead_band_inverse_offset_v(p: SimulatorParams):
+    """The largest command [V] a dead-zone inverse adds: the estimated band (``dead_band_inverse_pa``)
+    at the valve's static gain (valve gain / amplifier resistance)."""
+    return p.dead_band_inverse_pa * p.amplifier_resistance_ohm / p.valve_gain_pa_a
+
+
 def dead_band_inverse_v(p: SimulatorParams, command_v):
-    """The command [V] a dead-zone inverse adds to ``command_v``: the estimated band
-    (``dead_band_inverse_pa``) in volts at the valve's static gain (valve gain / amplifier
-    resistance), in the command's sign, ramped over INVERSE_RAMP of the offset."""
-    offset = p.dead_band_inverse_pa * p.amplifier_resistance_ohm / p.valve_gain_pa_a
-    if numeric_or_none(offset) == 0.0:
+    """The command [V] a dead-zone inverse adds to ``command_v``: :func:`dead_band_inverse_offset_v`
+    in the command's sign, ramped over INVERSE_RAMP of the offset."""
+    offset = dead_band_inverse_offset_v(p)
+    if numeric_or_none(offset) == 0.0:  # no inverse: leave the expression graph as it was without one
         return 0.0 * command_v
     # a symbolic offset may be 0 at run time (no inverse): the floor keeps 0 * tanh(v / ramp) finite
     return offset * ca.tanh(command_v / ca.fmax(INVERSE_RAMP * offset, 1e-12))

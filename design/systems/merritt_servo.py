@@ -123,13 +123,13 @@ def _linear_function(p: Parameters, sag: float, position_m: float) -> ca.Functio
     s, u, f = ca.SX.sym("s", 6), ca.SX.sym("u"), ca.SX.sym("f")
     ds, _, _ = dynamics(p, sag, ca.vertsplit(ca.vertcat(d[:5], 0.0, 0.0)), s, 0.0, f, spool_limit=1e9)
     ds[4] += u / p.valve_time_constant_s  # the spool command, once the gains are zero
-    rest = ca.vertcat(_rest_pressures(p, d[0], d[2]), 0.0)
+    rest = ca.vertcat(_rest_pressures(p, d[2]), 0.0)
     at = ca.vertcat(position_m, 0.0, rest, _oil_at_supply(p, sag, d[4], d[2]))
     jac = [ca.substitute(ca.jacobian(ds[:5], w), ca.vertcat(s, u, f), ca.vertcat(at, 0.0, 0.0)) for w in (s[:5], u, f)]
     return ca.Function("servo_linear", [d], jac)
 
 
-def _rest_pressures(p: Parameters, bore, supply):
+def _rest_pressures(p: Parameters, supply):
     return ca.vertcat(supply * (1 - p.rod_to_bore ** 2), supply) / (2 - p.rod_to_bore ** 2)  # A2 : A1
 
 
@@ -140,7 +140,7 @@ def _oil_at_supply(p: Parameters, sag, volume, supply):
 def rest_state(case, design) -> np.ndarray:
     """The state a record starts from: at mid-stroke, at rest, at the rest pressures, accumulator full."""
     p, d = case.parameters, _design(design)
-    return np.concatenate([[0.0, 0.0], np.array(_rest_pressures(p, d[0], d[2])).ravel(), [0.0],
+    return np.concatenate([[0.0, 0.0], np.array(_rest_pressures(p, d[2])).ravel(), [0.0],
                            [float(_oil_at_supply(p, case.requirements.supply_sag, d[4], d[2]))]])
 
 
