@@ -147,8 +147,8 @@ def rest_state(case, design) -> np.ndarray:
 def simulate(case, design, reference_m, force_n, start) -> np.ndarray:
     """Rows position [m], piston and rod pressure [Pa], accumulator oil [m^3], spool command and
     supply pressure [Pa] of the nonlinear closed loop, sampled at the start of each dt_s step."""
-    step = _step_function(case.parameters, case.requirements.supply_sag, case.duty.dt_s)
-    _, out = step.mapaccum(len(reference_m))(start, np.vstack([reference_m, force_n]), _design(design))
+    run = _record_function(case.parameters, case.requirements.supply_sag, case.duty.dt_s, len(reference_m))
+    _, out = run(start, np.vstack([reference_m, force_n]), _design(design))
     return np.array(out)
 
 
@@ -322,6 +322,12 @@ def _step_function(p: Parameters, sag: float, dt_s: float) -> ca.Function:
     s, u, d = ca.SX.sym("s", 6), ca.SX.sym("u", 2), ca.SX.sym("d", 7)
     ds, command, supply = dynamics(p, sag, ca.vertsplit(d), s, u[0], u[1])
     return held_input_step("servo_step", s, u, d, ds, ca.vertcat(s[0], s[2], s[3], s[5], command, supply), dt_s=dt_s)
+
+
+@lru_cache(maxsize=None)
+def _record_function(p: Parameters, sag: float, dt_s: float, steps: int) -> ca.Function:
+    """The step over a whole record (mapaccum), built once per record length, not per record."""
+    return _step_function(p, sag, dt_s).mapaccum(steps)
 
 
 SYSTEM = MerrittServo()
