@@ -10,6 +10,7 @@ Damping is the thesis's peak-to-peak measure (sec. 4.2) over the last two period
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -62,38 +63,94 @@ def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float) -
 
 
 def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, traces: dict) -> list[Check]:
-    """Each roll test in the nonlinear simulation: damping against its target, the flow command
-    within the valve rating, the cylinders within their stroke, the frames within their roll
-    and pitch limits, the supply above the chamber pressure plus the compensator's margin."""
+    """Each roll test in the nonlinear simulation at ``delay_s`` (names carry the delay and the test)."""
     d = at_delay(design, delay_s)
-    p = d.params
     checks = []
     where = f"delay {1e3 * delay_s:.0f} ms"
     for f, a, target in req.test_points():
-        run = sim.roll_test(p, d.gains, a, f, compensator=d.compensator)
-        traces[(round(delay_s, 6), f)] = run
         label = f"{f:g} Hz, {a:g} deg, {where}"
-        damping = ctl.roll_rate_damping(run)
-        window = run.t_s >= run.t_s[-1] - 2.0 / f
-        command = float(np.max(np.abs(run.command_m3_s[window])))
-        stroke = float(np.max(np.abs(run.cylinder_position_m)))
-        rel_roll = float(np.max(np.abs(run.states[:, 1] - run.lower[:, 1])))
-        rel_pitch = float(np.max(np.abs(run.states[:, 2] - run.lower[:, 2])))
-        force = float(np.max(run.states[window, FORCE]))
-        pressure = force / p.piston_area_m2 + req.compensator_margin_pa
-        checks += [
-            Check(f"{damping_label(f, target)} ({where})", 100 * damping, 100 * target, "%", damping >= target, label),
-            Check(f"valve flow within rating ({label})", command / 1e-3 * 60, p.valve_rated_flow_m3_s / 1e-3 * 60, "L/min",
-                  command <= p.valve_rated_flow_m3_s, label),
-            Check(f"stroke ({label})", stroke * 1e3, req.stroke_m / 2 * 1e3, "mm", stroke <= req.stroke_m / 2, label),
-            Check(f"relative roll within {req.max_roll_deg:g} deg ({label})", math.degrees(rel_roll), req.max_roll_deg,
-                  "deg", math.degrees(rel_roll) <= req.max_roll_deg, label),
-            Check(f"relative pitch within {req.max_pitch_deg:g} deg ({label})", math.degrees(rel_pitch),
-                  req.max_pitch_deg, "deg", math.degrees(rel_pitch) <= req.max_pitch_deg, label),
-            Check(f"supply pressure carries the load ({label})", pressure / 1e6, d.supply_pressure_pa / 1e6, "MPa",
-                  pressure <= d.supply_pressure_pa, label),
-        ]
+        checks += roll_test_checks(d, req, f, a, target, label, f" ({where})", f" ({label})", traces, (round(delay_s, 6), f))
     return checks
+
+
+def roll_test_checks(d: CabinDesign, req: CabinRequirements, f: float, a: float, target: float, label: str,
+                     damping_suffix: str, suffix: str, traces: dict, key) -> list[Check]:
+    """One roll test in the nonlinear simulation: damping against its target, the flow command
+    within the valve rating, the cylinders within their stroke, the frames within their roll
+    and pitch limits, the supply above the chamber pressure plus the compensator's margin.
+    The suffixes end the checks' names (a certification's names must not depend on the record)."""
+    p = d.params
+    run = sim.roll_test(p, d.gains, a, f, compensator=d.compensator)
+    traces[key] = run
+    damping = ctl.roll_rate_damping(run)
+    window = run.t_s >= run.t_s[-1] - 2.0 / f
+    command = float(np.max(np.abs(run.command_m3_s[window])))
+    stroke = float(np.max(np.abs(run.cylinder_position_m)))
+    rel_roll = float(np.max(np.abs(run.states[:, 1] - run.lower[:, 1])))
+    rel_pitch = float(np.max(np.abs(run.states[:, 2] - run.lower[:, 2])))
+    force = float(np.max(run.states[window, FORCE]))
+    pressure = force / p.piston_area_m2 + req.compensator_margin_pa
+    return [
+        Check(f"{damping_label(f, target)}{damping_suffix}", 100 * damping, 100 * target, "%", damping >= target, label),
+        Check(f"valve flow within rating{suffix}", command / 1e-3 * 60, p.valve_rated_flow_m3_s / 1e-3 * 60, "L/min",
+              command <= p.valve_rated_flow_m3_s, label),
+        Check(f"stroke{suffix}", stroke * 1e3, req.stroke_m / 2 * 1e3, "mm", stroke <= req.stroke_m / 2, label),
+        Check(f"relative roll within {req.max_roll_deg:g} deg{suffix}", math.degrees(rel_roll), req.max_roll_deg,
+              "deg", math.degrees(rel_roll) <= req.max_roll_deg, label),
+        Check(f"relative pitch within {req.max_pitch_deg:g} deg{suffix}", math.degrees(rel_pitch),
+              req.max_pitch_deg, "deg", math.degrees(rel_pitch) <= req.max_pitch_deg, label),
+        Check(f"supply pressure carries the load{suffix}", pressure / 1e6, d.supply_pressure_pa / 1e6, "MPa",
+              pressure <= d.supply_pressure_pa, label),
+    ]
+
+
+UNSEEN_SEED = 3001  # the first unseen record; the verification's delays are the spread's nominal and ends
+AMPLITUDE_SPREAD = 0.2
+"""An unseen record's roll tests have amplitudes within +-20 % of the thesis's 6 / 4 / 2 / 2 deg
+(sec. 4.2): the terrain does not repeat the rig's amplitudes, and the valve rating, the low-flow
+map and the friction make the damping depend on the amplitude."""
+
+
+def unseen_record(req: CabinRequirements, seed: int) -> tuple[float, tuple[float, ...]]:
+    """(command delay [s], each roll test's amplitude [deg]) of record ``seed``: the delay uniform
+    over the whole milliseconds of the requirement's spread (80 +- 10 ms, sec. 3.2.3; the nominal
+    when the spread is 0; the simulation's delay buffer holds whole 1 ms steps), each amplitude
+    uniform within +-AMPLITUDE_SPREAD of its test's."""
+    rng = np.random.default_rng(seed)
+    low, high = (round(1e3 * (req.command_delay_s + s * req.delay_spread_s)) for s in (-1, 1))
+    delay = int(rng.integers(low, high + 1)) * 1e-3
+    amplitudes = tuple(float(a * rng.uniform(1.0 - AMPLITUDE_SPREAD, 1.0 + AMPLITUDE_SPREAD))
+                       for _, a, _ in req.test_points())
+    return delay, amplitudes
+
+
+def record_checks(design: CabinDesign, req: CabinRequirements, seed: int) -> list[Check]:
+    """Record ``seed`` (:func:`unseen_record`): the closed loop's stability and |S| at its delay, and
+    the four roll tests at its amplitudes, in the nonlinear simulation; names independent of the
+    seed, so that optimize.certify can count them over records."""
+    delay, amplitudes = unseen_record(req, seed)
+    d = at_delay(design, delay)
+    where = f"delay {1e3 * delay:.0f} ms"
+    checks = [replace(c, requirement=c.requirement.replace(f" (delay {1e3 * delay:.0f} ms)", " (unseen record)"), where=where)
+              for c in linear_checks(design, req, delay)]
+    traces: dict = {}
+    for (f, _, target), a in zip(req.test_points(), amplitudes):
+        checks += roll_test_checks(d, req, f, a, target, f"{f:g} Hz, {a:.2f} deg, {where}", " (unseen record)",
+                                   f" ({f:g} Hz, unseen record)", traces, f)
+    return checks
+
+
+def certify_design(design: CabinDesign, req: CabinRequirements, records: int = 50, *, target: float | None = None,
+                   workers: int = 1, scheduler: str | None = None, progress=None):
+    """The design certified on ``records`` unseen records (optimize.certify: records passed, the
+    worst record, the Clopper-Pearson bound): the design rules once, then each record's checks."""
+    from functools import partial
+
+    from optimize.certify import DEFAULT_TARGET, certify
+
+    return certify(design_checks(design, req), partial(record_checks, design, req),
+                   range(UNSEEN_SEED, UNSEEN_SEED + records), target=DEFAULT_TARGET if target is None else target,
+                   workers=workers, scheduler=scheduler, progress=progress)
 
 
 def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
@@ -140,6 +197,7 @@ def linear_damping(design: CabinDesign, frequencies_hz, delay_s: float | None = 
 __all__ = [
     "GRAVITY_M_S2",
     "at_delay",
+    "certify_design",
     "linear_damping",
     "lower_rate_amplitude_rad_s",
     "rig_params",

@@ -21,7 +21,8 @@ from optimize.cabin import (
     split_values,
 )
 from optimize.cabin import design_values as decision_values
-from optimize.cabin_verify import verify
+from optimize.cabin_verify import AMPLITUDE_SPREAD, certify_design, verify
+from optimize.certify import DEFAULT_RECORDS
 from optimize.result_file import (
     ResultFileError,
     base_result,
@@ -30,8 +31,8 @@ from optimize.result_file import (
     require,
     write_json_atomic,
 )
-from studies.console import (EXIT_FAILED, EXIT_OK, add_solver_arguments, print_constraints, print_solve, print_verification,
-                             say, solver_options)
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments, certification_workers,
+                             print_certification, print_constraints, print_solve, print_verification, say, solver_options)
 
 DEFAULT_DELAY_SPREAD_MS = 10.0
 NAME = "cabin"
@@ -54,6 +55,7 @@ def build_parser(prog: str = "hyde optimize cabin") -> argparse.ArgumentParser:
                      help=f"also design and verify at delay +- this [ms]; default {DEFAULT_DELAY_SPREAD_MS:g}, the "
                           f"thesis's 80 +- 10 ms (sec. 3.2.3); 0 designs for the nominal delay only")
     add_solver_arguments(opt)
+    add_certification_arguments(opt)
     return opt
 
 
@@ -93,7 +95,7 @@ def print_design(design: CabinDesign):
 
 
 def result_data(design: CabinDesign, req: CabinRequirements, base: CabinParams, label: str, solve=None,
-                verification=None, objective: str | None = None) -> dict:
+                verification=None, objective: str | None = None, certification=None) -> dict:
     """The result file's dict: base_result with the cabin's parameters, requirements and compensator."""
     kind = design.compensator.kind
     compensator = {"kind": kind, **{n: getattr(design.compensator, n) for n in ctl.DelayCompensator.names()}}
@@ -101,7 +103,18 @@ def result_data(design: CabinDesign, req: CabinRequirements, base: CabinParams, 
     if objective is not None:
         sections["objective"] = objective
     return base_result(NAME, label, decision_variables(req, kind), decision_values(design), solve, verification,
-                       **sections)
+                       certification, **sections)
+
+
+def certify_and_report(design: CabinDesign, req: CabinRequirements, args):
+    """Certify on --records (default DEFAULT_RECORDS) unseen records, with progress lines."""
+    records = args.records if args.records is not None else DEFAULT_RECORDS
+    say(f"  certifying on {records} unseen records (the delay uniform in {1e3 * req.command_delay_s:g} +- "
+        f"{1e3 * req.delay_spread_s:g} ms, each roll test's amplitude within +-{100 * AMPLITUDE_SPREAD:g} %) ...")
+    cert = certify_design(design, req, records, target=args.target, workers=certification_workers(args),
+                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
+    print_certification(cert, "  ")
+    return cert
 
 
 def run_optimize(args) -> int:
@@ -134,9 +147,10 @@ def run_optimize(args) -> int:
     say("  verifying in the nonlinear simulation (exact delay, valve lags, low-flow map, friction) ...")
     v = verify(outcome.design, req)
     print_verification(v, "    ")
+    cert = certify_and_report(outcome.design, req, args)
     out = Path(args.out)
     data = result_data(outcome.design, req, base, "best compromise" if unmet else "co-designed optimum", s, v,
-                       args.objective)
+                       args.objective, cert)
     data["outputs"] = outcome.outputs
     if unmet:
         data["unmet_requirements"] = unmet
@@ -144,7 +158,7 @@ def run_optimize(args) -> int:
         data["calibration"] = calibration
     write_json_atomic(out / "result.json", data)
     say(f"  wrote {out / 'result.json'}")
-    return EXIT_OK if (s.success and v.passed and not unmet) else EXIT_FAILED
+    return EXIT_OK if (s.success and v.passed and cert.passed and not unmet) else EXIT_FAILED
 
 
 def _best_compromise(problem: CabinProblem, options):
@@ -211,11 +225,14 @@ def load_result(path) -> tuple[CabinDesign, CabinRequirements, CabinParams]:
     return split_values(values, base, req, kind), req, base
 
 
-def run_verify(path) -> int:
-    """``hyde verify`` of a cabin result file: exit code 0 when every requirement passes, 1 otherwise."""
+def run_verify(path, args=None) -> int:
+    """``hyde verify`` of a cabin result file: the verification at the delay spread's nominal and
+    ends, then the certification on unseen records; exit code 0 when both pass, 1 otherwise."""
     design, req, _ = load_result(path)
-    say(f"hyde: verifying {path} ({design.compensator.kind} compensator, delay {req.command_delay_s * 1e3:g} ms)")
+    say(f"hyde: verifying {path} ({design.compensator.kind} compensator, delay {req.command_delay_s * 1e3:g} ms"
+        + (f" +- {req.delay_spread_s * 1e3:g} ms)" if req.delay_spread_s else ")"))
     print_design(design)
     v = verify(design, req)
     print_verification(v, "  ")
-    return EXIT_OK if v.passed else EXIT_FAILED
+    cert = certify_and_report(design, req, args or build_parser().parse_args([]))
+    return EXIT_OK if (v.passed and cert.passed) else EXIT_FAILED

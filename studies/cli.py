@@ -120,21 +120,16 @@ def run_optimize(args) -> int:
 
 
 def run_verify(args) -> int:
-    """hyde verify FILE: certify (smsp) or verify the stored design of any system."""
+    """hyde verify FILE: verify and certify the stored design of any system."""
     data, _ = read_result_file(args.result)
     system = data.get("system", "smsp")
     if not isinstance(system, str) or system not in SYSTEMS:
         raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
-    if system in ("smsp", "flexjoint"):
-        return system_module(system).run_verify(args.result, args)
     if contract_system(system) is not None:
         from studies import system_app
 
         return system_app.run_verify(contract_system(system), args.result, args)
-    if args.records is not None or args.scheduler is not None or args.workers is not None:
-        raise ValueError(f"records = {args.records}: certification over unseen records is available for smsp, flexjoint and the contract systems; "
-                         f"{system} verifies on its own record (leave out --records, --workers, --scheduler)")
-    return system_module(system).run_verify(args.result)
+    return system_module(system).run_verify(args.result, args)
 
 
 def run_study_command(args) -> int:
