@@ -11,6 +11,7 @@ simulation (design/systems/cabin_sim.py) as well, and the report says how far it
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from importlib import resources
 
 import casadi as ca
@@ -19,7 +20,7 @@ import numpy as np
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_linear as lin
 from design.systems.cabin import CabinParams
-from optimize.cabin import PADE_ORDER, thesis_design
+from optimize.cabin import PADE_ORDER, CabinDesign, thesis_design
 from optimize.calibrate import DataError, FitParameter, read_measurements
 
 NAME = "cabin"
@@ -48,25 +49,32 @@ def load(path) -> dict:
     return data
 
 
+def rig_design(values: dict, base: CabinParams | None = None) -> CabinDesign:
+    """The rig as measured: its parameters set to ``values`` (name -> SI value or MX), run by the
+    thesis's controller as the thesis tuned it, on the nominal model (the gains do not follow
+    the fitted valve gains: the rig ran one controller)."""
+    nominal = thesis_design(base or CabinParams())
+    return replace(nominal, params=nominal.params.with_values(**values))
+
+
 def predictor(data: dict, base: CabinParams | None = None):
     """theta (name -> MX) -> the linear damping estimate at each measured frequency, thesis controller."""
-    design = thesis_design(base or CabinParams())
     fn = lin.roll_design_function(tuple(float(f) for f in data["frequency"]), (1.0,), PADE_ORDER, ctl.NO_COMPENSATOR)
 
     def predict(theta):
-        p = design.params.with_values(**theta)
-        return fn(ca.vertcat(*p.to_list()), design.gains.to_list(), design.compensator.to_list())[0]
+        design = rig_design(theta, base)
+        return fn(ca.vertcat(*design.params.to_list()), design.gains.to_list(), design.compensator.to_list())[0]
 
     return predict
 
 
 def simulated(data: dict, values: dict, base: CabinParams | None = None) -> np.ndarray:
-    """The nonlinear simulation's damping of the thesis controller at each measured test, with ``values``
+    """The nonlinear simulation's damping at each measured test of :func:`rig_design` with ``values``
     (the delay rounded to the simulation's whole 1 ms steps)."""
     from design.systems import cabin_sim as sim
 
     values = {**values, **({"command_delay_s": round(values["command_delay_s"], 3)} if "command_delay_s" in values else {})}
-    design = thesis_design((base or CabinParams()).with_values(**values))
+    design = rig_design(values, base)
     return np.array([ctl.roll_rate_damping(sim.roll_test(design.params, design.gains, float(np.degrees(a)), float(f)))
                      for f, a in zip(data["frequency"], data["amplitude"])])
 

@@ -17,7 +17,8 @@ Source: seeds/003_151758862a67d8c1.txt (Uzunoglu, KTH MSc thesis MMK 2016:13), "
     designs), and ``front_delay.csv``: the best damping at 1 Hz against the command delay 20-120 ms,
     without and with the feedforward; each point a warm-started, verified solve, failed and
     dominated points marked;
-(d) figures (PNG + SVG): damping against frequency, both fronts, roll-rate traces; ``summary.md``.
+(d) figures (PNG + SVG): damping against frequency (with the rig calibrated to its measured
+    damping, ``hyde calibrate cabin``), both fronts, roll-rate traces; ``summary.md``.
 
 Every solve and simulation is a point of ``studies.runner.run_study``: stored as it finishes, so an
 interrupted study resumes and gives the same CSV.
@@ -55,7 +56,8 @@ DELAY_FRONT_QUICK_MS = (40, 80, 120)
 TRACE_STEP = 5  # keep every 5th 1 ms sample of the stored roll-rate traces
 
 REPRODUCTION_COLUMNS = ["frequency_hz", "amplitude_deg", "delay_ms", "hyde_simulated", "hyde_linear",
-                        "thesis_measured", "thesis_simulated", "pure_delay_bound"]
+                        "calibrated_simulated", "calibrated_linear", "thesis_measured", "thesis_simulated",
+                        "pure_delay_bound"]
 DESIGN_COLUMNS = ["design", "compensator", "objective", "status", "solved", "verified", "failed_checks",
                   *[f"damping_{f:g}_hz" for f in FREQUENCIES_HZ], *[f"linear_{f:g}_hz" for f in FREQUENCIES_HZ],
                   "bore_mm", "rod_mm", "valve_rated_flow_l_min", "supply_pressure_mpa", "hydraulic_power_kw",
@@ -170,10 +172,30 @@ def _multiplier(solve, name: str):
     return None
 
 
+def evaluate_calibration(spec: dict) -> dict:
+    """The rig calibrated to its measured damping (``hyde calibrate cabin`` on the shipped data:
+    optimize/cabin_calibration.py), and the thesis's controller on the calibrated model at the four
+    tests: the fitted values with their 95 % half-widths, the linear and the simulated damping [-]."""
+    from optimize import cabin_calibration as model
+    from optimize.cabin_verify import linear_damping
+    from optimize.calibrate import fit
+
+    data = model.load(str(model.shipped_data_path()))
+    measured, sigma = model.observations(data)
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data))
+    estimates = {k: float(v) for k, v in result.estimates.items()}
+    design = model.rig_design(estimates)
+    return {"estimates": estimates, "half_widths": {k: float(v) for k, v in result.half_widths.items()},
+            "calibrated_linear": [float(x) for x in linear_damping(design, FREQUENCIES_HZ)],
+            "calibrated_simulated": [float(x) for x in model.simulated(data, estimates)]}
+
+
 def evaluate(spec: dict, previous: dict | None) -> dict:
-    """The runner's task: a reproduction test or a design solve, as ``spec['task']`` says."""
+    """The runner's task: a reproduction test, the calibration or a design solve, as ``spec['task']`` says."""
     if spec["task"] == "reproduction":
         return evaluate_reproduction(spec)
+    if spec["task"] == "calibration":
+        return evaluate_calibration(spec)
     return evaluate_design(spec, previous)
 
 
@@ -194,7 +216,8 @@ def chains(quick: bool) -> list[Chain]:
     """
     out = [Chain(tuple(Point(f"reproduction-{d}ms-{f:g}hz", {"task": "reproduction", "frequency_hz": f,
                                                              "amplitude_deg": a, "delay_ms": d})
-                       for d in (80, 40) for f, a in zip(FREQUENCIES_HZ, AMPLITUDES_DEG)))]
+                       for d in (80, 40) for f, a in zip(FREQUENCIES_HZ, AMPLITUDES_DEG))
+                 + (Point("calibration", {"task": "calibration"}),))]
     delays = DELAY_FRONT_QUICK_MS if quick else DELAY_FRONT_MS
     flow = FLOW_FRONT_QUICK if quick else FLOW_FRONT
 
@@ -302,8 +325,11 @@ def run(out: Path, quick: bool = False, workers: int = 1, scheduler: str | None 
     specs = [p.spec for c in study for p in c.points]
     repro = [{**{k: s[k] for k in ("frequency_hz", "amplitude_deg", "delay_ms")}, **r} for s, r in zip(specs, rows)
              if s["task"] == "reproduction"]
+    calibration = next(r for s, r in zip(specs, rows) if s["task"] == "calibration")
     for r in repro:
         k = FREQUENCIES_HZ.index(r["frequency_hz"])
+        for column in ("calibrated_simulated", "calibrated_linear"):  # the calibrated rig: its own delay
+            r[column] = calibration[column][k] if r["delay_ms"] == 80 else None
         r["thesis_measured"] = THESIS_MEASURED[k] if r["delay_ms"] == 80 else None
         r["thesis_simulated"] = (THESIS_SIM_80MS if r["delay_ms"] == 80 else THESIS_SIM_40MS)[k]
     write_csv_atomic(out / "reproduction.csv", repro, REPRODUCTION_COLUMNS)
@@ -313,14 +339,14 @@ def run(out: Path, quick: bool = False, workers: int = 1, scheduler: str | None 
     flow, delay = _front_rows(rows, specs)
     write_csv_atomic(out / "front_flow.csv", flow, FRONT_COLUMNS)
     write_csv_atomic(out / "front_delay.csv", delay, FRONT_COLUMNS)
-    figures(out, repro, designs, flow, delay)
-    write_text_atomic(out / "summary.md", summary(repro, designs, flow, delay, quick))
+    figures(out, repro, designs, flow, delay, calibration)
+    write_text_atomic(out / "summary.md", summary(repro, designs, flow, delay, quick, calibration))
     print(f"hyde: cabin study written to {out}", flush=True)
     return 0
 
 
 # --------------------------------------------------------------------------- figures and summary
-def figures(out: Path, repro, designs, flow, delay):
+def figures(out: Path, repro, designs, flow, delay, calibration: dict):
     """Write damping_vs_frequency, front_flow, front_delay and roll_rate_traces (PNG and SVG) into ``out``."""
     import matplotlib
 
@@ -336,6 +362,8 @@ def figures(out: Path, repro, designs, flow, delay):
     ax.plot(f[:3], 100 * np.array(THESIS_SIM_80MS[:3]), "k^--", label="thesis, simulated (80 ms)")
     ax.plot(f, 100 * np.array(THESIS_SIM_40MS), "kv:", label="thesis, simulated (40 ms)")
     ax.plot(f, 100 * (1 - np.sin(2 * np.pi * f * 0.08)), color="0.6", lw=3, alpha=0.5, label="pure-delay cap, 80 ms")
+    ax.plot(f, 100 * np.array(calibration["calibrated_simulated"]), "D-", color="tab:purple", mfc="none",
+            label=f"thesis's controller, calibrated rig ({1e3 * calibration['estimates']['command_delay_s']:.1f} ms)")
     for r in designs:
         d = [number(r.get(f"damping_{x:g}_hz")) for x in FREQUENCIES_HZ]
         name = "thesis's controller, hyde's rig model" if r["design"] == "thesis" else r["design"]
@@ -411,7 +439,7 @@ def _pct(v) -> str:
     return "-" if not math.isfinite(x) else f"{100 * x:.1f}"
 
 
-def summary(repro, designs, flow, delay, quick) -> str:
+def summary(repro, designs, flow, delay, quick, calibration: dict) -> str:
     """summary.md: the reproduction, design and front tables with the verdicts in words."""
     lines = ["# Forwarder cabin active damping: hyde study", "",
              "Source: seeds/003_151758862a67d8c1.txt (KTH MSc thesis MMK 2016:13). Damping is the thesis's "
@@ -425,6 +453,14 @@ def summary(repro, designs, flow, delay, quick) -> str:
         lines.append(f"| {r['frequency_hz']:g} | {r['amplitude_deg']:g} | {r['delay_ms']} | {_pct(r['hyde_simulated'])} | "
                      f"{_pct(r['hyde_linear'])} | {_pct(r['thesis_measured'])} | {_pct(r['thesis_simulated'])} | "
                      f"{_pct(r['pure_delay_bound'])} |")
+    est, half = calibration["estimates"], calibration["half_widths"]
+    lines += ["", "The rig calibrated to its measured damping (`hyde calibrate cabin`, docs/calibration.md): delay "
+              f"{1e3 * est['command_delay_s']:.1f} +- {1e3 * half['command_delay_s']:.1f} ms, valve gains "
+              f"{est['valve_extend_gain']:.2f} +- {half['valve_extend_gain']:.2f} (extend) and "
+              f"{est['valve_retract_gain']:.2f} +- {half['valve_retract_gain']:.2f} (retract). The thesis's controller on "
+              "it: " + ", ".join(f"{f:g} Hz {_pct(lin)} linear / {_pct(sim)} simulated" for f, lin, sim in
+                                 zip(FREQUENCIES_HZ, calibration["calibrated_linear"], calibration["calibrated_simulated"]))
+              + " (measured " + " / ".join(_pct(m) for m in THESIS_MEASURED) + ")."]
     lines += ["", "## (b) Designs, verified at 80 ms", "",
               "| design | solver | verified | " + " | ".join(f"{f:g} Hz [%]" for f in FREQUENCIES_HZ)
               + " | bore/rod [mm] | valve [L/min] | Ps [MPa] | 4 Ps Q [kW] |",

@@ -55,15 +55,16 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     """seeds/003 sec. 4.2: the rig damped 63 / 48 / 19 / -6 %.  Before calibration the nonlinear
     simulation of the thesis's controller gives 72 / 43 / 8 / -40 %; fitted (delay and valve gains,
     priors 80 +- 10 ms and the eq. 10-11 gains +- 20 %), the optimiser's linear model meets every
-    point within 5 points, and the nonlinear simulation meets 1, 1.5 and 2 Hz within 5 but damps
-    0.5 Hz (6 deg) about 11 points more than the rig: the amplitude-dependent loss the report names."""
+    point within 5 points (the issue's tolerance), and the nonlinear simulation of the same
+    controller on the fitted rig (64 / 41 / 18 / -9 %) meets 0.5, 1.5 and 2 Hz within 5 points and
+    1 Hz within 7 (it damps the 4-degree test 3.4 points less than the linear model does)."""
     assert cli.main(["calibrate", "cabin", "--out", str(tmp_path)]) == 0
     report = json.loads((tmp_path / "calibration.json").read_text())
     points = report["points"]
     assert all(abs(p["fitted"] - p["measured"]) <= 0.05 for p in points)
-    assert all(abs(p["simulated"] - p["measured"]) <= 0.05 for p in points[1:])
-    assert points[0]["simulated"] - points[0]["measured"] > 0.05
-    assert points[3]["simulated_before"] < -0.30 and points[3]["simulated"] > -0.12  # 2 Hz: 33 points closer
+    assert all(abs(p["simulated"] - p["measured"]) <= 0.05 for k, p in enumerate(points) if k != 1)
+    assert -0.07 <= points[1]["simulated"] - points[1]["measured"] < -0.05
+    assert points[3]["simulated_before"] < -0.30 and points[3]["simulated"] > -0.12  # 2 Hz: 30 points closer
     delay = report["parameters"]["command_delay_s"]
     assert 0.05 < delay["estimate"] < 0.075 and delay["half_width_95"] < 0.02
     params = tomllib.loads((tmp_path / "calibrated_params.toml").read_text())

@@ -56,6 +56,20 @@ def test_reproduction_follows_the_thesis(results):
     assert all(at[40, f].hyde_simulated > at[80, f].hyde_simulated for f in cabin_study.FREQUENCIES_HZ)
 
 
+def test_the_calibrated_rig_meets_the_measured_damping_within_5_points(results):
+    """Sec. 5: measured 63 / 48 / 19 / -6 % at 80 ms.  The rig calibrated to them (hyde calibrate
+    cabin: delay and valve gains, with the thesis's priors) meets every point within 5 points in the
+    design model, the issue's tolerance; the nonlinear simulation of the same controller on the
+    fitted rig is reported beside it and stays within 7 points (6.9 low at 1 Hz, docs/calibration.md)."""
+    df = pd.read_csv(results / "cabin" / "reproduction.csv")
+    nominal = df[df["delay_ms"] == 80]
+    assert len(nominal) == 4 and df[df["delay_ms"] == 40]["calibrated_linear"].isna().all()
+    for r in nominal.itertuples():
+        assert abs(r.calibrated_linear - r.thesis_measured) <= 0.05
+        assert abs(r.calibrated_simulated - r.thesis_measured) <= 0.07
+    assert "The rig calibrated to its measured damping" in (results / "cabin" / "summary.md").read_text()
+
+
 def test_designs_without_and_with_compensator(results):
     """Without a compensator the targets are not met (the solver says so, and the best 1 Hz
     damping it can reach keeping every test positive stays below the 55 % target and below the
