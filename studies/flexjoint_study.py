@@ -15,8 +15,11 @@
 (c) Figures (PNG + SVG): the front, the Bode plot of the tracking T(jw) with the +-1 dB and
     20 deg bands, time traces of reference and reproduced acceleration.
 
-Writes ``pareto.csv``, ``table_5_1.csv``, ``front_power_vs_frequency``, ``bode``, ``traces``
-and ``summary.md`` into ``--out``.
+(d) The rig calibrated to Table 5.1 (``hyde calibrate flexjoint``): ``calibration.csv``, and a
+    section of ``summary.md``.
+
+Writes ``pareto.csv``, ``table_5_1.csv``, ``calibration.csv``, ``front_power_vs_frequency``,
+``bode``, ``traces`` and ``summary.md`` into ``--out``.
 """
 from __future__ import annotations
 
@@ -86,10 +89,33 @@ def point_requirements(spec: dict) -> FlexJointRequirements:
     return FlexJointRequirements(max_frequency_hz=spec["epsilon"], **spec.get("requirements", {}))
 
 
+def evaluate_calibration() -> dict:
+    """The rig calibrated to Table 5.1 (``hyde calibrate flexjoint`` on the shipped data,
+    optimize/flexjoint_calibration.py): the fitted values with their 95 % half-widths, and per
+    measured case the rig's MSE, the fitted model's and the cross-check simulation's [V^2]."""
+    from optimize import flexjoint_calibration as model
+    from optimize.calibrate import fit
+
+    data = model.load(str(model.shipped_data_path()))
+    measured, sigma = model.observations(data)
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data),
+                 hessian=getattr(model, "HESSIAN", "exact"))
+    estimates = {k: float(v) for k, v in result.estimates.items()}
+    simulated = model.simulated(data, estimates)
+    cases = [{"frequency_hz": float(f), "compensator_zero_1_s": float(z), "rig_mse_v2": float(m),
+              "fitted_mse_v2": float(fitted), "simulated_mse_v2": float(x)}
+             for f, z, m, fitted, x in zip(data["frequency"], data["compensator_zero"], measured, result.predicted,
+                                          simulated)]
+    return {"task": "calibration", "estimates": estimates,
+            "half_widths": {k: float(v) for k, v in result.half_widths.items()}, "cases": cases}
+
+
 def evaluate_point(spec: dict, previous: dict | None) -> dict:
     """One front point (a runner task): solve cold, from the previous point or from the anchor's
     optimum as ``spec['start']`` says, then verify in the nonlinear loop (the family's corners) and
-    certify on ``spec['records']`` unseen joints of the band."""
+    certify on ``spec['records']`` unseen joints of the band; or the calibration (``spec['task']``)."""
+    if spec.get("task") == "calibration":
+        return evaluate_calibration()
     req = point_requirements(spec)
     problem = FlexJointProblem(requirements=req)
     anchor = (previous or {}).get("_anchor")
@@ -160,7 +186,7 @@ def chains(quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
                       "requirements": FRONT_REQUIREMENTS[front.name]})
                for i, (eps, start) in enumerate(front.sequence())]
         out.append(Chain(tuple(pts)))
-    return out
+    return out + [Chain((Point("calibration", {"task": "calibration"}),))]
 
 
 def mark_fronts(rows: list[dict]) -> list[dict]:
@@ -181,6 +207,24 @@ COLUMNS = ["front", "epsilon", "x", "y", "point", "status", "solved", "verified"
            "valve_rated_pressure_bar", "valve_bandwidth_hz", "supply_pressure_bar", "motor_displacement_cm3_rad",
            "comp_gain_ms", "comp_time_constant_ms", "comp_pole_rad_s", "lead_time_constant_ms", "lead_filter_ms",
            "iterations", "warm_start", "binding", "variables_at_bounds", "failed_checks", "reason"]
+
+
+CALIBRATION_COLUMNS = ["frequency_hz", "compensator_zero_1_s", "rig_mse_v2", "fitted_mse_v2", "simulated_mse_v2"]
+
+
+def calibration_text(calibration: dict) -> str:
+    """summary.md's closing section: the fitted values, and the direction of Table 5.1 on the rig and in the model."""
+    est, half = calibration["estimates"], calibration["half_widths"]
+    lines = ["", "## The rig calibrated to Table 5.1", "",
+             "`hyde calibrate flexjoint` (docs/calibration.md), fitted: " + ", ".join(
+                 f"{k} = {v:.4g} +- {half[k]:.2g}" for k, v in est.items()) + ". `calibration.csv` has every case.", "",
+             "| f [Hz] | compensator zero [1/s] | rig MSE [V^2] | fitted [V^2] | simulated [V^2] |", "|---|---|---|---|---|"]
+    for c in calibration["cases"]:
+        lines.append(f"| {c['frequency_hz']:g} | {c['compensator_zero_1_s']:g} | {c['rig_mse_v2']:.3f} | "
+                     f"{c['fitted_mse_v2']:.3f} | {c['simulated_mse_v2']:.3f} |")
+    lines += ["", "On the rig compensation raised the MSE; the calibrated model still lowers it: the model misses "
+              "the lag the rig shows (docs/calibration.md names it)."]
+    return "\n".join(lines) + "\n"
 
 
 # --- (b) Table 5.1 ------------------------------------------------------------------------------
@@ -426,7 +470,9 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     out_dir = Path(out_dir)
     rows = run_study(out_dir, chains(quick, max_time_s, max_iterations), evaluate_point, workers=workers,
                      scheduler=scheduler, label=NAME)
-    rows = mark_fronts(rows)
+    calibration = next(r for r in rows if r.get("task") == "calibration")
+    rows = mark_fronts([r for r in rows if r.get("task") != "calibration"])
+    write_csv_atomic(out_dir / "calibration.csv", calibration["cases"], CALIBRATION_COLUMNS)
     check_columns = sorted({k for r in rows for k in r if k.startswith("check.")})
     x_columns = sorted({k for r in rows for k in r if k.startswith("x.")})
     write_csv_atomic(out_dir / "pareto.csv", rows, COLUMNS + check_columns + x_columns)
@@ -442,7 +488,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
         front_figure(front, [r for r in rows if r["front"] == front.name], out_dir / f"front_{front.name}", reference)
     bode_figure(chosen, req, out_dir / "bode")
     traces_figure(chosen, settings, req.motor_dead_band_pa, out_dir / "traces")
-    write_text_atomic(out_dir / "summary.md", summary(rows, table, chosen, thesis_edge, quick))
+    write_text_atomic(out_dir / "summary.md", summary(rows, table, chosen, thesis_edge, quick) + calibration_text(calibration))
     bad = [r for r in rows if r["point"] == "failed"]
     print(f"[{NAME}] wrote {out_dir / 'pareto.csv'}, {out_dir / 'table_5_1.csv'}, {len(FRONTS) + 2} figures and "
           f"summary.md; {len(rows) - len(bad)} of {len(rows)} points verified", flush=True)

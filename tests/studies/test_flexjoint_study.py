@@ -81,12 +81,27 @@ def test_a_dead_zone_inverse_reaches_15_hz_with_the_dead_zone(results):
     assert point["power_kw"] < 7.78  # the thesis's hardware, Tables 4.1-4.2 at 86.25 bar
 
 
+def test_the_study_shows_the_rig_calibrated_to_table_5_1(results):
+    """seeds/001 Table 5.1: on the rig (s + 15.71)/(0.8 s) raised the MSE at 5 / 10 / 15 Hz (0.162 ->
+    0.240, 0.253 -> 0.321, 0.238 -> 0.276 V^2).  The study's calibration.csv holds the 12 cases with
+    the fitted model beside them, and the fitted model still lowers the MSE with compensation: the
+    direction the calibration cannot give (docs/calibration.md names the missing lag)."""
+    df = pd.read_csv(results / "flexjoint" / "calibration.csv")
+    assert list(df.columns) == flexjoint_study.CALIBRATION_COLUMNS and len(df) == 12
+    for f in (5.0, 10.0, 15.0):
+        at = df[df["frequency_hz"] == f].set_index("compensator_zero_1_s")
+        assert at.loc[15.71, "rig_mse_v2"] > at.loc[0.0, "rig_mse_v2"]
+        assert at.loc[15.71, "fitted_mse_v2"] < at.loc[0.0, "fitted_mse_v2"]
+    assert (df["fitted_mse_v2"] > 0).all() and (df["simulated_mse_v2"] > 0).all()
+    assert "## The rig calibrated to Table 5.1" in (results / "flexjoint" / "summary.md").read_text()
+
+
 def test_resume_gives_identical_csv(results, capsys):
     out = results / "flexjoint"
-    before = {n: (out / n).read_bytes() for n in ("pareto.csv", "table_5_1.csv", "summary.md")}
+    before = {n: (out / n).read_bytes() for n in ("pareto.csv", "table_5_1.csv", "calibration.csv", "summary.md")}
     capsys.readouterr()
     assert cli.main(["study", "flexjoint", "--quick", "--out", str(out)]) == 0
-    assert f"{len(flexjoint_study.FRONTS)} already stored" in capsys.readouterr().out
+    assert f"{len(flexjoint_study.FRONTS) + 1} already stored" in capsys.readouterr().out  # and the calibration
     for name, data in before.items():
         assert (out / name).read_bytes() == data, name
 

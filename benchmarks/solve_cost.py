@@ -1,0 +1,92 @@
+"""Where the default SMSP co-design solve spends its time (issue 12, "a solve that is fast").
+
+The default SS5 / destroyer / time-scale-0.5 problem, solved cold from the default start, with and
+without the supply tie-break (SUPPLY_TIE_BREAK_KW_PER_MPA, the baseline: the same problem with the
+tie-break weight 0, measured in the same run).  For each: Ipopt's status and iterations, the wall
+time split into the model's evaluations (Ipopt's t_wall_nlp_* counters) and the rest (Ipopt's own
+linear algebra on the constraint rows), and the cost of one evaluation of g, its Jacobian and the
+objective's gradient at the start, per constraint kind.
+
+    .venv/bin/python benchmarks/solve_cost.py
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+
+import casadi as ca
+
+from design.systems.smsp import SMSPParams
+from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, demand_mean_supply_velocity
+from optimize.solve import SolverOptions, solve
+
+
+def _per_call_ms(fn, x0, repeats: int = 5) -> float:
+    fn(x0)
+    started = time.perf_counter()
+    for _ in range(repeats):
+        fn(x0)
+    return (time.perf_counter() - started) / repeats * 1e3
+
+
+def _kind(name: str) -> str:
+    if "margin (|" in name:
+        return "loop |S| and |T| grid"
+    if "tracking" in name:
+        return "tracking (smooth max over the record)"
+    if "damping" in name:
+        return "damping (eq. 1)"
+    return "duty over the record (accumulator, pressures, pump)"
+
+
+def evaluation_costs(problem: SMSPProblem) -> list[tuple[str, int, float, float]]:
+    """(kind, rows, one evaluation [ms], one Jacobian [ms]) per constraint kind, and the objective."""
+    variables, objective, cons = problem.build()
+    x, x0 = variables.scaled, variables.scale(problem.initial_guess())
+    kinds: dict[str, list] = {}
+    for group, _ in cons.slices():
+        kinds.setdefault(_kind(group.name), []).append(group.expr / group.scale)
+    out = []
+    for kind, exprs in kinds.items():
+        e = ca.vertcat(*exprs)
+        out.append((kind, int(e.numel()), _per_call_ms(ca.Function("g", [x], [e]), x0),
+                    _per_call_ms(ca.Function("j", [x], [ca.jacobian(e, x)]), x0)))
+    out.append(("objective (value, gradient)", 1, _per_call_ms(ca.Function("f", [x], [objective]), x0),
+                _per_call_ms(ca.Function("df", [x], [ca.gradient(objective, x)]), x0)))
+    return out
+
+
+def cold_solve(problem: SMSPProblem) -> dict:
+    """One cold solve in this process (no hard limit): status, iterations, wall, evaluations, the rest."""
+    variables, objective, cons = problem.build()
+    outcome = solve(variables, objective, cons, problem.initial_guess(),
+                    SolverOptions(max_iterations=1000, hard_limit_grace=None), objective_scale=10.0)
+    stats = outcome.solver_stats[0]
+    evaluations = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
+    return {"status": outcome.status, "iterations": outcome.iterations, "wall_s": outcome.wall_time_s,
+            "evaluations_s": evaluations, "rest_s": outcome.wall_time_s - evaluations,
+            "pump_kw": outcome.values["pump_power_w"] / 1e3, "rows": int(cons.vector().numel())}
+
+
+def main() -> int:
+    problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty())
+    demand_mean_supply_velocity(problem.duty, problem.params.mast_spacing_m)  # the training records, once, untimed
+    print("| constraint kind | rows | evaluation ms | Jacobian ms |\n|---|---:|---:|---:|")
+    for kind, rows, g_ms, j_ms in evaluation_costs(problem):
+        print(f"| {kind} | {rows} | {g_ms:.1f} | {j_ms:.1f} |")
+    runs = {"default (tie-break as an epigraph)": cold_solve(problem),
+            "baseline: no tie-break": cold_solve(replace(problem, supply_tie_break_kw_per_mpa=0.0))}
+    print("\n| problem | status | iterations | wall s | evaluations s | rest s | rest per iteration s | pump kW | rows |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, r in runs.items():
+        print(f"| {name} | {r['status']} | {r['iterations']} | {r['wall_s']:.1f} | {r['evaluations_s']:.1f} | "
+              f"{r['rest_s']:.1f} | {r['rest_s'] / max(r['iterations'], 1):.3f} | {r['pump_kw']:.3f} | {r['rows']} |")
+    default, base = runs.values()
+    print(f"\ndefault / baseline wall time: {default['wall_s'] / base['wall_s']:.2f}x; iterations "
+          f"{default['iterations']} / {base['iterations']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
