@@ -10,7 +10,7 @@ Damping is the thesis's peak-to-peak measure (sec. 4.2) over the last two period
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from optimize.cabin import (
     lower_rate_amplitude_rad_s,
     rig_params,
 )
+from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET, certify
 from optimize.checks import Check, Verification
 
 VERIFY_GRID_HZ = tuple(float(f) for f in np.logspace(np.log10(0.05), np.log10(50.0), 600))
@@ -43,11 +44,13 @@ def at_delay(design: CabinDesign, delay_s: float) -> CabinDesign:
                        design.supply_pressure_pa)
 
 
-def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float) -> list[Check]:
+def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, suffix: str | None = None) -> list[Check]:
     """Closed-loop stability (largest real part of the full linearisation's non-conserved
-    eigenvalues, both branches) and the peak input sensitivity on a fine grid."""
+    eigenvalues, both branches) and the peak input sensitivity on a fine grid; ``suffix`` ends
+    the checks' names (default: the delay)."""
     d = at_delay(design, delay_s)
     where = f"delay {1e3 * delay_s:.0f} ms"
+    suffix = f" ({where})" if suffix is None else suffix
     fn = lin.loop_linearization_function(PADE_ORDER, d.compensator.kind)
     worst_pole, peak = -math.inf, 0.0
     for branch in (1.0, 0.0):
@@ -58,8 +61,8 @@ def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float) -
     sens = lin.roll_design_function((1.0,), VERIFY_GRID_HZ, PADE_ORDER, d.compensator.kind)
     out = sens(d.params.to_list(), d.gains.to_list(), d.compensator.to_list())
     peak = float(np.sqrt(max(np.max(np.array(out[6])), np.max(np.array(out[7])))))
-    return [Check(f"closed loop stable, largest pole real part ({where})", worst_pole, 0.0, "1/s", worst_pole < 0.0, where),
-            Check(f"loop sensitivity peak |S| ({where})", peak, req.max_sensitivity, "-", peak <= req.max_sensitivity, where)]
+    return [Check(f"closed loop stable, largest pole real part{suffix}", worst_pole, 0.0, "1/s", worst_pole < 0.0, where),
+            Check(f"loop sensitivity peak |S|{suffix}", peak, req.max_sensitivity, "-", peak <= req.max_sensitivity, where)]
 
 
 def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, traces: dict) -> list[Check]:
@@ -69,19 +72,22 @@ def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: floa
     where = f"delay {1e3 * delay_s:.0f} ms"
     for f, a, target in req.test_points():
         label = f"{f:g} Hz, {a:g} deg, {where}"
-        checks += roll_test_checks(d, req, f, a, target, label, f" ({where})", f" ({label})", traces, (round(delay_s, 6), f))
+        test_checks, traces[(round(delay_s, 6), f)] = roll_test_checks(d, req, (f, a, target), label, f" ({where})",
+                                                                       f" ({label})")
+        checks += test_checks
     return checks
 
 
-def roll_test_checks(d: CabinDesign, req: CabinRequirements, f: float, a: float, target: float, label: str,
-                     damping_suffix: str, suffix: str, traces: dict, key) -> list[Check]:
-    """One roll test in the nonlinear simulation: damping against its target, the flow command
-    within the valve rating, the cylinders within their stroke, the frames within their roll
-    and pitch limits, the supply above the chamber pressure plus the compensator's margin.
-    The suffixes end the checks' names (a certification's names must not depend on the record)."""
+def roll_test_checks(d: CabinDesign, req: CabinRequirements, test: tuple[float, float, float], label: str,
+                     damping_suffix: str, suffix: str):
+    """(checks, run) of one roll test (frequency [Hz], amplitude [deg], damping target) in the
+    nonlinear simulation: damping against its target, the flow command within the valve rating,
+    the cylinders within their stroke, the frames within their roll and pitch limits, the supply
+    above the chamber pressure plus the compensator's margin.  The suffixes end the checks' names
+    (a certification's names must not depend on the record)."""
+    f, a, target = test
     p = d.params
     run = sim.roll_test(p, d.gains, a, f, compensator=d.compensator)
-    traces[key] = run
     damping = ctl.roll_rate_damping(run)
     window = run.t_s >= run.t_s[-1] - 2.0 / f
     command = float(np.max(np.abs(run.command_m3_s[window])))
@@ -101,7 +107,7 @@ def roll_test_checks(d: CabinDesign, req: CabinRequirements, f: float, a: float,
               req.max_pitch_deg, "deg", math.degrees(rel_pitch) <= req.max_pitch_deg, label),
         Check(f"supply pressure carries the load{suffix}", pressure / 1e6, d.supply_pressure_pa / 1e6, "MPa",
               pressure <= d.supply_pressure_pa, label),
-    ]
+    ], run
 
 
 UNSEEN_SEED = 3001  # the first unseen record; the verification's delays are the spread's nominal and ends
@@ -131,26 +137,20 @@ def record_checks(design: CabinDesign, req: CabinRequirements, seed: int) -> lis
     delay, amplitudes = unseen_record(req, seed)
     d = at_delay(design, delay)
     where = f"delay {1e3 * delay:.0f} ms"
-    checks = [replace(c, requirement=c.requirement.replace(f" (delay {1e3 * delay:.0f} ms)", " (unseen record)"), where=where)
-              for c in linear_checks(design, req, delay)]
-    traces: dict = {}
+    checks = linear_checks(design, req, delay, " (unseen record)")
     for (f, _, target), a in zip(req.test_points(), amplitudes):
-        checks += roll_test_checks(d, req, f, a, target, f"{f:g} Hz, {a:.2f} deg, {where}", " (unseen record)",
-                                   f" ({f:g} Hz, unseen record)", traces, f)
+        checks += roll_test_checks(d, req, (f, a, target), f"{f:g} Hz, {a:.2f} deg, {where}", " (unseen record)",
+                                   f" ({f:g} Hz, unseen record)")[0]
     return checks
 
 
-def certify_design(design: CabinDesign, req: CabinRequirements, records: int = 50, *, target: float | None = None,
-                   workers: int = 1, scheduler: str | None = None, progress=None):
+def certify_design(design: CabinDesign, req: CabinRequirements, records: int = DEFAULT_RECORDS, *,
+                   target: float = DEFAULT_TARGET, workers: int = 1, scheduler: str | None = None, progress=None):
     """The design certified on ``records`` unseen records (optimize.certify: records passed, the
     worst record, the Clopper-Pearson bound): the design rules once, then each record's checks."""
-    from functools import partial
-
-    from optimize.certify import DEFAULT_TARGET, certify
-
     return certify(design_checks(design, req), partial(record_checks, design, req),
-                   range(UNSEEN_SEED, UNSEEN_SEED + records), target=DEFAULT_TARGET if target is None else target,
-                   workers=workers, scheduler=scheduler, progress=progress)
+                   range(UNSEEN_SEED, UNSEEN_SEED + records), target=target, workers=workers, scheduler=scheduler,
+                   progress=progress)
 
 
 def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
