@@ -33,8 +33,6 @@ def perturbed(problem: SMSPProblem, spread: float, rng: np.random.Generator) -> 
     start = problem.initial_guess()
     out = {}
     for v in problem.variables():
-        if v.name not in start:  # an auxiliary variable (the tie-break's level) starts at its own start
-            continue
         x = start[v.name] * (1.0 + spread * rng.standard_normal())
         out[v.name] = min(max(x, v.lower), v.upper)
     return out

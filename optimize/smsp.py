@@ -537,6 +537,13 @@ def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySample
 
 
 # --- problem ---------------------------------------------------------------------------
+def _smooth_min(values_mpa):
+    """Kreisselmeier-Steinhauser min of a column [MPa], shifted by its min so exp stays finite."""
+    low = ca.mmin(values_mpa)
+    rho = SUPPLY_MIN_SHARPNESS_PER_MPA
+    return low - ca.log(ca.sum1(ca.exp(-rho * (values_mpa - low)))) / rho
+
+
 class InfeasibleRequirements(ValueError):
     """The requirements cannot be met whatever the design (e.g. the motion exceeds the travel)."""
 
@@ -590,16 +597,8 @@ SUPPLY_TIE_BREAK_KW_PER_MPA = 0.01
 optimiser stopped at the smallest that held on its design record (13.8 L), whose supply sagged
 from 21 to 13.7 MPa and starved the valves on 34 of 50 unseen records.  Of the designs with
 the least pump, the pump-power objective therefore takes the one whose lowest supply pressure on
-the design records is highest: 1 MPa of it is worth 0.01 kW of pump.
-
-The lowest supply is an auxiliary decision variable held below the supply at every sample
-(an epigraph, :data:`LOWEST_SUPPLY`), so the objective stays linear.  The smooth minimum over
-the samples it replaces (a Kreisselmeier-Steinhauser min, 20 / MPa) gave the same optimum,
-25.28 kW, in 327 Ipopt iterations and 154 s; without the tie-break the solve took 203
-iterations and 77 s (BENCHMARKS.md, "The solve's cost")."""
-LOWEST_SUPPLY = Variable("lowest_supply_pressure_pa", 0.0, 21e6, 1e7,
-                         "auxiliary: lowest supply pressure on the design records (the tie-break's level)", "MPa", 1e-6,
-                         start=0.0)
+the design records is highest: 1 MPa of it is worth 0.01 kW of pump."""
+SUPPLY_MIN_SHARPNESS_PER_MPA = 20.0  # smooth min over the samples: within log(N) / 20 MPa of the true min
 
 
 @dataclass
@@ -627,18 +626,10 @@ class SMSPProblem:
     supply_tie_break_kw_per_mpa: float = SUPPLY_TIE_BREAK_KW_PER_MPA
 
     def variables(self) -> list[Variable]:
-        """The decision variables, narrowed by bounds, and the tie-break's auxiliary level when the
-        objective has one; refuses an unknown objective."""
+        """The decision variables, narrowed by bounds; refuses an unknown objective."""
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective = {self.objective!r} is not allowed; choose one of: {', '.join(OBJECTIVES)}")
-        design = narrowed(decision_variables(self.requirements, self.structure), self.bounds)
-        return design + ([replace(LOWEST_SUPPLY, upper=self.requirements.max_supply_pressure_pa)]
-                         if self.has_tie_break else [])
-
-    @property
-    def has_tie_break(self) -> bool:
-        """Whether the objective prefers, at the same pump, the highest lowest supply (SUPPLY_TIE_BREAK_KW_PER_MPA)."""
-        return self.objective == "pump_power" and self.supply_tie_break_kw_per_mpa != 0.0
+        return narrowed(decision_variables(self.requirements, self.structure), self.bounds)
 
     @cached_property
     def profiles(self) -> tuple[SeaStateProfile, ...]:
@@ -685,24 +676,16 @@ class SMSPProblem:
                                                       self.margins.precharge_reserve_pa, self.margins.pump_reserve_m3_s)
             energy = energy + duty_energy_kwh_per_h(p, req, samples, ps_light) / len(self.all_samples)
             supply.append(ps_heavy)
-        lowest = ca.mmin(ca.vertcat(*supply))
-        self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": lowest / 1e6,
+        self.outputs = {"energy_kwh_per_h": energy, "lowest_supply_pressure_mpa": _smooth_min(ca.vertcat(*supply) / 1e6),
                         "pump_power_kw": p.pump_power_w / 1e3, "accumulator_volume_l": p.accumulator_volume_m3 * 1e3}
-        if self.has_tie_break:
-            level = sym[LOWEST_SUPPLY.name]
-            for k, ps in enumerate(supply):
-                cons.add("lowest supply pressure (tie-break level)", ps - level, 0.0, np.inf, "Pa",
-                         1e6, [f"{self._record_tag(k)}t = {t:.2f} s" for t in self.all_samples[k].t_s],
-                         "supply (heaviest payload) >= the auxiliary level the objective raises")
         if self.objective == "energy":
             objective = self.outputs["energy_kwh_per_h"] + ENERGY_TIE_BREAK_KWH_PER_KW * p.pump_power_w / 1e3
         elif self.objective in ("accumulator_volume", "supply_pressure"):
             least = p.accumulator_volume_m3 * 1e3 if self.objective == "accumulator_volume" else p.supply_pressure_pa / 1e6
             objective = least + EXTREME_TIE_BREAK_PER_KW * p.pump_power_w / 1e3
         else:
-            objective = p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
-            if self.has_tie_break:
-                objective = objective - self.supply_tie_break_kw_per_mpa * sym[LOWEST_SUPPLY.name] / 1e6
+            objective = (p.pump_power_w / 1e3 + req.accumulator_weight_kw_per_l * p.accumulator_volume_m3 * 1e3
+                         - self.supply_tie_break_kw_per_mpa * self.outputs["lowest_supply_pressure_mpa"])
         return variables, objective, cons
 
     def _add_loop_constraints(self, cons, p, gains):

@@ -23,7 +23,6 @@ class Variable:
     nominal : scale [SI]; the NLP variable is value / nominal
     description : what it is, for reports
     display_unit, display_factor : engineering unit for tables (value * factor)
-    start : starting value used when a start has none (auxiliary variables only)
     """
 
     name: str
@@ -33,9 +32,6 @@ class Variable:
     description: str
     display_unit: str = ""
     display_factor: float = 1.0
-    start: float | None = None
-    """Starting value when a start omits the variable: an auxiliary variable (an epigraph's level)
-    has no value in a stored design."""
 
     def __post_init__(self):
         if not (self.lower <= self.upper):
@@ -79,8 +75,7 @@ class VariableSet:
         """Scaled vector from physical values, each clipped into its bounds."""
         out = []
         for v in self.variables:
-            value = values[v.name] if v.start is None or v.name in values else v.start
-            out.append(min(max(float(value), v.lower), v.upper) / v.nominal)
+            out.append(min(max(float(values[v.name]), v.lower), v.upper) / v.nominal)
         return np.array(out)
 
     def unscale(self, y) -> dict[str, float]:

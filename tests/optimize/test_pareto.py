@@ -77,9 +77,6 @@ def test_starting_points_are_seeded_and_inside_bounds():
     assert a != starting_point(problem, 2, seed=0)
     assert starting_point(problem, 0) == problem.initial_guess()
     for v in problem.variables():
-        if v.start is not None:  # an auxiliary variable (the tie-break's level): no part of a design
-            assert v.name not in a
-            continue
         assert v.lower <= min(max(a[v.name], v.lower), v.upper) <= v.upper
     with pytest.raises(ValueError, match="start = -1"):
         starting_point(problem, -1)

@@ -72,34 +72,21 @@ def test_each_design_record_adds_its_own_duty_rows_and_tracking_samples():
 
 
 def test_the_pump_objective_prefers_the_higher_lowest_supply_at_the_same_pump():
-    """SUPPLY_TIE_BREAK_KW_PER_MPA as an epigraph: the objective falls by 0.01 kW per MPa of the
-    auxiliary level, and the level's rows hold it at or below the supply at every sample; so of
-    two designs with the same pump the larger accumulator (less sag on the design record) allows
-    the higher level and the lower objective."""
+    """SUPPLY_TIE_BREAK_KW_PER_MPA: of two designs with the same pump, the larger accumulator (less
+    sag on the design record) has the lower objective, by 0.01 kW per MPa of lowest supply."""
     import casadi as ca
 
-    from optimize.smsp import LOWEST_SUPPLY, SUPPLY_TIE_BREAK_KW_PER_MPA
+    from optimize.smsp import SUPPLY_TIE_BREAK_KW_PER_MPA
 
     problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty(design_duration_s=30.0))
-    variables, objective, cons = problem.build()
-    assert variables.names[-1] == LOWEST_SUPPLY.name
-    level_rows = ca.vertcat(*[g.expr for g in cons.groups if g.name == "lowest supply pressure (tie-break level)"])
-    f = ca.Function("f", [variables.scaled], [objective, problem.outputs["lowest_supply_pressure_mpa"], ca.mmin(level_rows)])
+    variables, objective, _ = problem.build()
+    f = ca.Function("f", [variables.scaled], [objective, problem.outputs["lowest_supply_pressure_mpa"]])
     start = problem.initial_guess()
-    assert LOWEST_SUPPLY.name not in start  # it starts at its own start, 0 Pa, where every row holds
-    objective_at, lowest = {}, {}
-    for volume in (0.014, 0.060):
-        design = {**start, "accumulator_volume_m3": volume}
-        _, low, _ = (float(v) for v in f(variables.scale(design)))
-        at_level = {**design, LOWEST_SUPPLY.name: low * 1e6}
-        f_val, _, slack = (float(v) for v in f(variables.scale(at_level)))
-        assert slack == pytest.approx(0.0, abs=1e-3)  # Pa: the level can rise exactly to the lowest supply
-        _, _, above = (float(v) for v in f(variables.scale({**at_level, LOWEST_SUPPLY.name: low * 1e6 + 1e5})))
-        assert above == pytest.approx(-1e5, rel=1e-6)
-        objective_at[volume], lowest[volume] = f_val, low
-    assert lowest[0.060] > lowest[0.014] + 0.5  # MPa: the larger accumulator sags less
-    assert objective_at[0.014] - objective_at[0.060] == pytest.approx(
-        SUPPLY_TIE_BREAK_KW_PER_MPA * (lowest[0.060] - lowest[0.014]), rel=1e-9)
+    small, large = ({**start, "accumulator_volume_m3": v} for v in (0.014, 0.060))
+    f_small, low_small = (float(v) for v in f(variables.scale(small)))
+    f_large, low_large = (float(v) for v in f(variables.scale(large)))
+    assert low_large > low_small + 0.5  # MPa: the larger accumulator sags less
+    assert f_small - f_large == pytest.approx(SUPPLY_TIE_BREAK_KW_PER_MPA * (low_large - low_small), rel=1e-9)
 
 
 def test_coincident_peaks_add_rows_against_the_records_extremes():
