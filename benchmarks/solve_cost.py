@@ -75,7 +75,7 @@ def main() -> int:
     print("| constraint kind | rows | evaluation ms | Jacobian ms |\n|---|---:|---:|---:|")
     for kind, rows, g_ms, j_ms in evaluation_costs(problem):
         print(f"| {kind} | {rows} | {g_ms:.1f} | {j_ms:.1f} |")
-    runs = {"default (tie-break as an epigraph)": cold_solve(problem),
+    runs = {"default (tie-break: smooth min of the supply in the objective)": cold_solve(problem),
             "baseline: no tie-break": cold_solve(replace(problem, supply_tie_break_kw_per_mpa=0.0))}
     print("\n| problem | status | iterations | wall s | evaluations s | rest s | rest per iteration s | pump kW | rows |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
