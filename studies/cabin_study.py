@@ -346,8 +346,9 @@ def run(out: Path, quick: bool = False, workers: int = 1, scheduler: str | None 
 
 
 # --------------------------------------------------------------------------- figures and summary
-def figures(out: Path, repro, designs, flow, delay, calibration: dict):
-    """Write damping_vs_frequency, front_flow, front_delay and roll_rate_traces (PNG and SVG) into ``out``."""
+def figures(out: Path, repro, designs, flow, delay, calibration: dict | None = None):
+    """Write damping_vs_frequency, front_flow, front_delay and roll_rate_traces (PNG and SVG) into
+    ``out``; the first with the calibrated rig's damping when ``calibration`` is given."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -362,8 +363,9 @@ def figures(out: Path, repro, designs, flow, delay, calibration: dict):
     ax.plot(f[:3], 100 * np.array(THESIS_SIM_80MS[:3]), "k^--", label="thesis, simulated (80 ms)")
     ax.plot(f, 100 * np.array(THESIS_SIM_40MS), "kv:", label="thesis, simulated (40 ms)")
     ax.plot(f, 100 * (1 - np.sin(2 * np.pi * f * 0.08)), color="0.6", lw=3, alpha=0.5, label="pure-delay cap, 80 ms")
-    ax.plot(f, 100 * np.array(calibration["calibrated_simulated"]), "D-", color="tab:purple", mfc="none",
-            label=f"thesis's controller, calibrated rig ({1e3 * calibration['estimates']['command_delay_s']:.1f} ms)")
+    if calibration is not None:
+        ax.plot(f, 100 * np.array(calibration["calibrated_simulated"]), "D-", color="tab:purple", mfc="none",
+                label=f"thesis's controller, calibrated rig ({1e3 * calibration['estimates']['command_delay_s']:.1f} ms)")
     for r in designs:
         d = [number(r.get(f"damping_{x:g}_hz")) for x in FREQUENCIES_HZ]
         name = "thesis's controller, hyde's rig model" if r["design"] == "thesis" else r["design"]

@@ -89,16 +89,17 @@ def point_requirements(spec: dict) -> FlexJointRequirements:
     return FlexJointRequirements(max_frequency_hz=spec["epsilon"], **spec.get("requirements", {}))
 
 
-def evaluate_calibration() -> dict:
+def evaluate_calibration(starts: int) -> dict:
     """The rig calibrated to Table 5.1 (``hyde calibrate flexjoint`` on the shipped data,
-    optimize/flexjoint_calibration.py): the fitted values with their 95 % half-widths, and per
-    measured case the rig's MSE, the fitted model's and the cross-check simulation's [V^2]."""
+    optimize/flexjoint_calibration.py) from ``starts`` starts: the fitted values with their 95 %
+    half-widths, and per measured case the rig's MSE, the fitted model's and the cross-check
+    simulation's [V^2]."""
     from optimize import flexjoint_calibration as model
     from optimize.calibrate import fit
 
     data = model.load(str(model.shipped_data_path()))
     measured, sigma = model.observations(data)
-    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data),
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=starts,
                  hessian=getattr(model, "HESSIAN", "exact"))
     estimates = {k: float(v) for k, v in result.estimates.items()}
     simulated = model.simulated(data, estimates)
@@ -115,7 +116,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     optimum as ``spec['start']`` says, then verify in the nonlinear loop (the family's corners) and
     certify on ``spec['records']`` unseen joints of the band; or the calibration (``spec['task']``)."""
     if spec.get("task") == "calibration":
-        return evaluate_calibration()
+        return evaluate_calibration(spec["starts"])
     req = point_requirements(spec)
     problem = FlexJointProblem(requirements=req)
     anchor = (previous or {}).get("_anchor")
@@ -186,7 +187,10 @@ def chains(quick: bool, max_time_s: float, max_iterations: int) -> list[Chain]:
                       "requirements": FRONT_REQUIREMENTS[front.name]})
                for i, (eps, start) in enumerate(front.sequence())]
         out.append(Chain(tuple(pts)))
-    return out + [Chain((Point("calibration", {"task": "calibration"}),))]
+    # --quick fits from the first start only (the priors' means, else the bounds' midpoints): 18 s, the same
+    # optimum as the 6 starts' 90 s (2026-12-18)
+    return out + [Chain((Point("calibration" + ("-quick" if quick else ""), {"task": "calibration",
+                                                                            "starts": 1 if quick else 6}),))]
 
 
 def mark_fronts(rows: list[dict]) -> list[dict]:

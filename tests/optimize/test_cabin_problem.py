@@ -102,23 +102,27 @@ def test_spoiled_valve_fails_on_flow_and_damping(feedforward):
 def test_result_round_trip_through_hyde_verify(feedforward, tmp_path, capsys):
     """The result file rebuilds the design: ``hyde verify`` passes it (exit 0) and fails it once
     a value is spoiled inside its bounds (exit 1), and refuses one outside its bounds (exit 2,
-    naming the field, the value and the range)."""
+    naming the field, the value and the range).  The certification runs on 5 unseen records
+    against a 0.5 target here (5 of 5 give a bound of 0.549): the round trip is what is tested,
+    test_cabin_certify.py tests the certification."""
+    few = ["--records", "5", "--target", "0.5", "--workers", "1"]  # one worker: no pool to start
     outcome, v = feedforward
     data = result_data(outcome.design, REQ, CabinParams(), "optimum", outcome.solve, v, "hydraulic_power")
     path = tmp_path / "result.json"
     path.write_text(json.dumps(data))
-    assert cli.main(["verify", str(path)]) == 0
-    assert "verification: PASSED" in capsys.readouterr().out
+    assert cli.main(["verify", str(path), *few]) == 0
+    out = capsys.readouterr().out
+    assert "verification: PASSED" in out and "CERTIFIED: 5/5 unseen records" in out
 
     spoiled = json.loads(path.read_text())
     spoiled["design"]["valve_rated_flow_m3_s"]["value"] = 12 * LPM
     path.write_text(json.dumps(spoiled))
-    assert cli.main(["verify", str(path)]) == 1
+    assert cli.main(["verify", str(path), *few]) == 1
     assert "FAIL  valve flow within rating" in capsys.readouterr().out
 
     spoiled["design"]["valve_rated_flow_m3_s"]["value"] = 1e-6
     path.write_text(json.dumps(spoiled))
-    assert cli.main(["verify", str(path)]) == 2
+    assert cli.main(["verify", str(path), *few]) == 2
     assert "design.valve_rated_flow_m3_s = 1e-06 is out of range; allowed 0.000166667 to 0.0015" in capsys.readouterr().err
 
 
