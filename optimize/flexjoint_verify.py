@@ -198,8 +198,8 @@ UNSEEN_SEED = 2001  # the first unseen joint; the verification's family is its o
 
 
 def certify_design(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,
-                   settings: VerificationSettings = VerificationSettings(), records: int = 50, *, workers: int = 1,
-                   scheduler: str | None = None, progress=None):
+                   settings: VerificationSettings = VerificationSettings(), records: int = 50, *,
+                   target: float | None = None, workers: int = 1, scheduler: str | None = None, progress=None):
     """The design certified on ``records`` unseen joints (optimize.certify: records passed, the
     worst, the Clopper-Pearson bound): the linear band checks once, then each joint's nonlinear loop."""
     from functools import partial
@@ -207,8 +207,11 @@ def certify_design(sim: SimulatorParams, comp: LeadInverseCompensator, req: Flex
     from optimize.certify import certify
 
     static = verify_linear(sim, comp, req, settings)
+    from optimize.certify import DEFAULT_TARGET
+
     return certify(static, partial(record_checks, sim, comp, req, settings), range(UNSEEN_SEED, UNSEEN_SEED + records),
-                   workers=workers, scheduler=scheduler, progress=progress)
+                   target=DEFAULT_TARGET if target is None else target, workers=workers, scheduler=scheduler,
+                   progress=progress)
 
 
 def verify_linear(sim: SimulatorParams, comp: LeadInverseCompensator, req: FlexJointRequirements,

@@ -22,7 +22,6 @@ from optimize.cabin import (
 )
 from optimize.cabin import design_values as decision_values
 from optimize.cabin_verify import AMPLITUDE_SPREAD, certify_design, verify
-from optimize.certify import DEFAULT_RECORDS
 from optimize.result_file import (
     ResultFileError,
     base_result,
@@ -31,8 +30,9 @@ from optimize.result_file import (
     require,
     write_json_atomic,
 )
-from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments, certification_workers,
-                             print_certification, print_constraints, print_solve, print_verification, say, solver_options)
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments, print_constraints,
+                             print_solve, print_verification, say, solver_options)
+from studies.console import certify_and_report as console_certify
 
 DEFAULT_DELAY_SPREAD_MS = 10.0
 NAME = "cabin"
@@ -107,14 +107,11 @@ def result_data(design: CabinDesign, req: CabinRequirements, base: CabinParams, 
 
 
 def certify_and_report(design: CabinDesign, req: CabinRequirements, args):
-    """Certify on --records (default DEFAULT_RECORDS) unseen records, with progress lines."""
-    records = args.records if args.records is not None else DEFAULT_RECORDS
-    say(f"  certifying on {records} unseen records (the delay uniform in {1e3 * req.command_delay_s:g} +- "
-        f"{1e3 * req.delay_spread_s:g} ms, each roll test's amplitude within +-{100 * AMPLITUDE_SPREAD:g} %) ...")
-    cert = certify_design(design, req, records, target=args.target, workers=certification_workers(args),
-                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
-    print_certification(cert, "  ")
-    return cert
+    """The design certified on --records unseen records (studies.console.certify_and_report)."""
+    return console_certify(args, f"unseen records (the delay uniform in {1e3 * req.command_delay_s:g} +- "
+                                 f"{1e3 * req.delay_spread_s:g} ms, each roll test's amplitude within "
+                                 f"+-{100 * AMPLITUDE_SPREAD:g} %)",
+                           lambda records, **kw: certify_design(design, req, records, **kw))
 
 
 def run_optimize(args) -> int:

@@ -83,6 +83,21 @@ def certification_workers(args) -> int:
     return workers
 
 
+def certify_and_report(args, what: str, certify, default_records: int | None = None):
+    """Certify on ``--records`` (default ``default_records``, else DEFAULT_RECORDS) unseen records
+    with ``certify(records, target=, workers=, scheduler=, progress=)``, with progress lines and
+    the verdict printed; ``what`` says what a record is."""
+    from optimize.certify import DEFAULT_RECORDS
+
+    records = args.records if args.records is not None else (default_records or DEFAULT_RECORDS)
+    workers = certification_workers(args)
+    say(f"  certifying on {records} {what}, {workers} worker(s) ...")
+    cert = certify(records, target=args.target, workers=workers, scheduler=args.scheduler,
+                   progress=lambda line: say(f"    {line}"))
+    print_certification(cert, "  ")
+    return cert
+
+
 def print_certification(cert, indent="  "):
     """The verdict first, then each requirement's count, bound and worst record."""
     lines = cert.lines()

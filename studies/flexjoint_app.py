@@ -11,12 +11,11 @@ from optimize.flexjoint import (
     HARDWARE_VARIABLES, THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, LeadInverseCompensator, ValveSizeRule,
     hydraulic_power_w, optimize, split_values,
 )
-from optimize.certify import DEFAULT_RECORDS
 from optimize.flexjoint_verify import VerificationSettings, certify_design, verify
 from optimize.result_file import ResultFileError, base_result, design_values, read_result_file, require, write_json_atomic
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
-                             certification_workers, print_certification, print_constraints, print_solve,
-                             print_verification, say, solver_options)
+                             print_constraints, print_solve, print_verification, say, solver_options)
+from studies.console import certify_and_report as console_certify
 
 NAME = "flexjoint"
 DESCRIPTION = ("flexible-joint robot simulator: servovalve, supply, vane motor and compensator reproducing a "
@@ -202,14 +201,10 @@ def run_optimize(args) -> int:
 
 
 def certify_and_report(sim, comp, req, settings, args):
-    """Certify on --records (default DEFAULT_RECORDS) unseen joints of the band, with progress lines."""
-    records = args.records if args.records is not None else DEFAULT_RECORDS
-    say(f"  certifying on {records} unseen joints (frequency and damping uniform in the band"
-        + (", the inverse's estimate uniform in its error" if req.dead_band_inverse_error < 1.0 else "") + ") ...")
-    cert = certify_design(sim, comp, req, settings, records, workers=certification_workers(args),
-                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
-    print_certification(cert, "  ")
-    return cert
+    """The design certified on --records unseen joints of the band (studies.console.certify_and_report)."""
+    what = ("unseen joints (frequency and damping uniform in the band"
+            + (", the inverse's estimate uniform in its error" if req.dead_band_inverse_error < 1.0 else "") + ")")
+    return console_certify(args, what, lambda records, **kw: certify_design(sim, comp, req, settings, records, **kw))
 
 
 def run_verify(path, args=None) -> int:

@@ -13,8 +13,8 @@ from optimize.smsp_point import MARGIN_RETRIES, describe_margins, tightened_marg
 from optimize.checks import Verification
 from optimize.smsp_certify import certify_design
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
-                             certification_workers, print_certification, print_constraints, print_solve, say,
-                             solver_options)
+                             print_constraints, print_solve, say, solver_options)
+from studies.console import certify_and_report as console_certify
 from studies.plots import tracking_figure
 from optimize.smsp_config import load_smsp_config
 
@@ -108,16 +108,12 @@ def _solve_report_certify(outcome, req, duty, args):
 
 
 def certify_and_report(p, gains, structure, req, duty, args):
-    """Certify over ``args.records`` (default: the duty's) unseen records, with progress lines, and
-    print the verdict."""
-    workers = certification_workers(args)
+    """The design certified on --records (default: the duty's) unseen records
+    (studies.console.certify_and_report)."""
     records = duty.verify_records if args.records is None else args.records
-    say(f"  certifying in the nonlinear closed loop on {records} unseen records "
-        f"(seeds {duty.verify_seed}-{duty.verify_seed + records - 1}, {workers} worker(s)) ...")
-    cert = certify_design(p, gains, structure, req, duty, records, target=args.target, workers=workers,
-                          scheduler=args.scheduler, progress=lambda line: say(f"    {line}"))
-    print_certification(cert, "  ")
-    return cert
+    return console_certify(args, f"unseen records in the nonlinear closed loop (seeds {duty.verify_seed}-"
+                                 f"{duty.verify_seed + records - 1})",
+                           lambda n, **kw: certify_design(p, gains, structure, req, duty, n, **kw), duty.verify_records)
 
 
 def worst_record_verification(cert) -> Verification:

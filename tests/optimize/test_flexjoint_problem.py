@@ -274,3 +274,14 @@ def test_the_optimum_is_certified_on_unseen_joints_of_the_band(solved, design):
     again = certify_design(sim, comp, req, settings, 29)
     assert [t.worst_value for t in again.tallies] == pytest.approx(
         [t.worst_value for t in certify_design(sim, comp, req, settings, 29).tallies])
+
+
+def test_the_certification_target_is_the_one_asked_for(design):
+    """--target reaches the flexjoint's certification: 5 records can certify 0.5 (5 of 5 give
+    0.549) but not the default 0.9, which needs 29."""
+    from optimize.flexjoint_verify import certify_design
+
+    req, sim, comp, settings = design
+    assert certify_design(sim, comp, req, settings, 5, target=0.5).target == 0.5
+    with pytest.raises(ValueError, match="records = 5 cannot certify a pass probability of 0.9"):
+        certify_design(sim, comp, req, settings, 5)

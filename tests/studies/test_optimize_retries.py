@@ -8,7 +8,7 @@ from unittest import mock
 from design.systems.smsp import SMSPParams, paper_style_gains
 from optimize.checks import Check
 from optimize.smsp import DesignMargins
-from studies import cli, smsp_app
+from studies import cli, console, smsp_app
 
 
 def _outcome(problem, pump_w):
@@ -34,7 +34,7 @@ def test_a_failed_certification_is_re_solved_warm_with_a_larger_supply_reserve(t
     verdicts = iter([False, True])
     with mock.patch.object(smsp_app, "optimize", fake_optimize), \
             mock.patch.object(smsp_app, "certify_design", lambda *a, **k: _certification(next(verdicts))), \
-            mock.patch.object(smsp_app, "print_certification", lambda *a, **k: None), \
+            mock.patch.object(console, "print_certification", lambda *a, **k: None), \
             mock.patch.object(smsp_app, "result_dict", lambda outcome, *a, **k: {"pump_w": outcome.params.pump_power_w,
                                                                                "margins": outcome.problem.margins.supply_reserve_pa}):
         code = cli.main(["optimize", "smsp", "--out", str(tmp_path)])
@@ -55,7 +55,7 @@ def test_no_retry_when_asked_for_none(tmp_path, capsys):
 
     with mock.patch.object(smsp_app, "optimize", fake_optimize), \
             mock.patch.object(smsp_app, "certify_design", lambda *a, **k: _certification(False)), \
-            mock.patch.object(smsp_app, "print_certification", lambda *a, **k: None), \
+            mock.patch.object(console, "print_certification", lambda *a, **k: None), \
             mock.patch.object(smsp_app, "result_dict", lambda outcome, *a, **k: {}):
         code = cli.main(["optimize", "smsp", "--out", str(tmp_path), "--margin-retries", "0"])
     assert code == 1 and len(calls) == 1
