@@ -180,6 +180,17 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
                float(sol["f"]), extra={"nominal": nominal.tolist()})
 
 
+def calibrate(model, path=None, *, starts: int = 6):
+    """(data, fit, simulated) of a calibration model (optimize.cabin_calibration,
+    optimize.flexjoint_calibration) on the CSV at ``path`` (default: its shipped data): the fit of
+    its PARAMETERS to its observations, and its nonlinear cross-check at the estimates."""
+    data = model.load(Path(path) if path is not None else Path(str(model.shipped_data_path())))
+    measured, sigma = model.observations(data)
+    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=starts,
+                 hessian=getattr(model, "HESSIAN", "exact"))
+    return data, result, np.asarray(model.simulated(data, result.estimates))
+
+
 def file_sha256(path) -> str:
     """The SHA-256 of a file's bytes: result files record which data a calibration came from."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()

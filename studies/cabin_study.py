@@ -178,16 +178,13 @@ def evaluate_calibration(spec: dict) -> dict:
     tests: the fitted values with their 95 % half-widths, the linear and the simulated damping [-]."""
     from optimize import cabin_calibration as model
     from optimize.cabin_verify import linear_damping
-    from optimize.calibrate import fit
+    from optimize.calibrate import calibrate
 
-    data = model.load(str(model.shipped_data_path()))
-    measured, sigma = model.observations(data)
-    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data))
+    _, result, simulated = calibrate(model)
     estimates = {k: float(v) for k, v in result.estimates.items()}
-    design = model.rig_design(estimates)
     return {"estimates": estimates, "half_widths": {k: float(v) for k, v in result.half_widths.items()},
-            "calibrated_linear": [float(x) for x in linear_damping(design, FREQUENCIES_HZ)],
-            "calibrated_simulated": [float(x) for x in model.simulated(data, estimates)]}
+            "calibrated_linear": [float(x) for x in linear_damping(model.rig_design(estimates), FREQUENCIES_HZ)],
+            "calibrated_simulated": [float(x) for x in simulated]}
 
 
 def evaluate(spec: dict, previous: dict | None) -> dict:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from optimize.calibrate import file_sha256, fit, params_toml
+from optimize.calibrate import calibrate, file_sha256, params_toml
 from optimize.result_file import write_json_atomic
 from studies.cli import CALIBRATIONS
 from studies.console import EXIT_FAILED, EXIT_OK, say
@@ -42,19 +42,16 @@ def run(argv=None) -> int:
     model = importlib.import_module(CALIBRATIONS[args.name])
     path = Path(args.data) if args.data else Path(str(model.shipped_data_path()))
     out = Path(args.out or f"results/calibrate-{args.name}")
-    data = model.load(path)
-    measured, sigma = model.observations(data)
     quantity, unit, factor = model.DISPLAY
+    agreement = getattr(model, "AGREEMENT", AGREEMENT)  # in the measurement's SI unit
+    data, result, after = calibrate(model, path, starts=args.starts)
+    measured, sigma = result.measured, result.sigma
     say(f"hyde: calibrating {args.name} to {path} ({len(measured)} points, {len(model.PARAMETERS)} parameters: "
         f"{', '.join(p.name for p in model.PARAMETERS)})")
-    agreement = getattr(model, "AGREEMENT", AGREEMENT)  # in the measurement's SI unit
-    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=args.starts,
-                 hessian=getattr(model, "HESSIAN", "exact"))
     for line in result.lines(unit, factor):
         say(f"  {line}")
     prior = {p.name: p.prior_mean for p in model.PARAMETERS if p.prior_mean is not None}
     before = np.array(model.simulated(data, prior)) if prior else None
-    after = np.array(model.simulated(data, result.estimates))
     say("  nonlinear simulation with the calibrated parameters: " + ", ".join(
         f"{lab}: {m * factor:.3g} -> {a * factor:.3g} {unit}" for lab, m, a in zip(result.labels, measured, after)))
     worst = float(np.max(np.abs(result.residuals)))

@@ -95,19 +95,14 @@ def evaluate_calibration(starts: int) -> dict:
     half-widths, and per measured case the rig's MSE, the fitted model's and the cross-check
     simulation's [V^2]."""
     from optimize import flexjoint_calibration as model
-    from optimize.calibrate import fit
+    from optimize.calibrate import calibrate
 
-    data = model.load(str(model.shipped_data_path()))
-    measured, sigma = model.observations(data)
-    result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=starts,
-                 hessian=getattr(model, "HESSIAN", "exact"))
-    estimates = {k: float(v) for k, v in result.estimates.items()}
-    simulated = model.simulated(data, estimates)
+    data, result, simulated = calibrate(model, starts=starts)
     cases = [{"frequency_hz": float(f), "compensator_zero_1_s": float(z), "rig_mse_v2": float(m),
               "fitted_mse_v2": float(fitted), "simulated_mse_v2": float(x)}
-             for f, z, m, fitted, x in zip(data["frequency"], data["compensator_zero"], measured, result.predicted,
-                                          simulated)]
-    return {"task": "calibration", "estimates": estimates,
+             for f, z, m, fitted, x in zip(data["frequency"], data["compensator_zero"], result.measured,
+                                          result.predicted, simulated)]
+    return {"task": "calibration", "estimates": {k: float(v) for k, v in result.estimates.items()},
             "half_widths": {k: float(v) for k, v in result.half_widths.items()}, "cases": cases}
 
 
