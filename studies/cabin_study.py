@@ -177,13 +177,13 @@ def evaluate_calibration(spec: dict) -> dict:
     optimize/cabin_calibration.py), and the thesis's controller on the calibrated model at the four
     tests: the fitted values with their 95 % half-widths, the linear and the simulated damping [-]."""
     from optimize import cabin_calibration as model
-    from optimize.cabin_verify import linear_damping
     from optimize.calibrate import calibrate
 
-    _, result, simulated = calibrate(model)
-    estimates = {k: float(v) for k, v in result.estimates.items()}
-    return {"estimates": estimates, "half_widths": {k: float(v) for k, v in result.half_widths.items()},
-            "calibrated_linear": [float(x) for x in linear_damping(model.rig_design(estimates), FREQUENCIES_HZ)],
+    data, result, simulated = calibrate(model)
+    assert tuple(data["frequency"]) == FREQUENCIES_HZ  # the shipped data are the four tests, in order
+    return {"estimates": {k: float(v) for k, v in result.estimates.items()},
+            "half_widths": {k: float(v) for k, v in result.half_widths.items()},
+            "calibrated_linear": [float(x) for x in result.predicted],  # the fit's own linear estimate
             "calibrated_simulated": [float(x) for x in simulated]}
 
 
