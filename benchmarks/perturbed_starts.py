@@ -43,7 +43,7 @@ def solve(problem: SMSPProblem, initial: dict | None) -> dict:
     outcome = optimize(problem, SolverOptions(), initial)
     return {"status": outcome.solve.status, "success": bool(outcome.solve.success), "iterations": outcome.solve.iterations,
             "wall_s": time.perf_counter() - started, "objective": float(outcome.solve.objective),
-            "pump_kw": outcome.params.pump_power_w / 1e3}
+            "pump_kw": outcome.params.pump_power_w / 1e3, "attempts": "; ".join(outcome.attempts)}
 
 
 def main(argv=None) -> int:

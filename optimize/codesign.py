@@ -7,8 +7,9 @@ A system's problem is an object with
   the optimum (energy per hour, bandwidth, ...);
 * ``initial_guess() -> dict``: a starting point in SI units;
 
-``run_codesign`` solves it with Ipopt, the limited-memory Hessian first and exact second
-derivatives as a retry, and evaluates the outputs at the optimum.
+``run_codesign`` solves it with the problem's ``solver_method`` ("slsqp" or "ipopt"; Ipopt when it
+names none) and evaluates the outputs at the optimum.  A failed run is retried: SLSQP's with
+Ipopt's limited-memory Hessian, Ipopt's limited-memory run with exact second derivatives.
 """
 from __future__ import annotations
 
@@ -20,46 +21,50 @@ from optimize.solve import KILLED_STATUS, SolveOutcome, SolverOptions, solve
 
 
 class SolvedRun:
-    """Mixin of every co-design outcome that holds Ipopt's ``solve`` (a SolveOutcome)."""
+    """Mixin of every co-design outcome that holds the solver's ``solve`` (a SolveOutcome)."""
 
     @property
     def success(self) -> bool:
-        """Whether Ipopt reported a solution (``SolveOutcome.success``); says nothing of the verification."""
+        """Whether the solver reported a solution (``SolveOutcome.success``); says nothing of the verification."""
         return self.solve.success
 
 
 @dataclass
 class CodesignRun(SolvedRun):
-    """What :func:`run_codesign` gives back: Ipopt's outcome (the exact-Hessian retry's when there was
-    one, iterations and wall time summed over both), the problem's ``outputs`` evaluated at its
-    design, and one line per Ipopt run."""
+    """What :func:`run_codesign` gives back: the solver's outcome (the retry's when there was one,
+    iterations and wall time summed over both), the problem's ``outputs`` evaluated at its
+    design, and one line per solver run."""
 
     solve: SolveOutcome
     outputs: dict = field(default_factory=dict)
-    attempts: list = field(default_factory=list)  # one line per Ipopt run
+    attempts: list = field(default_factory=list)  # one line per solver run
 
 
 WALL_TIME_STATUSES = ("Maximum_WallTime_Exceeded", KILLED_STATUS)
-"""Ipopt stopped by the clock: the run is reported as failed, never retried, so that no answer
+"""A solver stopped by the clock: the run is reported as failed, never retried, so that no answer
 depends on how fast or how loaded the machine was (an iteration limit or a tolerance decides)."""
 
 
 def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
                  fallback_exact: bool = True, objective_scale: float = 1.0) -> CodesignRun:
-    """With the limited-memory Hessian (about three times faster per SMSP solve) a run that
+    """``options.method`` (None: the problem's ``solver_method``, else Ipopt) solves it; a run that
     failed on its own terms (not on the clock: :data:`WALL_TIME_STATUSES`) is retried from the
-    same start with exact second derivatives when ``fallback_exact``."""
+    same start when ``fallback_exact``: SLSQP's by Ipopt with the limited-memory Hessian, Ipopt's
+    limited-memory run with exact second derivatives."""
     variables, objective, cons = problem.build()
     start = initial or problem.initial_guess()
+    options = replace(options, method=options.method or getattr(problem, "solver_method", "ipopt"))
     outcome = solve(variables, objective, cons, start, options, objective_scale=objective_scale)
-    attempts = [f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian: {outcome.status}, {outcome.iterations} it"]
+    attempts = [f"{_label(options)}: {outcome.status}, {outcome.iterations} it"]
     on_the_clock = outcome.status in WALL_TIME_STATUSES
     if on_the_clock:
         attempts.append(f"stopped by the wall-time limit ({options.max_wall_time_s:g} s): a failure, not retried")
-    if not outcome.success and not options.exact_hessian and fallback_exact and not on_the_clock:
-        retry = solve(variables, objective, cons, start, replace(options, exact_hessian=True),
-                      objective_scale=objective_scale)
-        attempts.append(f"exact Hessian: {retry.status}, {retry.iterations} it")
+    if not outcome.success and fallback_exact and not on_the_clock and (options.method == "slsqp"
+                                                                         or not options.exact_hessian):
+        again = (replace(options, method="ipopt", exact_hessian=False) if options.method == "slsqp"
+                 else replace(options, exact_hessian=True))
+        retry = solve(variables, objective, cons, start, again, objective_scale=objective_scale)
+        attempts.append(f"{_label(again)}: {retry.status}, {retry.iterations} it")
         retry.iterations += outcome.iterations
         retry.wall_time_s += outcome.wall_time_s
         retry.solver_stats = outcome.solver_stats + retry.solver_stats
@@ -71,3 +76,9 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
         at = [at] if isinstance(at, ca.DM) else at
         outputs = {k: float(v) for k, v in zip(named, at)}
     return CodesignRun(outcome, outputs, attempts)
+
+
+def _label(options: SolverOptions) -> str:
+    if options.method == "slsqp":
+        return "SLSQP"
+    return f"{'exact' if options.exact_hessian else 'L-BFGS'} Hessian"

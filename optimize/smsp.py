@@ -9,7 +9,7 @@ Two views of the one model make the NLP (see ``design.systems.smsp``):
   accumulator's gas law and the pump's compensator integrated sample by sample) gives the
   pressure, flow and energy constraints.
 
-Both are CasADi expressions of the scaled decision vector, so Ipopt gets exact gradients.
+Both are CasADi expressions of the scaled decision vector, so the solver gets exact gradients.
 """
 from __future__ import annotations
 
@@ -624,6 +624,7 @@ class SMSPProblem:
     objective: str = "pump_power"
     bounds: dict = field(default_factory=dict)
     supply_tie_break_kw_per_mpa: float = SUPPLY_TIE_BREAK_KW_PER_MPA
+    solver_method: str = "slsqp"  # 17 variables, ~23,000 rows: optimize.slsqp (BENCHMARKS.md, "The solve's cost")
 
     def variables(self) -> list[Variable]:
         """The decision variables, narrowed by bounds; refuses an unknown objective."""
@@ -730,6 +731,8 @@ class SMSPProblem:
         components in turn); the Kreisselmeier-Steinhauser max over the samples overestimates
         the true max by at most log(2 N) / sharpness.
         """
+        re_sym, im_sym = ca.MX.sym("err_re", *err_re.shape), ca.MX.sym("err_im", *err_im.shape)
+        err_re, err_im, outer = re_sym, im_sym, (err_re, err_im)
         errors, row = [], 0
         for record in self.profiles:
             comps = record.components(axis)
@@ -748,7 +751,8 @@ class SMSPProblem:
             col = both[:, j]
             top = ca.mmax(col)
             peaks.append(top + ca.log(ca.sum1(ca.exp(rho * (col - top)))) / rho)
-        return ca.horzcat(*peaks)
+        peak = ca.Function(f"{axis}_peak_error", [re_sym, im_sym], [ca.horzcat(*peaks)], {"jac_penalty": 0})
+        return peak(*outer)
 
     def initial_guess(self, params: SMSPParams | None = None, gains: CartesianGains | None = None) -> dict[str, float]:
         """A starting point near feasibility: the given (default: the paper's) hardware with the
@@ -794,7 +798,7 @@ class CodesignOutcome(SolvedRun):
     params: SMSPParams
     gains: CartesianGains
     outputs: dict = field(default_factory=dict)  # energy_kwh_per_h, pump_power_kw, accumulator_volume_l at the optimum
-    attempts: list = field(default_factory=list)  # one line per Ipopt run
+    attempts: list = field(default_factory=list)  # one line per solver run
 
 
 def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None,

@@ -1,4 +1,4 @@
-"""Ipopt through CasADi, with a report that reads like engineering rather than indices."""
+"""Ipopt or SLSQP through CasADi, with a report that reads like engineering rather than indices."""
 from __future__ import annotations
 
 import time
@@ -12,30 +12,37 @@ from optimize.diagnose import diagnose_solve
 from optimize.hard_limit import call_with_hard_limit
 from optimize.limits import SAFETY_WALL_TIME_S  # noqa: F401  (re-exported)
 from optimize.variables import VariableSet
+from optimize import slsqp
 
-SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level", slsqp.CONVERGED)
+METHODS = ("ipopt", "slsqp")
 
 
 @dataclass
 class SolverOptions:
-    """Limits and switches of one Ipopt run.
+    """Limits and switches of one solver run.
 
     Parameters
     ----------
-    max_iterations : Ipopt iteration limit
-    max_wall_time_s : wall-clock limit [s].  Ipopt checks it between iterations; a run that
+    method : "ipopt" (interior point) or "slsqp" (``optimize.slsqp``: sequential quadratic
+        programming, for few variables and many rows); None leaves the choice to the problem
+        (``run_codesign``: its ``solver_method``, else Ipopt)
+    max_iterations : iteration limit
+    max_wall_time_s : wall-clock limit [s].  The solver checks it between iterations; a run that
         overruns it by ``hard_limit_grace`` (one factorisation can take minutes) is killed
     hard_limit_grace, hard_limit_extra_s : the run is killed at
         ``max_wall_time_s * (1 + hard_limit_grace) + hard_limit_extra_s``; a grace of None runs
         Ipopt in this process without the hard limit
-    exact_hessian : exact second derivatives (True) or limited-memory BFGS
+    exact_hessian : Ipopt's exact second derivatives (True) or limited-memory BFGS (SLSQP keeps
+        its own dense BFGS)
     tolerance : Ipopt's relative convergence tolerance
-    verbose : print Ipopt's iteration log
+    verbose : print the solver's iteration log
     progress_every : print one line (iteration, objective, largest constraint violation) every
         this many iterations; 0 prints nothing (a study's points are silent)
     """
 
     max_iterations: int = 400
+    method: str | None = None
     max_wall_time_s: float = SAFETY_WALL_TIME_S
     exact_hessian: bool = False
     tolerance: float = 1e-6
@@ -45,8 +52,12 @@ class SolverOptions:
     hard_limit_grace: float | None = 0.25
     hard_limit_extra_s: float = 10.0
 
+    def __post_init__(self):
+        if self.method is not None and self.method not in METHODS:
+            raise ValueError(f"method = {self.method!r} is not allowed; choose one of: {', '.join(METHODS)}")
+
     def hard_limit_s(self) -> float | None:
-        """Wall time [s] at which the Ipopt child process is killed; None without a hard limit (Ipopt
+        """Wall time [s] at which the solver's child process is killed; None without a hard limit (it
         runs in this process)."""
         if self.hard_limit_grace is None:
             return None
@@ -58,7 +69,7 @@ KILLED_STATUS = "Killed_At_Hard_Time_Limit"
 
 @dataclass
 class ConstraintReport:
-    """One named constraint group at Ipopt's final point: its worst row's margin, whether it binds
+    """One named constraint group at the solver's final point: its worst row's margin, whether it binds
     (scaled margin at most 1e-4, nonzero multiplier) or is violated (scaled margin below -10 x
     the feasibility tolerance), and what moving its bound would gain."""
 
@@ -75,10 +86,10 @@ class ConstraintReport:
 
 @dataclass
 class SolveOutcome:
-    """One Ipopt solve in engineering terms: status, the design in SI units (clipped into its bounds),
+    """One solve in engineering terms: status, the design in SI units (clipped into its bounds),
     the objective in its own unit, and per constraint group and variable bound what holds the optimum.
 
-    ``success`` is a success status of Ipopt with no constraint group violated; a run killed at the
+    ``success`` is a success status of the solver with no constraint group violated; a run killed at the
     hard limit reports its starting point (``diagnosis`` says so).
     """
 
@@ -96,7 +107,8 @@ class SolveOutcome:
     """Where the NLP is NaN or Inf at the starting and the final point (optimize.diagnose), when
     Ipopt reported an invalid number or the final objective or constraints are not finite."""
     solver_stats: list[dict] = field(default_factory=list)
-    """Ipopt's statistics (``casadi.nlpsol.stats()``), one dict per Ipopt run."""
+    """The solver's statistics (``casadi.nlpsol.stats()`` or ``ElasticSLSQP.stats()``, Ipopt's key
+    names), one dict per run."""
 
     @property
     def violated(self) -> list[ConstraintReport]:
@@ -109,11 +121,21 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
           objective_scale: float = 1.0) -> SolveOutcome:
     """Minimise ``objective`` subject to ``constraints`` and the variables' bounds.
 
-    Ipopt sees ``objective / objective_scale``; the outcome's objective and multipliers are
-    in the objective's own unit.
+    The solver (``options.method``, Ipopt when None) sees ``objective / objective_scale``; the
+    outcome's objective and multipliers are in the objective's own unit.
     """
     g = constraints.vector()
     nlp = {"x": variables.scaled, "f": objective / objective_scale, "g": g}
+    if options.method == "slsqp":
+        solver, progress = _slsqp_solver(nlp, options, objective_scale, feasibility_tolerance), None
+    else:
+        solver, progress = _ipopt_solver(nlp, options, constraints, objective_scale)  # progress must outlive the run
+    return _solve_with(solver, nlp, variables, constraints, initial, options, feasibility_tolerance, objective_scale)
+
+
+def _ipopt_solver(nlp, options: SolverOptions, constraints: ConstraintSet, objective_scale: float):
+    """(Ipopt's nlpsol, its iteration callback or None)."""
+    g, progress = nlp["g"], None
     ipopt = {
         "max_iter": int(options.max_iterations),
         "max_wall_time": float(options.max_wall_time_s),
@@ -133,7 +155,21 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
         progress = IterationProgress(nlp["x"].numel(), g.numel(), options.progress_every, constraints.bounds(),
                                      objective_scale)
         opts.update(iteration_callback=progress, iteration_callback_step=options.progress_every)
-    solver = ca.nlpsol("hyde_ipopt", "ipopt", nlp, opts)
+    return ca.nlpsol("hyde_ipopt", "ipopt", nlp, opts), progress
+
+
+def _slsqp_solver(nlp, options: SolverOptions, objective_scale: float, tolerance: float):
+    def progress(iteration, objective, violation):
+        print(f"    SLSQP iteration {iteration}: objective {objective * objective_scale:.6g}, largest violation "
+              f"{violation:.2e}", flush=True)
+
+    every = options.progress_every if not options.verbose else 1
+    return slsqp.ElasticSLSQP(nlp, options.max_iterations, options.max_wall_time_s, tolerance * 0.1,
+                              progress=progress if every > 0 else None, progress_every=every)
+
+
+def _solve_with(solver, nlp, variables: VariableSet, constraints: ConstraintSet, initial: dict[str, float],
+                options: SolverOptions, feasibility_tolerance: float, objective_scale: float) -> SolveOutcome:
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()
     x0 = variables.scale(initial)
@@ -142,7 +178,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     if options.verbose:
         print({k: round(v, 3) for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
-    # Ipopt may end a hair outside a bound (bound_relax_factor); a stored design must be inside
+    # a solver may end a hair outside a bound (bound_relax_factor); a stored design must be inside
     y = np.clip(np.asarray(sol["x"]).ravel(), lbx, ubx)
     f_val = float(np.asarray(sol["f"]).ravel()[0])
     g_val = np.asarray(sol["g"]).ravel()
@@ -159,7 +195,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     if status == "Invalid_Number_Detected" or not (np.isfinite(f_val) and np.all(np.isfinite(g_val))):
         diagnosis = diagnose_solve(variables, constraints, objective, x0, y, status)
     if status == KILLED_STATUS:
-        diagnosis = (f"Ipopt overran max_wall_time_s = {options.max_wall_time_s:g} s inside one step (its own limit is "
+        diagnosis = (f"The solver overran max_wall_time_s = {options.max_wall_time_s:g} s inside one step (its own limit is "
                      f"checked between iterations) and was stopped at {wall:.0f} s; the design reported is the "
                      f"starting point, not an optimum")
     return SolveOutcome(status, success, int(stats.get("iter_count", -1)), wall, variables.unscale(y),
@@ -216,7 +252,7 @@ class IterationProgress(ca.Callback):
 
 
 def _run(solver, args, options: SolverOptions, at_start):
-    """(solution, stats, wall time) of one Ipopt call, in a child process killed at the hard
+    """(solution, stats, wall time) of one solver call, in a child process killed at the hard
     limit.  A killed run reports the starting point, evaluated here, with ``KILLED_STATUS``."""
     limit = options.hard_limit_s()
     start = time.perf_counter()
@@ -241,7 +277,7 @@ def _run(solver, args, options: SolverOptions, at_start):
 
 
 def _plain(value):
-    """Ipopt's statistics as plain Python values, so they cross the process boundary."""
+    """The solver's statistics as plain Python values, so they cross the process boundary."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):

@@ -25,7 +25,7 @@ def add_solver_arguments(parser, max_time_s: float = SAFETY_WALL_TIME_S, max_ite
                         help=f"solver iteration limit; default {max_iterations}")
     parser.add_argument("--exact-hessian", action="store_true",
                         help="exact second derivatives from the start (default: limited-memory, exact only as a retry)")
-    parser.add_argument("--verbose", action="store_true", help="print Ipopt's iteration log")
+    parser.add_argument("--verbose", action="store_true", help="print the solver's iteration log")
 
 
 def solver_options(args):
@@ -37,12 +37,12 @@ def solver_options(args):
                          exact_hessian=args.exact_hessian, verbose=args.verbose, progress_every=PROGRESS_EVERY)
 
 
-PROGRESS_EVERY = 50  # Ipopt iterations between progress lines of `hyde optimize` (about 15 s on the SMSP)
+PROGRESS_EVERY = 10  # solver iterations between progress lines of `hyde optimize` (about 3 s on the SMSP)
 
 
 def print_solve(solve, attempts, indent="  "):
-    """Ipopt's verdict, iterations and time, and the diagnosis of a failed solve."""
-    say(f"{indent}Ipopt: {solve.status}, {solve.iterations} iterations, {solve.wall_time_s:.1f} s ({'; '.join(attempts)})")
+    """The solver's verdict, iterations and time, and the diagnosis of a failed solve."""
+    say(f"{indent}solver: {solve.status}, {solve.iterations} iterations, {solve.wall_time_s:.1f} s ({'; '.join(attempts)})")
     if getattr(solve, "diagnosis", ""):
         say(f"{indent}diagnosis:")
         for line in solve.diagnosis.splitlines():

@@ -8,7 +8,7 @@ the probability that a record of this duty passes):
 1. the paper's hardware (90 kW, 114 L, 13.8 MPa, 8.3 cm bore) with eq. 11's feedback, tuned
    the paper's way;
 2. the same hardware with hyde's feedforward controller;
-3. hardware and controller co-designed by Ipopt.
+3. hardware and controller co-designed (optimize.smsp, SLSQP).
 """
 from __future__ import annotations
 
@@ -58,11 +58,11 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     fb = paper_style_gains(paper)
     designs.append(("paper design, eq. 11 feedback", paper, fb, FEEDBACK_ONLY, None))
     designs.append(("paper hardware, feedforward", paper, with_unit_feedforward(fb, paper), WITH_FEEDFORWARD, None))
-    say(f"  [1/2] co-designing with Ipopt on {duty.design_records} design record(s) ...")
+    say(f"  [1/2] co-designing on {duty.design_records} design record(s) ...")
     outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s,
-                                                                                        progress_every=50))
+                                                                                        progress_every=10))
     s = outcome.solve
-    say(f"        Ipopt: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s")
+    say(f"        {'; '.join(outcome.attempts)}; {s.wall_time_s:.1f} s")
     designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
     say(f"  [2/2] certifying each design on {records} unseen records (seeds {duty.verify_seed}-"
         f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "

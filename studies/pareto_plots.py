@@ -20,7 +20,7 @@ STYLE = {"on front": dict(marker="o", color="tab:blue", label="verified optimum,
 def front_figure(front, rows: list[dict], stem: Path, reference=None, end: float | None = None):
     """Objective against epsilon; each point's marker says whether it is on the front, dominated
     or failed, failed points annotated with the first reason.  ``reference``: optional
-    (x, y, label) drawn as a star (e.g. the paper's design).  ``end``: the least epsilon Ipopt
+    (x, y, label) drawn as a star (e.g. the paper's design).  ``end``: the least epsilon the solver
     finds a design meeting the requirements with (a local minimum), drawn as a dashed line."""
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     if end is not None and math.isfinite(end):

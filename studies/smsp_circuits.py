@@ -7,7 +7,7 @@ an accumulator; 90 kW, 13.8 MPa, 114 L against a 174 kW peak).
 
 Every architecture is sized for the same sea-state record (``optimize.smsp.SMSPDuty``: sea
 state 5, destroyer, time scale 0.5 by default) by ``design.systems.circuits``, except the
-co-designed optimum, which is one Ipopt solve of ``optimize.smsp`` (one to two minutes; ``--quick``
+co-designed optimum, which is one solve of ``optimize.smsp`` (under a minute; ``--quick``
 replaces it by the quasi-static accumulator bound, which is always reported too).
 
 Run:  python -m studies.smsp_circuits [--out results/smsp-circuits] [--time-scale 0.5] [--quick]
@@ -69,7 +69,7 @@ CODESIGN_WALL_TIME_S = SAFETY_WALL_TIME_S
 
 def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rules: SizingRules,
                  motion: Motion) -> tuple[CircuitSizing, bool]:
-    """(4) The co-designed optimum of ``optimize.smsp`` (one Ipopt solve) as a table row.
+    """(4) The co-designed optimum of ``optimize.smsp`` (one solve) as a table row.
 
     The mean power drawn is the pump's delivered power p_s(t) Q_pump(p_s(t)) averaged over the
     record, with p_s(t) from the optimiser's own supply balance (``accumulator_trajectory``,
@@ -81,11 +81,11 @@ def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rule
     run = p.at_payload(min(req.payloads_kg))
     ps = np.asarray(accumulator_trajectory(run, three_way.supply_velocity_m_s(), loads, motion.dt_s, 0.0)).ravel()
     q_pump = np.asarray(run.pump().flow_m3_s(ps, 0.0), dtype=float).ravel()
-    notes = (f"Ipopt {s.status} ({s.iterations} iterations, {s.wall_time_s:.0f} s); pre-charge "
+    notes = (f"{s.status} ({s.iterations} iterations, {s.wall_time_s:.0f} s); pre-charge "
              f"{p.accumulator_precharge_pa / 1e6:.1f} MPa; supply {ps.min() / 1e6:.1f}-{ps.max() / 1e6:.1f} MPa "
              "on the record")
     row = three_way_accumulator_hardware(p, rules, motion, float(np.mean(ps * q_pump)), "three_way_accumulator_codesign",
-                                         "two masts, three-way + accumulator (co-designed)", "co-design (Ipopt)", notes)
+                                         "two masts, three-way + accumulator (co-designed)", "co-design (optimize.smsp)", notes)
     return row, bool(outcome.success)
 
 
@@ -308,7 +308,7 @@ def run(out_dir: Path, time_scale: float = 0.5, quick: bool = False) -> int:
         say(f"  [{k}] {label}: {rows[-1].installed_power_w / 1e3:,.1f} kW")
     ok = True
     if not quick:
-        say("  [6] three-way + accumulator: co-designing with Ipopt (one to two minutes) ...")
+        say("  [6] three-way + accumulator: co-designing (under a minute) ...")
         row, ok = codesign_row(params, req, duty, rules, motion)
         rows.append(row)
         say(f"      {row.installed_power_w / 1e3:.1f} kW, {row.accumulator_volume_m3 * 1e3:.0f} L, "

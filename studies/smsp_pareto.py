@@ -102,7 +102,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
 def warm_start(start: str, previous: dict | None) -> dict | None:
     """The starting design of a point (``Front.sequence``'s ``start``): none (cold), the front's
     anchor, or the previous point's optimum.  After a point that was not solved the chain goes on
-    from its last solved design: a failed point's design is only where Ipopt gave up (or its
+    from its last solved design: a failed point's design is only where the solver gave up (or its
     start, when the run was killed); in the full front (a) run the 12 L point, started from the
     unsolved 16 L point's design, was killed at the hard time limit."""
     previous = previous or {}
@@ -160,7 +160,7 @@ def chains(config: dict, structure: str, quick: bool, max_time_s: float, max_ite
 
 
 def front_end(front: Front, rows: list[dict]) -> float | None:
-    """The least epsilon Ipopt finds a design meeting the requirements with (a local minimum):
+    """The least epsilon the solver finds a design meeting the requirements with (a local minimum):
     the end point's abscissa, when that point was solved."""
     ends = [r for r in rows if r.get("epsilon") is None and r.get("solved")]
     return front_x(front.name, ends[0]) if ends else None
@@ -185,7 +185,7 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
             if past:  # the solver's last iterate is no design: nothing to plot
                 unit = front.epsilon_label.rsplit("[", 1)[-1].rstrip("]")
                 rows[i].update(point=BEYOND_END, y=math.nan, slope=math.nan, reason=(
-                    f"beyond the front's end: the least Ipopt finds meeting every requirement (a local minimum) is "
+                    f"beyond the front's end: the least the solver finds meeting every requirement (a local minimum) is "
                     f"{end:.3g} {unit}; "
                     f"{rows[i].get('reason') or ''}").rstrip("; "))
     return rows
@@ -231,12 +231,12 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 def summary(rows: list[dict], quick: bool) -> str:
     """summary.md: how each point is made, then per front its figure and one table row per point."""
     lines = [f"# SMSP Pareto fronts{f' (quick run: two points a front, certified on {QUICK_RECORDS} records)' if quick else ''}", "",
-             "Each point is a full co-design optimum (Ipopt, exact derivatives), warm-started from the previous point "
+             "Each point is a full co-design optimum (optimize.smsp: SLSQP, exact first derivatives), warm-started from the previous point "
              "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
              "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
              "`optimize.smsp_point.tightened_margins`); the reserves column says what was used. A front with an end "
-             "(`least`) also minimises its epsilon quantity itself (Ipopt: a local minimum); the grid's values below it are "
+             "(`least`) also minimises its epsilon quantity itself (a local minimum); the grid's values below it are "
              "reported as beyond the front's end, not as failed points.", ""]
     for front in FRONTS:
         fr = [r for r in rows if r["front"] == front.name]

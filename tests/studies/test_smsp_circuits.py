@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from optimize.solve import SUCCESS_STATUSES
 from studies.smsp_circuits import main, run
 
 EXPECTED_COLUMNS = [
@@ -81,6 +82,5 @@ def test_full_study_with_the_co_designed_optimum(tmp_path, capsys):
     assert df["lower_bound_kw"].iloc[0] < kw["three_way_accumulator_codesign"] < 100.0
     assert kw["three_way_accumulator"] == pytest.approx(kw["three_way_accumulator_codesign"], rel=0.25)
     assert df.loc["three_way_accumulator_codesign", "accumulator_volume_l"] <= 114.0 + 1e-3
-    assert "Solve_Succeeded" in df.loc["three_way_accumulator_codesign", "notes"] or \
-        "Acceptable" in df.loc["three_way_accumulator_codesign", "notes"]
-    assert "co-designing with Ipopt" in capsys.readouterr().out
+    assert df.loc["three_way_accumulator_codesign", "notes"].split(" (")[0] in SUCCESS_STATUSES
+    assert "[6] three-way + accumulator: co-designing" in capsys.readouterr().out
