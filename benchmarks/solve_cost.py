@@ -1,10 +1,10 @@
 """Where the default SMSP co-design solve spends its time (issue 12, "a solve that is fast").
 
-The default SS5 / destroyer / time-scale-0.5 problem, solved cold from the default start, with and
-without the supply tie-break (SUPPLY_TIE_BREAK_KW_PER_MPA, the baseline: the same problem with the
-tie-break weight 0, measured in the same run).  For each: Ipopt's status and iterations, the wall
-time split into the model's evaluations (Ipopt's t_wall_nlp_* counters) and the rest (Ipopt's own
-linear algebra on the constraint rows), and the cost of one evaluation of g, its Jacobian and the
+The default SS5 / destroyer / time-scale-0.5 problem, solved cold from the default start by the
+default solver (SLSQP, ``optimize.slsqp``) and by the baseline, Ipopt with the limited-memory
+Hessian (the solver before it), in the same run.  For each: status and iterations, the wall
+time split into the model's evaluations (the t_wall_nlp_* counters) and the rest (the solver's
+own work on the constraint rows), and the cost of one evaluation of g, its Jacobian and the
 objective's gradient at the start, per constraint kind.
 
     .venv/bin/python benchmarks/solve_cost.py
@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import replace
-
 import casadi as ca
 
 from design.systems.smsp import SMSPParams
@@ -57,16 +55,17 @@ def evaluation_costs(problem: SMSPProblem) -> list[tuple[str, int, float, float]
     return out
 
 
-def cold_solve(problem: SMSPProblem) -> dict:
+def cold_solve(problem: SMSPProblem, method: str) -> dict:
     """One cold solve in this process (no hard limit): status, iterations, wall, evaluations, the rest."""
     variables, objective, cons = problem.build()
     outcome = solve(variables, objective, cons, problem.initial_guess(),
-                    SolverOptions(max_iterations=1000, hard_limit_grace=None), objective_scale=10.0)
+                    SolverOptions(method=method, max_iterations=1000, hard_limit_grace=None), objective_scale=10.0)
     stats = outcome.solver_stats[0]
     evaluations = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
     return {"status": outcome.status, "iterations": outcome.iterations, "wall_s": outcome.wall_time_s,
             "evaluations_s": evaluations, "rest_s": outcome.wall_time_s - evaluations,
-            "pump_kw": outcome.values["pump_power_w"] / 1e3, "rows": int(cons.vector().numel())}
+            "pump_kw": outcome.values["pump_power_w"] / 1e3, "objective": outcome.objective,
+            "rows": int(cons.vector().numel())}
 
 
 def main() -> int:
@@ -75,16 +74,19 @@ def main() -> int:
     print("| constraint kind | rows | evaluation ms | Jacobian ms |\n|---|---:|---:|---:|")
     for kind, rows, g_ms, j_ms in evaluation_costs(problem):
         print(f"| {kind} | {rows} | {g_ms:.1f} | {j_ms:.1f} |")
-    runs = {"default (tie-break: smooth min of the supply in the objective)": cold_solve(problem),
-            "baseline: no tie-break": cold_solve(replace(problem, supply_tie_break_kw_per_mpa=0.0))}
-    print("\n| problem | status | iterations | wall s | evaluations s | rest s | rest per iteration s | pump kW | rows |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    runs = {"default: SLSQP (optimize.slsqp)": cold_solve(problem, "slsqp"),
+            "baseline: Ipopt, limited-memory Hessian": cold_solve(problem, "ipopt")}
+    print("\n| solver | status | iterations | wall s | evaluations s | rest s | rest per iteration s | objective | pump kW "
+          "| rows |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, r in runs.items():
         print(f"| {name} | {r['status']} | {r['iterations']} | {r['wall_s']:.1f} | {r['evaluations_s']:.1f} | "
-              f"{r['rest_s']:.1f} | {r['rest_s'] / max(r['iterations'], 1):.3f} | {r['pump_kw']:.3f} | {r['rows']} |")
+              f"{r['rest_s']:.1f} | {r['rest_s'] / max(r['iterations'], 1):.3f} | {r['objective']:.6f} | "
+              f"{r['pump_kw']:.3f} | {r['rows']} |")
     default, base = runs.values()
-    print(f"\ndefault / baseline wall time: {default['wall_s'] / base['wall_s']:.2f}x; iterations "
-          f"{default['iterations']} / {base['iterations']}")
+    print(f"\nspeed-up of the default over the baseline: {base['wall_s'] / default['wall_s']:.1f}x; iterations "
+          f"{default['iterations']} / {base['iterations']}; objectives differ by "
+          f"{100 * abs(default['objective'] / base['objective'] - 1):.4f} %")
     return 0
 
 

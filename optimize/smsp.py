@@ -22,7 +22,6 @@ import casadi as ca
 import numpy as np
 
 from design.components.fluid import hydraulic_power_w
-from design.components.valve import land_leakage_m3_s, supply_leakage_m3_s
 from design.control.cartesian import AXIS_GAIN_FIELDS, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
 from design.smooth import positive_part
@@ -400,11 +399,11 @@ ACCUMULATOR_SUBSTEPS = 4  # per duty sample: the supply pressure falls 2 MPa in 
 def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) -> ca.Function:
     """The accumulator's step along ``steps`` duty intervals (``mapaccum``), symbolic in the
     params vector: built once and called for every payload and record of that length."""
-    pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q"), ca.SX.sym("loads")
+    pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q", 2), ca.SX.sym("loads", 2)
     ps_sym = SMSPParams.from_vector(pv)
-    leak = supply_leakage_m3_s(ps_sym.valve_leakage_m3_s_pa, ps_sym.accumulator().pressure_pa(v), loads, 2)
+    draw = supply_draw(ps_sym, q, ps_sym.accumulator().pressure_pa(v), loads, DRAW_WIDTH_M3_S if width else 0.0)
     full = ps_sym.accumulator().oil_volume_m3(ps_sym.supply_pressure_pa + ps_sym.compensator_band_pa)
-    rate = model.supply_oil_rate(ps_sym, v, q + leak, width)
+    rate = model.supply_oil_rate(ps_sym, v, draw, width)
     # Linearly implicit Euler: at the compensator the balance is stiff, d rate / d oil =
     # -(pump flow / band) dPs/dV, and a small accumulator makes h |d rate / d oil| > 2, where
     # explicit Euler's sensitivities grow without bound along the record (1e34 on the 16 L
@@ -416,32 +415,46 @@ def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) ->
     # the compensator caps the charge within a step; the cap is the compensator's own end point
     cap_width = 1e-3 * ps_sym.accumulator_volume_m3 if width else 0.0  # > 0 whatever the pre-charge
     substep = ca.Function("accumulator_substep", [v, q, loads, pv], [euler - positive_part(euler - full, cap_width)])
-    q_ends, load_ends = ca.SX.sym("q_ends", 2), ca.SX.sym("load_ends", 2)
+    q_ends, load_ends = ca.SX.sym("q_ends", 4), ca.SX.sym("load_ends", 4)  # both masts at the start, then at the end
     oil = v
     for j in range(substeps):
         tau = (j + 0.5) / substeps
-        oil = substep(oil, (1 - tau) * q_ends[0] + tau * q_ends[1], (1 - tau) * load_ends[0] + tau * load_ends[1], pv)
+        oil = substep(oil, (1 - tau) * q_ends[:2] + tau * q_ends[2:], (1 - tau) * load_ends[:2] + tau * load_ends[2:], pv)
     step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil])
     return step.mapaccum("accumulator_record", steps)
 
 
-def accumulator_trajectory(p: SMSPParams, supply_velocity_m_s: np.ndarray, load_pressure_sum, dt_s: float, width: float,
+DRAW_WIDTH_M3_S = 1e-6  # smooths the supply land's switch in the optimiser's supply draw (0.06 L/min)
+
+
+def supply_draw(p: SMSPParams, flows_m3_s, supply_pa, load_pressures_pa, width: float = 0.0):
+    """What the two masts' valves draw from the supply [m^3/s]: the sum over the masts of
+    ``ThreeWayServoValve.supply_draw_m3_s`` for the flow A v_i each passes to its cylinder at the
+    load pressure p_i (the same law as the simulation's valves, quasi-static)."""
+    valve = p.valve()
+    return sum(valve.supply_draw_m3_s(flows_m3_s[i], supply_pa, load_pressures_pa[i], width) for i in range(2))
+
+
+def accumulator_trajectory(p: SMSPParams, velocity_m_s, load_pressures_pa, dt_s: float, width: float,
                            substeps: int = ACCUMULATOR_SUBSTEPS):
     """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
 
-    ``supply_velocity_m_s`` is the sum of the masts' upward velocities (flow / area), and
-    ``load_pressure_sum`` the sum of the two cylinder pressures, which sets the valves' land
-    leakage from the supply, C_l (Ps - p_i) each.  Starts full (at the compensator setting).
-    Each duty interval takes ``substeps`` linearly implicit Euler steps, the flows interpolated
-    linearly between the samples.
+    ``velocity_m_s`` are the two masts' velocities (signed, per sample) and ``load_pressures_pa``
+    their cylinder pressures (columns or arrays); the valves draw :func:`supply_draw` from the
+    supply.  Starts full (at the compensator setting).  Each duty interval takes ``substeps``
+    linearly implicit Euler steps, the flows and pressures interpolated linearly between the
+    samples.
     """
-    n = len(supply_velocity_m_s)
+    n = len(velocity_m_s[0])
     oil0 = p.accumulator().oil_volume_m3(p.supply_pressure_pa)
     trajectory = _accumulator_record(float(dt_s), float(width), int(substeps), n - 1)
     pvec = ca.vertcat(*p.to_list())
-    supply_flow = p.area_m2 * ca.DM(np.vstack([supply_velocity_m_s[:-1], supply_velocity_m_s[1:]]))
-    loads = ca.horzcat(load_pressure_sum[:-1], load_pressure_sum[1:]).T
-    oil_rest = trajectory(oil0, supply_flow, loads, ca.repmat(pvec, 1, n - 1))
+    v = [np.asarray(x, dtype=float).ravel() for x in velocity_m_s]
+    flows = p.area_m2 * ca.DM(np.vstack([v[0][:-1], v[1][:-1], v[0][1:], v[1][1:]]))
+    loads = [ca.reshape(ca.MX(lp) if isinstance(lp, ca.MX) else ca.DM(np.asarray(lp, dtype=float).ravel()), n, 1)
+             for lp in load_pressures_pa]
+    loads = ca.horzcat(loads[0][:-1], loads[1][:-1], loads[0][1:], loads[1][1:]).T
+    oil_rest = trajectory(oil0, flows, loads, ca.repmat(pvec, 1, n - 1))
     oil = ca.horzcat(oil0, oil_rest).T
     return p.accumulator().pressure_pa(oil)
 
@@ -474,7 +487,6 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     area, valve = p.area_m2, p.valve()
     up = [np.maximum(v, 0.0) for v in duty.velocity]
     down = [np.maximum(-v, 0.0) for v in duty.velocity]
-    supply_flow_per_area = up[0] + up[1]
     acc = [ca.DM(a) for a in duty.acceleration]
     vel = [ca.DM(v) for v in duty.velocity]
     p_heavy = load_pressures(p, acc, vel, heavy)
@@ -482,8 +494,8 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
     # each payload runs at its own compensator setting (SMSPParams.at_payload), its supply
     # sagging from there; the land leakage from the supply depends on that payload's loads
     run_heavy, run_light = p.at_payload(heavy), p.at_payload(light)
-    ps_heavy = accumulator_trajectory(run_heavy, supply_flow_per_area, p_heavy[0] + p_heavy[1], dt_s, SMOOTH.pump)
-    ps_light = accumulator_trajectory(run_light, supply_flow_per_area, p_light[0] + p_light[1], dt_s, SMOOTH.pump)
+    ps_heavy = accumulator_trajectory(run_heavy, duty.velocity, p_heavy, dt_s, SMOOTH.pump)
+    ps_light = accumulator_trajectory(run_light, duty.velocity, p_light, dt_s, SMOOTH.pump)
     labels = [f"{record}t = {t:.2f} s" for t in duty.t_s]
     h = req.spool_headroom if spool_headroom is None else spool_headroom
     runs = (("heaviest", run_heavy, ps_heavy, p_heavy), ("lightest", run_light, ps_light, p_light))
@@ -507,17 +519,20 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
             cons.add(f"load pressure above the record's highest Ps fraction, mast {i + 1}",
                      p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps_light), reserve_pa, np.inf, "Pa", 1e6,
                      labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
-    demand = area * max(float(np.mean(supply_flow_per_area)), demand_mean_velocity_m_s) + pump_reserve_m3_s
+    # a record of the sea state's demand quantile meters more than this one: the difference on top
+    quantile_excess = area * max(0.0, demand_mean_velocity_m_s - float(np.mean(up[0] + up[1]))) + pump_reserve_m3_s
+    flows = [area * v for v in vel]
     for name, run, ps, loads in runs:
         cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa,
                  precharge_reserve_pa, np.inf,
                  "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
         capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
-        leakage = land_leakage_m3_s(p.valve_leakage_m3_s_pa, 2.0 * ps - loads[0] - loads[1])
+        draw = supply_draw(run, flows, ps, loads, DRAW_WIDTH_M3_S)
         cons.add(f"pump capacity over the record ({name} payload)",
-                 ca.sum1(capacity - leakage) / capacity.numel() - demand, 0.0, np.inf, "m^3/s", 1e-3, [f"{record}mean"],
-                 "mean full-power pump flow >= mean supply demand of the record or, if more, of the sea state's "
-                 "records at the duty's demand quantile (sustainable duty)")
+                 ca.sum1(capacity - draw) / capacity.numel() - quantile_excess, 0.0, np.inf, "m^3/s", 1e-3,
+                 [f"{record}mean"],
+                 "mean full-power pump flow >= mean supply draw of the valves over the record, plus what a record "
+                 "at the duty's demand quantile meters beyond this one (sustainable duty)")
     cons.add("bladder pressure ratio", 4.0 * p.accumulator_precharge_pa - p.supply_pressure_pa, 0.0, np.inf, "Pa", 1e6,
              [f"{record}setting"], "p_max <= 4 p0 for a bladder accumulator")
     return ps_heavy, ps_light
@@ -526,14 +541,14 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
 def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySamples, ps):
     """Hydraulic energy the valves draw from the supply per hour of the duty [kWh].
 
-    Mean over the record of Ps(t) (q_up,1 + q_up,2 + land leakage); over a long record the
-    pump delivers this (the accumulator only shifts it in time).  Before pump efficiency.
+    Mean over the record of Ps(t) times the valves' supply draw (:func:`supply_draw`); over a
+    long record the pump delivers this (the accumulator only shifts it in time).  Before pump
+    efficiency.
     """
     light = min(req.payloads_kg)
     p_light = load_pressures(p, [ca.DM(a) for a in duty.acceleration], [ca.DM(v) for v in duty.velocity], light)
-    up = p.area_m2 * ca.DM(np.maximum(duty.velocity[0], 0.0) + np.maximum(duty.velocity[1], 0.0))
-    leakage = land_leakage_m3_s(p.valve_leakage_m3_s_pa, 2.0 * ps - p_light[0] - p_light[1])
-    return ca.sum1(hydraulic_power_w(up + leakage, ps)) / ps.numel() * 3600.0 / 3.6e6
+    draw = supply_draw(p, [p.area_m2 * ca.DM(v) for v in duty.velocity], ps, p_light, DRAW_WIDTH_M3_S)
+    return ca.sum1(hydraulic_power_w(draw, ps)) / ps.numel() * 3600.0 / 3.6e6
 
 
 # --- problem ---------------------------------------------------------------------------

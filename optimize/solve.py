@@ -130,7 +130,8 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
         solver, progress = _slsqp_solver(nlp, options, objective_scale, feasibility_tolerance), None
     else:
         solver, progress = _ipopt_solver(nlp, options, constraints, objective_scale)  # progress must outlive the run
-    return _solve_with(solver, nlp, variables, constraints, initial, options, feasibility_tolerance, objective_scale)
+    return _solve_with(solver, nlp, variables, objective, constraints, initial, options, feasibility_tolerance,
+                       objective_scale)
 
 
 def _ipopt_solver(nlp, options: SolverOptions, constraints: ConstraintSet, objective_scale: float):
@@ -168,7 +169,7 @@ def _slsqp_solver(nlp, options: SolverOptions, objective_scale: float, tolerance
                               progress=progress if every > 0 else None, progress_every=every)
 
 
-def _solve_with(solver, nlp, variables: VariableSet, constraints: ConstraintSet, initial: dict[str, float],
+def _solve_with(solver, nlp, variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, initial: dict[str, float],
                 options: SolverOptions, feasibility_tolerance: float, objective_scale: float) -> SolveOutcome:
     lbx, ubx = variables.bounds_scaled()
     lbg, ubg = constraints.bounds()

@@ -19,21 +19,26 @@ def print_verification(v, indent="  "):
 
 
 def add_solver_arguments(parser, max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 400):
-    """--max-time, --max-iterations, --exact-hessian, --verbose: the same for every system."""
+    """--max-time, --max-iterations, --solver, --exact-hessian, --verbose: the same for every system."""
     parser.add_argument("--max-time", type=float, default=max_time_s, help=f"solver wall-time limit [s]; default {max_time_s:g} (a run past 1.25x + 10 s is killed)")
     parser.add_argument("--max-iterations", type=int, default=max_iterations,
                         help=f"solver iteration limit; default {max_iterations}")
+    parser.add_argument("--solver", choices=("ipopt", "slsqp"), default=None,
+                        help="NLP solver; default the system's own (SLSQP for the SMSP's few variables and many "
+                             "rows, Ipopt for the others)")
     parser.add_argument("--exact-hessian", action="store_true",
-                        help="exact second derivatives from the start (default: limited-memory, exact only as a retry)")
+                        help="Ipopt with exact second derivatives from the start (default: limited-memory, exact "
+                             "only as a retry); implies --solver ipopt")
     parser.add_argument("--verbose", action="store_true", help="print the solver's iteration log")
 
 
 def solver_options(args):
-    """SolverOptions from the parsed --max-time, --max-iterations, --exact-hessian, --verbose;
-    a progress line every PROGRESS_EVERY iterations unless --verbose prints the whole log."""
+    """SolverOptions from the parsed --max-time, --max-iterations, --solver, --exact-hessian,
+    --verbose; a progress line every PROGRESS_EVERY iterations unless --verbose prints the whole log."""
     from optimize.solve import SolverOptions
 
-    return SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time,
+    method = getattr(args, "solver", None) or ("ipopt" if args.exact_hessian else None)
+    return SolverOptions(max_iterations=args.max_iterations, max_wall_time_s=args.max_time, method=method,
                          exact_hessian=args.exact_hessian, verbose=args.verbose, progress_every=PROGRESS_EVERY)
 
 

@@ -77,9 +77,9 @@ def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rule
     outcome = optimize(SMSPProblem(params, req, duty), SolverOptions(max_wall_time_s=CODESIGN_WALL_TIME_S))
     p, s = outcome.params, outcome.solve
     three_way = ThreeWayDuty.of(p, rules, motion)
-    loads = (three_way.force_light_n / p.area_m2).sum(axis=0).reshape(-1, 1)
+    loads = three_way.force_light_n / p.area_m2
     run = p.at_payload(min(req.payloads_kg))
-    ps = np.asarray(accumulator_trajectory(run, three_way.supply_velocity_m_s(), loads, motion.dt_s, 0.0)).ravel()
+    ps = np.asarray(accumulator_trajectory(run, three_way.velocity_m_s, loads, motion.dt_s, 0.0)).ravel()
     q_pump = np.asarray(run.pump().flow_m3_s(ps, 0.0), dtype=float).ravel()
     notes = (f"{s.status} ({s.iterations} iterations, {s.wall_time_s:.0f} s); pre-charge "
              f"{p.accumulator_precharge_pa / 1e6:.1f} MPa; supply {ps.min() / 1e6:.1f}-{ps.max() / 1e6:.1f} MPa "

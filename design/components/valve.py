@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from design.components.fluid import hydraulic_power_w
-from design.smooth import signed_sqrt, step
+from design.smooth import positive_part, signed_sqrt, step
 
 UP = "up"
 DOWN = "down"
@@ -83,6 +83,19 @@ class ThreeWayServoValve:
         """Land leakage at centre: supply to cylinder and cylinder to tank [m^3/s]."""
         return (land_leakage_m3_s(self.leakage_m3_s_pa, supply_pa - cylinder_pa),
                 land_leakage_m3_s(self.leakage_m3_s_pa, cylinder_pa))
+
+    def supply_draw_m3_s(self, flow_to_cylinder_m3_s, supply_pa, cylinder_pa, width=0.0):
+        """What the valve draws from the supply [m^3/s] while it passes ``flow_to_cylinder_m3_s``
+        (A v, signed: up is positive) into its cylinder, quasi-statically.
+
+        The cylinder's continuity without compressibility, q_supply - q_tank = A v, with the
+        land leakages of :meth:`leakage_flows`: when A v + leak_out > leak_in the supply land
+        meters, and the supply gives A v + leak_out (the leak to tank is made up through the
+        metering land); otherwise the tank land meters and the supply gives its leak only:
+        max(A v + C_l p, C_l (Ps - p)).  ``width`` smooths the max (``design.smooth``) [m^3/s].
+        """
+        leak_in, leak_out = self.leakage_flows(supply_pa, cylinder_pa)
+        return leak_in + positive_part(flow_to_cylinder_m3_s + leak_out - leak_in, width)
 
     def flow_gain(self, direction, supply_pa, cylinder_pa, laminar_width=0.0):
         """K_q = dQ/dx_v [m^3/s per unit spool] on one side of centre (eq. 16).

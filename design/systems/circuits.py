@@ -435,10 +435,16 @@ def _three_way_valve(duty: ThreeWayDuty, p: SMSPParams, rules: SizingRules, area
 
 
 def three_way_leakage_m3_s(duty: ThreeWayDuty, p: SMSPParams, area_m2: float, supply_pa: float) -> np.ndarray:
-    """Leakage of the two valves' supply lands at centre, C_l sum_i (Ps - p_i) per sample
-    [m^3/s], at the lightest payload (the largest drop across the land), as ``optimize.smsp``
-    counts it; C_l is ``SMSPParams.valve_leakage_m3_s_pa`` whatever the valve's size."""
-    return supply_leakage_m3_s(p.valve_leakage_m3_s_pa, supply_pa, (duty.force_light_n / area_m2).sum(axis=0), 2)
+    """What the two valves draw from the supply beyond the metered up-stroke flow A sum_i v_i+,
+    per sample [m^3/s], at the lightest payload: the supply land's leak, and on the up stroke
+    the cylinder's leak to tank that the metering land makes up (``ThreeWayServoValve.supply_draw_m3_s``,
+    the law ``optimize.smsp`` and the simulation use); C_l is ``SMSPParams.valve_leakage_m3_s_pa``
+    whatever the valve's size."""
+    valve = p.valve()
+    loads = duty.force_light_n / area_m2
+    draw = sum(np.asarray(valve.supply_draw_m3_s(area_m2 * duty.velocity_m_s[i], supply_pa, loads[i]), dtype=float).ravel()
+               for i in range(2))
+    return draw - area_m2 * duty.supply_velocity_m_s()
 
 
 def _three_way_row(key, name, method, duty: ThreeWayDuty, p: SMSPParams, area: float, supply_pa: float,
@@ -531,8 +537,8 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
 
     The supply floats in a band [p_low, p_high], p_high <= ``rules.max_supply_pressure_pa``;
     the masts are sized so that p_low covers every up-stroke need (load + valve drop).  The
-    demand is the supply flow plus the valves' land leakage C_l (2 Ps - p_1 - p_2) at the
-    lightest payload and Ps = p_high (as ``optimize.smsp`` counts it, :func:`three_way_leakage_m3_s`).
+    demand is the valves' supply draw at the lightest payload and Ps = p_high (the metered flow
+    and the leakage of :func:`three_way_leakage_m3_s`, as ``optimize.smsp`` counts it).
     A pump of constant flow Q_p at p_high (installed = p_high Q_p) and an accumulator (pre-charge 0.9 p_low, the
     polytropic index of ``p``) that holds the largest oil deficit of that pump over the record
     between p_high and p_low carry it.  Q_p is the mean demand (installed = the mean supply
@@ -570,7 +576,7 @@ def three_way_accumulator_bound(p: SMSPParams, rules: SizingRules, motion: Motio
         if max_drawdown_m3(q, mean, dt) / usable <= v_max:
             pump = mean
         else:
-            pump = brentq(lambda x: max_drawdown_m3(q, x, dt) / usable - v_max, mean, float(np.max(q)), xtol=1e-7)
+            pump = brentq(lambda x: max_drawdown_m3(q, x, dt) / usable - v_max, mean, float(np.max(q)), xtol=1e-10)
         return hydraulic_power_w(pump, high), pump, area, q, float(np.mean(leak))
 
     top = rules.max_supply_pressure_pa

@@ -192,6 +192,29 @@ def test_supply_leakage_is_the_sum_of_the_supply_lands(path):
     assert float(supply_leakage_m3_s(c_l, ps, ps, 2)) == pytest.approx(c_l * ps, rel=1e-15)
 
 
+@pytest.mark.parametrize("path", ["float", "sx"])
+def test_supply_draw_is_what_the_valve_passes_at_the_spool_that_holds_continuity(path):
+    """ThreeWayServoValve.supply_draw_m3_s (the optimiser's supply demand) against the valve's own
+    flows: for a cylinder taking A v at pressure p, the spool with q_supply - q_tank = A v (found
+    by bisection on ``flows``, exact lands) draws q_supply; on the up stroke that is A v plus the
+    leak to tank, going down (or holding, when the leaks balance) the supply land's leak alone."""
+    from scipy.optimize import brentq
+
+    c_l, ps = 1.6e-11, 13.0e6
+    valve = ThreeWayServoValve(RATED_FLOW, RATED_DROP, leakage_m3_s_pa=c_l)
+    for flow, p in [(2e-3, 9e6), (-2e-3, 9e6), (0.0, 9e6), (0.0, 4e6), (1e-5, 3e6), (5e-4, 12.5e6)]:
+        def net(spool):
+            q_s, q_t = valve.flows(spool, ps, p)
+            return float(q_s - q_t) - flow
+        spool = brentq(net, -1.0, 1.0, xtol=1e-14)
+        expected = float(valve.flows(spool, ps, p)[0])
+        draw = (float(valve.supply_draw_m3_s(flow, ps, p)) if path == "float"
+                else via_sx(lambda q, s_, pr: valve.supply_draw_m3_s(q, s_, pr), flow, ps, p))
+        assert draw == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    assert float(valve.supply_draw_m3_s(2e-3, ps, 9e6)) == pytest.approx(2e-3 + c_l * 9e6, rel=1e-12)
+    assert float(valve.supply_draw_m3_s(-2e-3, ps, 9e6)) == pytest.approx(c_l * 4e6, rel=1e-12)
+
+
 # --- hydraulic power (the circuits' rows, the cabin's and the flexjoint's objectives) ---------
 @pytest.mark.parametrize("path", ["float", "sx"])
 def test_hydraulic_power_is_the_work_rate_on_the_piston(path):

@@ -1,4 +1,4 @@
-"""The SMSP co-design end to end: Ipopt's optimum verified in the nonlinear closed loop.
+"""The SMSP co-design end to end: the solver's optimum verified in the nonlinear closed loop.
 
 Issue 2's target: a design that meets the paper's tracking specification (6.4 mm, 0.1 deg,
 seeds/000 sec. 2.1) with clearly less installed pump power than the paper's 90 kW
@@ -22,13 +22,22 @@ def outcome():
     return optimize(SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty()), SolverOptions())
 
 
-@pytest.mark.slow  # shares the full co-design solve of the module fixture
-def test_ipopt_converges(outcome):
+def test_slsqp_converges_without_the_ipopt_fallback(outcome):
+    """One co-design solve (about 20 s with SLSQP) in the fast suite: the main job's optimum."""
     assert outcome.solve.success, outcome.solve.status
     assert not outcome.solve.violated
+    assert len(outcome.attempts) == 1 and outcome.attempts[0].startswith("SLSQP: SLSQP_Converged"), outcome.attempts
 
 
-@pytest.mark.slow  # shares the full co-design solve of the module fixture
+def test_the_default_optimum_is_the_baseline_sizing(outcome):
+    """A regression baseline, not a paper number: the optimum measured at the commit that made
+    the valves' supply draw the simulation's law (2026-12-18): objective 26.690 (pump 26.84 kW
+    plus the accumulator and supply terms), 103 L.  Ipopt reaches the same objective to 1e-6
+    (BENCHMARKS.md, "The solve's cost"); 0.1 % is the issue's spread between perturbed starts."""
+    assert outcome.solve.objective == pytest.approx(26.690, rel=1e-3)
+    assert outcome.params.pump_power_w == pytest.approx(26.84e3, rel=2e-3)
+
+
 def test_optimum_uses_clearly_less_pump_than_the_paper(outcome):
     # "clearly less": at most two thirds of the paper's 90 kW, and no larger accumulator
     assert outcome.params.pump_power_w <= 60e3
@@ -42,7 +51,6 @@ def test_optimum_passes_verification(outcome):
     assert cert.passed and cert.every.passed == 50 and cert.every.lower_bound > 0.94, "\n".join(cert.lines())
 
 
-@pytest.mark.slow  # shares the full co-design solve of the module fixture
 def test_binding_constraints_are_named(outcome):
     names = [c.name for c in outcome.solve.constraints if c.binding]
     assert names and all(isinstance(n, str) and n for n in names)

@@ -20,9 +20,8 @@ def samples():
 
 
 def _supply_pressure(p, samples):
-    up = sum(np.maximum(v, 0.0) for v in samples.velocity)
     loads = load_pressures(p, samples.acceleration, samples.velocity, 0.0)
-    return np.asarray(accumulator_trajectory(p, up, np.asarray(loads[0] + loads[1]).reshape(-1, 1), DUTY.duty_dt_s, 0.0)).ravel()
+    return np.asarray(accumulator_trajectory(p, samples.velocity, loads, DUTY.duty_dt_s, 0.0)).ravel()
 
 
 def test_paper_supply_with_accumulator_carries_sea_state_5(samples):
@@ -65,7 +64,7 @@ SMALL_ACCUMULATOR = dict(accumulator_volume_m3=0.016, accumulator_precharge_pa=5
 
 def test_supply_pressure_follows_a_fine_integration_of_the_same_balance(samples):
     """The duty grid's supply pressure against LSODA on the same balance (model.supply_oil_rate,
-    flows from the profile's exact derivatives, 10 ms steps).  Measured 2026-12-17 for 16 L: 0.085
+    the valves' supply draw, flows from the profile's exact derivatives, 10 ms steps).  Measured 2026-12-17 for 16 L: 0.085
     MPa worst error with four sub-steps per sample, 0.79 MPa with one; 0.2 MPa is well inside
     the 0.5 MPa pressure reserve the optimiser keeps (DesignMargins)."""
     from scipy.integrate import solve_ivp
@@ -79,9 +78,9 @@ def test_supply_pressure_follows_a_fine_integration_of_the_same_balance(samples)
         (_, hv, ha), (_, pv, pa) = (profile.derivatives(axis, np.array([t])) for axis in ("heave", "pitch"))
         v, a = (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa)
         loads = load_pressures(p, a, v, 0.0)
-        leak = p.valve_leakage_m3_s_pa * (2.0 * acc.pressure_pa(oil[0]) - float(loads[0][0] + loads[1][0]))
-        supply = p.area_m2 * (max(v[0][0], 0.0) + max(v[1][0], 0.0))
-        return [float(supply_oil_rate(p, oil[0], supply + leak))]
+        ps = acc.pressure_pa(oil[0])
+        supply = sum(float(p.valve().supply_draw_m3_s(p.area_m2 * v[i][0], ps, float(loads[i][0]))) for i in range(2))
+        return [float(supply_oil_rate(p, oil[0], supply))]
 
     fine = solve_ivp(rate, (0.0, samples.t_s[-1]), [acc.oil_volume_m3(p.supply_pressure_pa)], method="LSODA",
                      t_eval=samples.t_s, max_step=0.01, rtol=1e-8, atol=1e-12)
@@ -101,10 +100,8 @@ def test_supply_pressure_sensitivities_stay_bounded_for_a_small_accumulator(samp
     p = SMSPParams().with_values(**SMALL_ACCUMULATOR)
     volume = ca.MX.sym("accumulator_volume_m3")
     symbolic = p.with_values(accumulator_volume_m3=volume)
-    up = sum(np.maximum(v, 0.0) for v in samples.velocity)
     loads = load_pressures(p, samples.acceleration, samples.velocity, 0.0)
-    ps = accumulator_trajectory(symbolic, up, ca.DM(np.asarray(loads[0] + loads[1])).reshape((-1, 1)), DUTY.duty_dt_s,
-                                0.0)
+    ps = accumulator_trajectory(symbolic, samples.velocity, loads, DUTY.duty_dt_s, 0.0)
     sensitivity = ca.Function("s", [volume], [ca.jacobian(ps, volume) * volume / ps])(p.accumulator_volume_m3)
     relative = np.abs(np.asarray(sensitivity)).ravel()
     assert np.all(np.isfinite(relative)) and relative.max() < 10.0
