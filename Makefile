@@ -3,28 +3,35 @@
 PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
 
 .PHONY: demo test test-slow bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV)/bin/python -m pip install --quiet -e '.[test]'
+	$(VENV)/bin/python -m pip install --quiet -e .
 	touch $(STAMP)
+
+# the test tools (pytest, python-control, hypothesis, the notebook runner) on top: 11 s more
+# that `make demo` does not need
+$(TEST_STAMP): $(STAMP)
+	$(VENV)/bin/python -m pip install --quiet -e '.[test]'
+	touch $(TEST_STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/hyde demo --out results/demo
 
 # the fast suite, about 9 minutes on a 2-core machine: every unit, regression, robustness and notebook test
 # but the end-to-end runs
-test: $(STAMP)
+test: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
 
 # the end-to-end runs (whole studies, full co-design solves and their certification, the demo): 75-80 min
-test-slow: $(STAMP)
+test-slow: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m slow
 
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python benchmarks/run_all.py --write-md
 
 clean:

@@ -17,6 +17,8 @@ design rules) and a picklable function ``record_checks(seed) -> list[Check]``.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Sequence
@@ -281,6 +283,24 @@ def _evaluate_in_order(record_checks, seeds, workers: int, scheduler: str | None
             cluster = client.cluster
             client.close()
             cluster.close()
+
+
+@contextmanager
+def shared_workers(workers: int, scheduler: str | None = None):
+    """The scheduler address to pass to several certifications in a row, so that they share one
+    local cluster of ``workers`` processes instead of starting one each (its start and the
+    workers' imports take seconds): yields ``scheduler`` when one is given, None for one
+    worker (the certifications then run in this process)."""
+    if scheduler is not None or workers == 1:
+        yield scheduler
+        return
+    client, _ = _client(workers, None)
+    try:
+        yield client.scheduler.address
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
 
 
 def _client(workers: int, scheduler: str | None):

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
-from optimize.certify import DEFAULT_RECORDS
+from optimize.certify import DEFAULT_RECORDS, shared_workers
 from optimize.checks import Verification
 from optimize.result import result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize
@@ -68,10 +68,11 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
         f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
         f"the optimum runs every record) ...")
     certs = {}
-    for name, p, gains, structure, oc in designs:
-        certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers,
-                                     stop_early=oc is None)
-        say(f"        {name}: {certs[name].summary()}")
+    with shared_workers(workers) as scheduler:
+        for name, p, gains, structure, oc in designs:
+            certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers, scheduler=scheduler,
+                                         stop_early=oc is None)
+            say(f"        {name}: {certs[name].summary()}")
 
     say("")
     say(f"{'design':34s} {'pump':>7s} {'accum':>7s} {'supply':>7s} {'bore':>6s} {'valve':>7s} {'heave':>9s} "

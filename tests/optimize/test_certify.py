@@ -7,7 +7,7 @@ import pytest
 from scipy.stats import binomtest
 
 from optimize.certify import (
-    EVERY_REQUIREMENT, certify, clopper_pearson_lower, passes_needed, records_needed, shortfall, tally,
+    EVERY_REQUIREMENT, certify, clopper_pearson_lower, passes_needed, records_needed, shared_workers, shortfall, tally,
 )
 from optimize.checks import Check
 
@@ -112,3 +112,16 @@ def test_the_answer_does_not_depend_on_the_number_of_workers():
     parallel = certify([], _checks_of_seed, seeds, target=0.90, workers=2)
     assert parallel.as_dict() == serial.as_dict()
     assert math.isfinite(parallel.every.lower_bound)
+
+
+def test_certifications_can_share_one_local_cluster():
+    """studies.demo certifies three designs on one cluster (shared_workers) instead of three."""
+    seeds = list(range(1, 31))
+    serial = certify([], _checks_of_seed, seeds, target=0.90, stop_early=False)
+    with shared_workers(1) as none:
+        assert none is None
+    with shared_workers(2) as address:
+        assert isinstance(address, str) and address.startswith("tcp://")
+        first = certify([], _checks_of_seed, seeds, target=0.90, workers=2, scheduler=address, stop_early=False)
+        second = certify([], _checks_of_seed, seeds, target=0.90, workers=2, scheduler=address, stop_early=False)
+    assert first.as_dict() == second.as_dict() == serial.as_dict()
