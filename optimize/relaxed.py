@@ -10,7 +10,7 @@ states it as "best found".
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -20,6 +20,7 @@ from optimize.solve import SolveOutcome, SolverOptions, solve
 from optimize.variables import Variable, VariableSet
 
 SLACK_PREFIX = "shortfall of "
+SHORTFALL_TOLERANCE = 1e-4  # a shortfall below this many of its group's scale is met (solver tolerance)
 
 
 @dataclass
@@ -78,3 +79,26 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
     outcome = solve(relaxed_vars, objective, cons, start, options)
     shortfalls = {name: outcome.values[SLACK_PREFIX + name] for name in groups}
     return Relaxation(outcome, shortfalls, {name: by_name[name].unit for name in groups})
+
+
+def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions()) -> str | None:
+    """After a co-design solve that ended with violated requirement groups: the relaxed problem
+    (:func:`relax`) with a slack on each violated group, every other row hard, started from
+    where the solve stopped.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
+    when that optimum has a shortfall, "" when it meets every group (the solve failed, not the
+    requirements), None when it does not converge (or nothing was violated).  ``problem`` is any co-design problem (``build()``, an
+    optional ``solver_method``)."""
+    groups = {c.name: 1.0 for c in failed.constraints if c.violated}
+    if not groups:
+        return None
+    variables, _, cons = problem.build()
+    method = options.method or getattr(problem, "solver_method", None)
+    relaxation = relax(variables, cons, groups, failed.values, replace(options, method=method))
+    if not relaxation.solve.success:
+        return None
+    scales = {g.name: g.scale for g in cons.groups}
+    short = [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in relaxation.shortfalls.items()
+             if value > SHORTFALL_TOLERANCE * scales[name]]
+    if not short:
+        return ""
+    return "cannot be met (the least shortfall found by the relaxed problem, a local optimum): " + "; ".join(short)

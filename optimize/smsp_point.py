@@ -10,6 +10,8 @@ from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import LPM, SMSPParams
 from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
                            decision_variables, optimize)
+from optimize.codesign import WALL_TIME_STATUSES
+from optimize.relaxed import shortfall_verdict
 from optimize.solve import SolverOptions
 from optimize.smsp_certify import certify_design
 
@@ -173,6 +175,14 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     row["_bound_multipliers"] = dict(s.bound_multipliers)
     if not s.success:
         row["reason"] = f"solver: {s.status}" + (f"; violated: {row['violated']}" if row["violated"] else "")
+        if s.status not in WALL_TIME_STATUSES and s.violated:  # infeasible here: is it the requirements?
+            verdict = shortfall_verdict(problem, s, options)
+            if verdict:
+                row.update(status="infeasible requirements", reason=f"{verdict} (the co-design solve: {s.status})")
+                row["_wall_time_s"] = time.perf_counter() - start
+                return row
+            row["reason"] += ("; the relaxed problem meets every violated requirement: the solve failed, not the "
+                              "requirements" if verdict == "" else "; the relaxed problem did not converge either")
     if run_verification:
         cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records)
         failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]

@@ -1,0 +1,59 @@
+"""optimize.relaxed.shortfall_verdict: after a solve that ended infeasible, the relaxed problem
+says whether the requirements cannot be met (the SMSP batch's "cannot be met" beyond the
+geometric travel bound) or the solve failed."""
+import numpy as np
+import pytest
+
+from optimize.constraints import ConstraintSet
+from optimize.relaxed import shortfall_verdict
+from optimize.solve import ConstraintReport, SolveOutcome, SolverOptions, solve
+from optimize.variables import Variable, VariableSet
+
+
+class _Problem:
+    """min a^2 over a in [0, upper] with a >= 2 and a <= 4: a co-design problem in miniature."""
+
+    solver_method = "slsqp"
+
+    def __init__(self, upper):
+        self.upper = upper
+
+    def build(self):
+        variables = VariableSet([Variable("a", 0.0, self.upper, 1.0, "a", "m")])
+        x = variables.symbols()
+        cons = ConstraintSet()
+        cons.add("a above 2 m", x["a"], 2.0, np.inf, "m", 1.0, ["a"], "")
+        cons.add("a below 4 m", x["a"], -np.inf, 4.0, "m", 1.0, ["a"], "")
+        return variables, x["a"] ** 2, cons
+
+    def initial_guess(self):
+        return {"a": 0.5}
+
+
+def _failed(problem, **options):
+    variables, objective, cons = problem.build()
+    out = solve(variables, objective, cons, problem.initial_guess(), SolverOptions(hard_limit_grace=None, **options))
+    assert not out.success and out.violated
+    return out
+
+
+def test_a_requirement_beyond_the_bounds_is_reported_with_its_shortfall():
+    problem = _Problem(upper=1.5)  # a <= 1.5 m: "a above 2 m" falls 0.5 m short whatever the design
+    verdict = shortfall_verdict(problem, _failed(problem, method="slsqp"), SolverOptions(hard_limit_grace=None))
+    assert verdict.startswith("cannot be met (the least shortfall found by the relaxed problem, a local optimum): ")
+    assert verdict.endswith("a above 2 m short by 0.5 m")
+
+
+def test_a_solve_stopped_short_is_not_called_infeasible():
+    problem = _Problem(upper=5.0)  # feasible (a = 2 m): a solve that stopped at a = 0.5 m failed, not the rows
+    stopped = SolveOutcome("Maximum_Iterations_Exceeded", False, 1, 0.0, {"a": 0.5}, 0.25,
+                           [ConstraintReport("a above 2 m", "m", -1.5, "a", False, 0.0, violated=True)])
+    assert shortfall_verdict(problem, stopped, SolverOptions(hard_limit_grace=None)) == ""
+
+
+def test_nothing_violated_gives_no_verdict():
+    problem = _Problem(upper=5.0)
+    variables, objective, cons = problem.build()
+    solved = solve(variables, objective, cons, {"a": 3.0}, SolverOptions(method="slsqp", hard_limit_grace=None))
+    assert solved.success and solved.values["a"] == pytest.approx(2.0, abs=1e-6)
+    assert shortfall_verdict(problem, solved) is None
