@@ -27,7 +27,7 @@ demo: $(STAMP)
 test: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
 
-# the end-to-end runs (whole studies, full co-design solves and their certification, the demo): 75-80 min
+# the end-to-end runs (whole studies, full co-design solves and their certification, the demo): about 30 min
 test-slow: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m slow
 

@@ -93,12 +93,14 @@ def test_best_design_result_file_verifies_from_the_cli(results):
 
 def test_batch_reports_cases_it_cannot_meet(tmp_path):
     """Quick batch: sea state 5 destroyer at time scale 0.5 and sea state 6 carrier at time scale 1;
-    a case whose heave exceeds the stroke is a row with the reason, not a crash."""
+    a case whose heave exceeds the stroke is a row with the reason, not a crash, and no case ends
+    "failed" (issue 12: every case a verdict)."""
     assert smsp_batch.run(tmp_path, quick=True) == 0
-    df = pd.read_csv(tmp_path / "batch.csv")
+    df = pd.read_csv(tmp_path / "batch.csv").set_index("ship")
     assert len(df) == len(smsp_batch.QUICK_CASES)
-    assert set(df["outcome"]) <= {"verified", "failed", "cannot be met"}
-    assert (df.loc[df["outcome"] != "verified", "reason"].fillna("") != "").all()
+    assert df.loc["destroyer", "outcome"] == "verified"
+    assert df.loc["carrier", "outcome"] == "cannot be met"
+    assert df.loc["carrier", "reason"].startswith("heave travel: the profile moves a mast")
     assert (tmp_path / "batch.png").exists() and (tmp_path / "summary.md").exists()
 
 
