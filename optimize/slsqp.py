@@ -135,7 +135,7 @@ class ElasticSLSQP:
                     raise StopIteration
 
             constraints = [{"type": "ineq", "fun": lambda z: rows.inequality(g_of(z[:n])) + z[n],
-                            "jac": lambda z: rows.inequality_jacobian(jac_of(z[:n]), elastic=True)}]
+                            "jac": lambda z: rows.elastic_jacobian(jac_of(z[:n]))}]
             if rows.n_equality:
                 constraints.append({"type": "eq", "fun": lambda z: rows.equality(g_of(z[:n])),
                                     "jac": lambda z: rows.equality_jacobian(jac_of(z[:n]))})
@@ -198,9 +198,10 @@ class _Rows:
     def inequality(self, g: np.ndarray) -> np.ndarray:
         return np.concatenate([g[self.lo] - self.lbg[self.lo], self.ubg[self.hi] - g[self.hi]])
 
-    def inequality_jacobian(self, jac: np.ndarray, elastic: bool) -> np.ndarray:
+    def elastic_jacobian(self, jac: np.ndarray) -> np.ndarray:
+        """d (c(x) + t) / d (x, t) of the inequality rows."""
         rows = np.vstack([jac[self.lo], -jac[self.hi]])
-        return np.hstack([rows, np.ones((rows.shape[0], 1))]) if elastic else rows
+        return np.hstack([rows, np.ones((rows.shape[0], 1))])
 
     def equality(self, g: np.ndarray) -> np.ndarray:
         return g[self.eq] - self.lbg[self.eq]

@@ -401,7 +401,7 @@ def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) ->
     params vector: built once and called for every payload and record of that length."""
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q", 2), ca.SX.sym("loads", 2)
     ps_sym = SMSPParams.from_vector(pv)
-    draw = supply_draw(ps_sym, q, ps_sym.accumulator().pressure_pa(v), loads, DRAW_WIDTH_M3_S if width else 0.0)
+    draw = model.supply_draw(ps_sym, q, ps_sym.accumulator().pressure_pa(v), loads, DRAW_WIDTH_M3_S if width else 0.0)
     full = ps_sym.accumulator().oil_volume_m3(ps_sym.supply_pressure_pa + ps_sym.compensator_band_pa)
     rate = model.supply_oil_rate(ps_sym, v, draw, width)
     # Linearly implicit Euler: at the compensator the balance is stiff, d rate / d oil =
@@ -427,20 +427,12 @@ def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) ->
 DRAW_WIDTH_M3_S = 1e-6  # smooths the supply land's switch in the optimiser's supply draw (0.06 L/min)
 
 
-def supply_draw(p: SMSPParams, flows_m3_s, supply_pa, load_pressures_pa, width: float = 0.0):
-    """What the two masts' valves draw from the supply [m^3/s]: the sum over the masts of
-    ``ThreeWayServoValve.supply_draw_m3_s`` for the flow A v_i each passes to its cylinder at the
-    load pressure p_i (the same law as the simulation's valves, quasi-static)."""
-    valve = p.valve()
-    return sum(valve.supply_draw_m3_s(flows_m3_s[i], supply_pa, load_pressures_pa[i], width) for i in range(2))
-
-
 def accumulator_trajectory(p: SMSPParams, velocity_m_s, load_pressures_pa, dt_s: float, width: float,
                            substeps: int = ACCUMULATOR_SUBSTEPS):
     """Supply pressure along the record from the one supply balance (model.supply_oil_rate).
 
     ``velocity_m_s`` are the two masts' velocities (signed, per sample) and ``load_pressures_pa``
-    their cylinder pressures (columns or arrays); the valves draw :func:`supply_draw` from the
+    their cylinder pressures (columns or arrays); the valves draw ``model.supply_draw`` from the
     supply.  Starts full (at the compensator setting).  Each duty interval takes ``substeps``
     linearly implicit Euler steps, the flows and pressures interpolated linearly between the
     samples.
@@ -527,7 +519,7 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
                  precharge_reserve_pa, np.inf,
                  "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
         capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
-        draw = supply_draw(run, flows, ps, loads, DRAW_WIDTH_M3_S)
+        draw = model.supply_draw(run, flows, ps, loads, DRAW_WIDTH_M3_S)
         cons.add(f"pump capacity over the record ({name} payload)",
                  ca.sum1(capacity - draw) / capacity.numel() - quantile_excess, 0.0, np.inf, "m^3/s", 1e-3,
                  [f"{record}mean"],
@@ -541,13 +533,13 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
 def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySamples, ps):
     """Hydraulic energy the valves draw from the supply per hour of the duty [kWh].
 
-    Mean over the record of Ps(t) times the valves' supply draw (:func:`supply_draw`); over a
+    Mean over the record of Ps(t) times the valves' supply draw (``model.supply_draw``); over a
     long record the pump delivers this (the accumulator only shifts it in time).  Before pump
     efficiency.
     """
     light = min(req.payloads_kg)
     p_light = load_pressures(p, [ca.DM(a) for a in duty.acceleration], [ca.DM(v) for v in duty.velocity], light)
-    draw = supply_draw(p, [p.area_m2 * ca.DM(v) for v in duty.velocity], ps, p_light, DRAW_WIDTH_M3_S)
+    draw = model.supply_draw(p, [p.area_m2 * ca.DM(v) for v in duty.velocity], ps, p_light, DRAW_WIDTH_M3_S)
     return ca.sum1(hydraulic_power_w(draw, ps)) / ps.numel() * 3600.0 / 3.6e6
 
 

@@ -48,7 +48,7 @@ from design.components.cylinder import (
 )
 from design.components.fluid import hydraulic_power_w
 from design.components.valve import orifice_drop_pa, orifice_rated_flow_m3_s, supply_leakage_m3_s
-from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures
+from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams, cartesian_transform, load_pressures, supply_draw
 
 SECONDS_PER_HOUR = 3600.0
 
@@ -440,11 +440,8 @@ def three_way_leakage_m3_s(duty: ThreeWayDuty, p: SMSPParams, area_m2: float, su
     the cylinder's leak to tank that the metering land makes up (``ThreeWayServoValve.supply_draw_m3_s``,
     the law ``optimize.smsp`` and the simulation use); C_l is ``SMSPParams.valve_leakage_m3_s_pa``
     whatever the valve's size."""
-    valve = p.valve()
-    loads = duty.force_light_n / area_m2
-    draw = sum(np.asarray(valve.supply_draw_m3_s(area_m2 * duty.velocity_m_s[i], supply_pa, loads[i]), dtype=float).ravel()
-               for i in range(2))
-    return draw - area_m2 * duty.supply_velocity_m_s()
+    draw = supply_draw(p, area_m2 * duty.velocity_m_s, supply_pa, duty.force_light_n / area_m2)
+    return np.asarray(draw, dtype=float).ravel() - area_m2 * duty.supply_velocity_m_s()
 
 
 def _three_way_row(key, name, method, duty: ThreeWayDuty, p: SMSPParams, area: float, supply_pa: float,

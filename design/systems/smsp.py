@@ -211,6 +211,14 @@ def static_load_pressure_pa(p: SMSPParams, payload_kg):
     return m * GRAVITY_M_S2 / (2.0 * p.area_m2)
 
 
+def supply_draw(p: SMSPParams, flows_m3_s, supply_pa, load_pressures_pa, width=0.0):
+    """What the two masts' valves draw from the supply [m^3/s]: the sum over the masts of
+    ``ThreeWayServoValve.supply_draw_m3_s`` for the flow A v_i each passes to its cylinder at the
+    load pressure p_i (quasi-static: the law the simulation's valves follow)."""
+    valve = p.valve()
+    return sum(valve.supply_draw_m3_s(flows_m3_s[i], supply_pa, load_pressures_pa[i], width) for i in range(2))
+
+
 def supply_oil_rate(p: SMSPParams, oil_volume, supply_flow, pump_width=0.0):
     """d/dt of the accumulator oil volume: pump delivery minus what the valves take [m^3/s]."""
     ps = p.accumulator().pressure_pa(oil_volume)
