@@ -23,6 +23,10 @@ class ConstraintGroup:
     scale: float = 1.0
     labels: list[str] = field(default_factory=list)
     description: str = ""
+    along_record: bool = False
+    """One row per sample of a motion record, in time order.  The margin's low points sit at the
+    record's events, which a design change scales but hardly moves, so SLSQP's subproblem may
+    carry only the rows near them (optimize.slsqp, ``sampled_blocks``)."""
 
     @property
     def size(self) -> int:
@@ -36,10 +40,12 @@ class ConstraintSet:
     def __init__(self):
         self.groups: list[ConstraintGroup] = []
 
-    def add(self, name, expr, lower=-np.inf, upper=np.inf, unit="", scale=1.0, labels=None, description=""):
+    def add(self, name, expr, lower=-np.inf, upper=np.inf, unit="", scale=1.0, labels=None, description="",
+            along_record=False):
         """Append group ``name``: ``lower <= expr <= upper`` in ``unit``, seen by the NLP as expr / ``scale``.
 
-        Bounds broadcast to every row; ``labels`` (default: row numbers) must name each row.
+        Bounds broadcast to every row; ``labels`` (default: row numbers) must name each row;
+        ``along_record``: one row per record sample, in time order (:class:`ConstraintGroup`).
         """
         expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
         n = int(expr.numel())
@@ -48,7 +54,7 @@ class ConstraintSet:
         labels = list(labels) if labels is not None else [f"{i}" for i in range(n)]
         if len(labels) != n:
             raise ValueError(f"constraint {name}: {len(labels)} labels for {n} rows")
-        self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description))
+        self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description, along_record))
 
     def vector(self) -> ca.MX:
         """Every group's expression divided by its scale, stacked: the NLP's g."""
@@ -59,6 +65,10 @@ class ConstraintSet:
         lo = np.concatenate([g.lower / g.scale for g in self.groups])
         hi = np.concatenate([g.upper / g.scale for g in self.groups])
         return lo, hi
+
+    def record_blocks(self) -> list[slice]:
+        """The rows of each ``along_record`` group in :meth:`vector`."""
+        return [sl for g, sl in self.slices() if g.along_record]
 
     def slices(self):
         """(group, slice of its rows in :meth:`vector`) for each group, in order."""

@@ -14,10 +14,20 @@ inequality row (``c_i(x) + t >= 0``) and ``penalty * t`` to the objective, an ex
 the subproblem is always feasible, and once the penalty exceeds the sum of the multipliers the
 optimum has ``t = 0``.  A run that ends with ``t`` above the feasibility tolerance is solved
 again from there with ten times the penalty, at most :data:`PENALTY_RAISES` times; still
-positive, it is reported infeasible.  A run whose line search fails (the quasi-Newton Hessian
-no longer gives a descent direction, scipy's status 8) is started again from where it stopped
-with a fresh Hessian, at most :data:`LINE_SEARCH_RESTARTS` times: measured on 3 % perturbed
-starts of the SMSP problem, one in ten stopped so after 37 iterations.
+positive, it is reported infeasible.
+
+SLSQP's line search can accept a long step off a nearly feasible point into a region where the
+violation is stationary (measured on 3 % perturbed SMSP starts: feasible at iteration 15, then
+26 kW to 5 kW with a violation of 8 MPa by iteration 40, the run "infeasible").  Each run
+therefore keeps the iterate of least exact-penalty merit; a run that reaches a violation of
+:data:`NEARLY_FEASIBLE` and then exceeds :data:`DIVERGED_VIOLATION`, or that ends in a failed
+line search (scipy's status 8) or infeasible above a better iterate, is started again from that
+iterate with a fresh Hessian, at most :data:`LINE_SEARCH_RESTARTS` times in all.
+
+Rows sampled along a record (``sampled_blocks``) enter the subproblem only near their low points,
+with an exchange to add any left-out row a solution violates (:class:`ElasticSLSQP`): the
+subproblem's cost is linear in its rows, and of the SMSP problem's 23,151 rows it carries about
+8,800, every answer checked on all of them.
 
 Exact first derivatives come from CasADi; every result is decided by iteration limits and
 tolerances.  The wall-time limit only stops the run, and then the status says so.
@@ -29,6 +39,7 @@ import time
 import casadi as ca
 import numpy as np
 from scipy.optimize import Bounds, minimize
+from threadpoolctl import threadpool_limits
 
 CONVERGED = "SLSQP_Converged"
 ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
@@ -37,7 +48,9 @@ INFEASIBLE = "SLSQP_Locally_Infeasible"
 INITIAL_PENALTY = 100.0  # per unit of scaled row violation, in the scaled objective's unit
 PENALTY_RAISES = 2
 LINE_SEARCH_FAILED = 8  # scipy's "Positive directional derivative for linesearch"
-LINE_SEARCH_RESTARTS = 3
+LINE_SEARCH_RESTARTS = 3  # fresh-Hessian restarts of one solve, for any of the reasons below
+NEARLY_FEASIBLE, DIVERGED_VIOLATION = 1e-3, 0.1  # scaled row violations: the second after the first marks a diverging run
+EXCHANGE_WIDTH = 2  # rows kept on each side of a record's low point (4 samples of 0.1 s: 0.4 s of the record)
 FTOL = 1e-8  # SLSQP's stopping test on the objective's change (scaled objective)
 
 
@@ -51,94 +64,142 @@ class ElasticSLSQP:
     ``feasibility_tolerance`` is the largest scaled row violation (the elastic variable) of a
     solution; ``progress`` is None or a function of (iteration, scaled objective, largest
     violation) called every ``progress_every`` iterations.
+
+    ``sampled_blocks`` are slices of g whose rows are samples along a record, in time order
+    (``ConstraintGroup.along_record``).  Of those, the subproblem carries only the rows within
+    :data:`EXCHANGE_WIDTH` samples of a local minimum of the row's margin at the start: the
+    low points sit at the record's events, which a design change scales but hardly moves.  A
+    solution that violates a row left out is solved again from there with it and the low
+    points there added (an exchange); the answer is checked on every row.
     """
 
     def __init__(self, nlp: dict, max_iterations: int, max_wall_time_s: float, feasibility_tolerance: float = 1e-6,
-                 ftol: float = FTOL, progress=None, progress_every: int = 0):
+                 ftol: float = FTOL, progress=None, progress_every: int = 0, sampled_blocks=()):
         x, f, g = nlp["x"], nlp["f"], nlp["g"]
-        self._f = ca.Function("slsqp_f", [x], [f])
-        self._g = ca.Function("slsqp_g", [x], [g])
-        # SLSQP asks for both at each accepted point; one forward sweep shares what f and g share
-        # (the SMSP tie-break's supply trajectory is the duty rows')
-        self._derivatives = ca.Function("slsqp_derivatives", [x], [ca.densify(ca.jacobian(ca.vertcat(f, g), x))])
+        self._x = x
+        # SLSQP asks for f and g at the same points; one sweep shares what they share (the SMSP
+        # objective's supply trajectory is the duty rows')
+        self._values = ca.Function("slsqp_values", [x], [f, g])
+        self._jacobian = ca.densify(ca.jacobian(ca.vertcat(f, g), x))  # the objective's gradient over g's Jacobian
+        self._derivatives: dict = {}
         self.n_x, self.n_g = int(x.numel()), int(g.numel())
         self.max_iterations, self.max_wall_time_s = int(max_iterations), float(max_wall_time_s)
         self.feasibility_tolerance, self.ftol = float(feasibility_tolerance), float(ftol)
         self.progress, self.progress_every = progress, int(progress_every)
+        self.sampled_blocks = [slice(b.start, b.stop) for b in sampled_blocks]
         self._stats: dict = {}
 
     def stats(self) -> dict:
         """Status, iterations, evaluation counts and times of the last call (Ipopt's key names)."""
         return dict(self._stats)
 
-    def __call__(self, *, x0, lbx, ubx, lbg, ubg, **_):
+    def _derivative_function(self, selected: np.ndarray) -> ca.Function:
+        """[grad f; the Jacobian of the selected rows of g] as one Function (only those rows
+        are copied out of CasADi: 25 ms for all 23,000 SMSP rows)."""
+        key = selected.tobytes()
+        if key not in self._derivatives:
+            rows = [0] + [1 + int(i) for i in np.flatnonzero(selected)]
+            jac = self._jacobian if len(rows) == self.n_g + 1 else self._jacobian[rows, :]
+            self._derivatives[key] = ca.Function("slsqp_derivatives", [self._x], [jac])
+        return self._derivatives[key]
+
+    def __call__(self, **args):
+        # scipy's subproblem sums rows with BLAS, whose threads split the sums by core count:
+        # with one thread the iterates are the same on any machine and under any load
+        # (measured: 60 iterations with two threads, 65 with one, both every time)
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._solve(**args)
+
+    def _solve(self, *, x0, lbx, ubx, lbg, ubg, **_):
         lbx, ubx, lbg, ubg = (np.asarray(a, dtype=float).ravel() for a in (lbx, ubx, lbg, ubg))
-        rows = _Rows(lbg, ubg)
         counts = {f"{kind}_nlp_{key}": 0 for kind in ("n_call", "t_wall") for key in ("f", "g", "jac_g")}
         memo: dict = {}
 
-        def timed(key, fn, y):
-            start = time.perf_counter()
-            out = fn(y)
-            counts[f"n_call_nlp_{key}"] += 1
-            counts[f"t_wall_nlp_{key}"] += time.perf_counter() - start
-            return out
-
-        def cached(key, fn, y):
-            tag = (key, y.tobytes())
+        def cached(key, fn, y, round_=0):
+            tag = (key, round_, y.tobytes())
             if tag not in memo:
                 if len(memo) > 6:
                     memo.clear()
-                memo[tag] = timed(key, fn, y)
+                start = time.perf_counter()
+                memo[tag] = fn(y)
+                counts[f"n_call_nlp_{key}"] += 1
+                counts[f"t_wall_nlp_{key}"] += time.perf_counter() - start
             return memo[tag]
 
+        def values(y):  # (f, g) in one call, counted as one f and one g evaluation
+            def evaluate(v):
+                f_val, g_val = self._values(v)
+                counts["n_call_nlp_f"] += 1
+                return float(f_val), np.asarray(g_val, dtype=float).ravel()
+            return cached("g", evaluate, y)
+
         def objective(y):
-            return float(cached("f", self._f, y))
-
-        def derivatives(y):  # the objective's gradient over the rows' Jacobian
-            return cached("jac_g", lambda v: np.asarray(self._derivatives(v), dtype=float), y)
-
-        def gradient(y):
-            return derivatives(y)[0]
-
-        def jac_of(y):
-            return derivatives(y)[1:]
+            return values(y)[0]
 
         def g_of(y):
-            return cached("g", lambda v: np.asarray(self._g(v), dtype=float).ravel(), y)
+            return values(y)[1]
 
         n = self.n_x
         y = np.clip(np.asarray(x0, dtype=float).ravel(), lbx, ubx)
         started = time.perf_counter()
         penalty, iterations, status, message = INITIAL_PENALTY, 0, CONVERGED, ""
+        selected = near_low_points(g_of(y), lbg, ubg, self.sampled_blocks)
+        rows = _Rows(lbg[selected], ubg[selected])
         multipliers = np.zeros(rows.n_inequality + rows.n_equality)
-        raises = restarts = 0
+        raises = restarts = exchanges = 0
+        best = {"merit": np.inf, "y": y}  # the iterate of least exact-penalty merit in this run
         while True:
-            t0 = max(0.0, -float(np.min(rows.inequality(g_of(y)), initial=0.0)))
+            derivative_function = self._derivative_function(selected)
+
+            def derivatives(y, tag=exchanges, fn=derivative_function):
+                return cached("jac_g", lambda v: np.asarray(fn(v), dtype=float), y, tag)
+
+            def gradient(y, derivatives=derivatives):
+                return derivatives(y)[0]
+
+            def jac_of(y, derivatives=derivatives):
+                return derivatives(y)[1:]
+
+            def sub_g(y, selected=selected):
+                return g_of(y)[selected]
+
+            t0 = max(0.0, -float(np.min(rows.inequality(sub_g(y)), initial=0.0)))
             z0 = np.concatenate([y, [t0]])
             state = {"iterations": iterations}
 
             def fun(z, penalty=penalty):
                 return objective(z[:n]) + penalty * z[n]
 
-            def grad(z, penalty=penalty):
+            def grad(z, penalty=penalty, gradient=gradient):
                 return np.concatenate([gradient(z[:n]), [penalty]])
+
+            def violation(y, rows=rows, sub_g=sub_g):
+                return max(0.0, -float(np.min(rows.inequality(sub_g(y)), initial=0.0)))
+
+            def merit(y, penalty=penalty, violation=violation):  # the exact penalty function the elastic row makes
+                return objective(y) + penalty * violation(y)
 
             def stop_on_limits(intermediate_result):
                 state["iterations"] += 1
                 z = intermediate_result.x
+                here = np.clip(z[:n], lbx, ubx)
+                state["near"] = state.get("near") or violation(here) <= NEARLY_FEASIBLE
+                if merit(here) < best["merit"]:
+                    best.update(merit=merit(here), y=here)
+                elif state["near"] and violation(here) > DIVERGED_VIOLATION:
+                    state["diverged"] = True  # a long step off a feasible point: start again from that point
+                    raise StopIteration
                 if self.progress and self.progress_every and state["iterations"] % self.progress_every == 0:
-                    violation = max(0.0, -float(np.min(rows.inequality(g_of(z[:n])), initial=0.0)))
-                    self.progress(state["iterations"], objective(z[:n]), violation)
+                    self.progress(state["iterations"], objective(z[:n]), _largest_violation(g_of(z[:n]), lbg, ubg))
                 if time.perf_counter() - started > self.max_wall_time_s:
                     state["clock"] = True
                     raise StopIteration
 
-            constraints = [{"type": "ineq", "fun": lambda z: rows.inequality(g_of(z[:n])) + z[n],
-                            "jac": lambda z: rows.elastic_jacobian(jac_of(z[:n]))}]
+            constraints = [{"type": "ineq", "fun": lambda z, rows=rows, sub_g=sub_g: rows.inequality(sub_g(z[:n])) + z[n],
+                            "jac": lambda z, rows=rows, jac_of=jac_of: rows.elastic_jacobian(jac_of(z[:n]))}]
             if rows.n_equality:
-                constraints.append({"type": "eq", "fun": lambda z: rows.equality(g_of(z[:n])),
-                                    "jac": lambda z: rows.equality_jacobian(jac_of(z[:n]))})
+                constraints.append({"type": "eq", "fun": lambda z, rows=rows, sub_g=sub_g: rows.equality(sub_g(z[:n])),
+                                    "jac": lambda z, rows=rows, jac_of=jac_of: rows.equality_jacobian(jac_of(z[:n]))})
             left = self.max_iterations - iterations
             res = minimize(fun, z0, jac=grad, method="SLSQP", callback=stop_on_limits,
                            bounds=Bounds(np.append(lbx, 0.0), np.append(ubx, np.inf)), constraints=constraints,
@@ -154,9 +215,20 @@ class ElasticSLSQP:
             if state.get("clock"):
                 status = WALL_TIME
                 break
+            if state.get("diverged") and restarts < LINE_SEARCH_RESTARTS:
+                restarts += 1
+                y = best["y"]
+                continue
             if res.status == 9 or iterations >= self.max_iterations:
                 status = ITERATION_LIMIT if elastic <= self.feasibility_tolerance or res.status == 9 else INFEASIBLE
                 break
+            failed = res.status == LINE_SEARCH_FAILED or (res.status == 0 and elastic > self.feasibility_tolerance)
+            if failed and restarts < LINE_SEARCH_RESTARTS and best["merit"] < merit(y) - 1e-9 * abs(best["merit"]):
+                # the line search took a long step off a better point (a feasible one, typically) and the
+                # run ended where the violation is stationary: start again there with a fresh Hessian
+                restarts += 1
+                y = best["y"]
+                continue
             if res.status == LINE_SEARCH_FAILED and restarts < LINE_SEARCH_RESTARTS and res.nit > 1:
                 restarts += 1  # the quasi-Newton Hessian no longer gives a descent direction: reset it here
                 continue
@@ -164,6 +236,14 @@ class ElasticSLSQP:
                 status = f"SLSQP_Failed ({message})"
                 break
             if elastic <= self.feasibility_tolerance:
+                left_out = ~selected & (_row_margins(g_of(y), lbg, ubg) < -self.feasibility_tolerance)
+                if left_out.any():  # solve again from here with those rows and the low points here
+                    exchanges += 1
+                    selected = selected | left_out | near_low_points(g_of(y), lbg, ubg, self.sampled_blocks)
+                    rows = _Rows(lbg[selected], ubg[selected])
+                    multipliers = np.zeros(rows.n_inequality + rows.n_equality)
+                    best["merit"] = np.inf  # merits over other rows do not compare
+                    continue
                 status = CONVERGED
                 break
             status = INFEASIBLE
@@ -171,16 +251,49 @@ class ElasticSLSQP:
                 break
             raises += 1
             penalty *= 10.0
+            best["merit"] = np.inf  # merits of another penalty do not compare
         g = g_of(y)
-        f_val, df = objective(y), gradient(y)
-        lam_g = rows.casadi_multipliers(multipliers)
+        f_val, df, jac = objective(y), gradient(y), jac_of(y)
+        lam_g = np.zeros(self.n_g)
+        lam_g[selected] = rows.casadi_multipliers(multipliers)
         # CasADi's convention: grad f + J' lam_g + lam_x = 0
-        lam_x = -(df + jac_of(y).T @ lam_g)
+        lam_x = -(df + jac.T @ lam_g[selected])
         lam_x[(y > lbx + 1e-9 * np.maximum(1.0, np.abs(lbx))) & (y < ubx - 1e-9 * np.maximum(1.0, np.abs(ubx)))] = 0.0
         self._stats = {"return_status": status, "iter_count": iterations, "success": status == CONVERGED,
                        "message": message, "t_wall_total": time.perf_counter() - started, "elastic_penalty": penalty,
+                       "rows_in_subproblem": int(selected.sum()), "exchanges": exchanges,
                        **counts, "n_call_nlp_grad_f": counts["n_call_nlp_jac_g"]}
         return {"x": y, "f": f_val, "g": g, "lam_g": lam_g, "lam_x": lam_x}
+
+
+def _row_margins(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
+    """Each row's distance to its nearer finite bound (negative when violated; inf when free)."""
+    with np.errstate(invalid="ignore"):
+        return np.minimum(np.where(np.isfinite(lbg), g - lbg, np.inf), np.where(np.isfinite(ubg), ubg - g, np.inf))
+
+
+def _largest_violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
+    return max(0.0, -float(np.min(_row_margins(g, lbg, ubg), initial=0.0)))
+
+
+def near_low_points(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, blocks, width: int | None = None) -> np.ndarray:
+    """Mask of the rows of g that SLSQP's subproblem carries: every row outside ``blocks``, and
+    in each block the rows within ``width`` (:data:`EXCHANGE_WIDTH`) rows of a local minimum of
+    the margin along the block (a plateau counts once, at its last row)."""
+    width = EXCHANGE_WIDTH if width is None else int(width)
+    margins = _row_margins(g, lbg, ubg)
+    keep = np.ones(len(g), dtype=bool)
+    for block in blocks:
+        m = margins[block]
+        near = np.zeros(len(m), dtype=bool)
+        finite = np.isfinite(m)
+        if finite.any():
+            left, right = np.append(np.inf, m[:-1]), np.append(m[1:], np.inf)
+            minima = np.flatnonzero(finite & (m <= left) & (m < right))
+            for k in range(-width, width + 1):
+                near[np.clip(minima + k, 0, len(m) - 1)] = True
+        keep[block] = near & finite
+    return keep
 
 
 class _Rows:

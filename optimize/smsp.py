@@ -421,7 +421,9 @@ def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) ->
         tau = (j + 0.5) / substeps
         oil = substep(oil, (1 - tau) * q_ends[:2] + tau * q_ends[2:], (1 - tau) * load_ends[:2] + tau * load_ends[2:], pv)
     step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil])
-    return step.mapaccum("accumulator_record", steps)
+    # loops of 50 steps nested (CasADi's default is 10): the Jacobian of a 1,500-step record about
+    # 15 % cheaper, built as fast; one loop of 1,500 costs 7 s to build
+    return step.mapaccum("accumulator_record", steps, {"base": 50})
 
 
 DRAW_WIDTH_M3_S = 1e-6  # smooths the supply land's switch in the optimiser's supply draw (0.06 L/min)
@@ -497,27 +499,31 @@ def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequiremen
             tag = "" if name == "heaviest" else f" ({name} payload)"
             cons.add(f"supply pressure margin, mast {i + 1}{tag}", ps - loads[i] - need,
                      reserve_pa if supply_reserve_pa is None else supply_reserve_pa, np.inf, "Pa", 1e6,
-                     labels, f"Ps - load pressure - valve drop needed at the spool headroom ({name} payload)")
+                     labels, f"Ps - load pressure - valve drop needed at the spool headroom ({name} payload)",
+                     along_record=True)
         if coincident:
             cons.add(f"supply above the record's highest load pressure, mast {i + 1}", ps_heavy - smooth_peak(p_heavy[i]),
-                     reserve_pa, np.inf, "Pa", 1e6, labels, COINCIDENT_PEAK_NOTE)
+                     reserve_pa, np.inf, "Pa", 1e6, labels, COINCIDENT_PEAK_NOTE, along_record=True)
         cons.add(f"tank-side pressure margin, mast {i + 1}", p_light[i] - valve.drop_needed(area * ca.DM(down[i]), h),
-                 reserve_pa, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)")
+                 reserve_pa, np.inf, "Pa", 1e6, labels, "load pressure - drop the tank land needs to lower (lightest payload)",
+                 along_record=True)
         for name, _, ps, loads in runs:
             tag = "" if name == "lightest" else f" ({name} payload)"
             cons.add(f"load pressure above Ps fraction, mast {i + 1}{tag}", loads[i] - req.min_load_pressure_fraction * ps,
-                     reserve_pa, np.inf, "Pa", 1e6, labels, f"cavitation guard of sec. 4 ({name} payload, at its setting)")
+                     reserve_pa, np.inf, "Pa", 1e6, labels, f"cavitation guard of sec. 4 ({name} payload, at its setting)",
+                     along_record=True)
         if coincident:
             cons.add(f"load pressure above the record's highest Ps fraction, mast {i + 1}",
                      p_light[i] - req.min_load_pressure_fraction * smooth_peak(ps_light), reserve_pa, np.inf, "Pa", 1e6,
-                     labels, "the cavitation guard against the fullest supply of the record (lightest payload)")
+                     labels, "the cavitation guard against the fullest supply of the record (lightest payload)",
+                     along_record=True)
     # a record of the sea state's demand quantile meters more than this one: the difference on top
     quantile_excess = area * max(0.0, demand_mean_velocity_m_s - float(np.mean(up[0] + up[1]))) + pump_reserve_m3_s
     flows = [area * v for v in vel]
     for name, run, ps, loads in runs:
         cons.add(f"pre-charge below working pressure ({name} payload)", 0.9 * ps - p.accumulator_precharge_pa,
                  precharge_reserve_pa, np.inf,
-                 "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min")
+                 "Pa", 1e6, labels, "bladder must not bottom: p0 <= 0.9 p_min", along_record=True)
         capacity = run.pump().capacity_m3_s(ps, SMOOTH.pump)
         draw = model.supply_draw(run, flows, ps, loads, DRAW_WIDTH_M3_S)
         cons.add(f"pump capacity over the record ({name} payload)",

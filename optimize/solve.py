@@ -127,7 +127,7 @@ def solve(variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, 
     g = constraints.vector()
     nlp = {"x": variables.scaled, "f": objective / objective_scale, "g": g}
     if options.method == "slsqp":
-        solver, progress = _slsqp_solver(nlp, options, objective_scale, feasibility_tolerance), None
+        solver, progress = _slsqp_solver(nlp, options, objective_scale, feasibility_tolerance, constraints), None
     else:
         solver, progress = _ipopt_solver(nlp, options, constraints, objective_scale)  # progress must outlive the run
     return _solve_with(solver, nlp, variables, objective, constraints, initial, options, feasibility_tolerance,
@@ -159,14 +159,15 @@ def _ipopt_solver(nlp, options: SolverOptions, constraints: ConstraintSet, objec
     return ca.nlpsol("hyde_ipopt", "ipopt", nlp, opts), progress
 
 
-def _slsqp_solver(nlp, options: SolverOptions, objective_scale: float, tolerance: float):
+def _slsqp_solver(nlp, options: SolverOptions, objective_scale: float, tolerance: float, constraints: ConstraintSet):
     def progress(iteration, objective, violation):
         print(f"    SLSQP iteration {iteration}: objective {objective * objective_scale:.6g}, largest violation "
               f"{violation:.2e}", flush=True)
 
     every = options.progress_every if not options.verbose else 1
     return slsqp.ElasticSLSQP(nlp, options.max_iterations, options.max_wall_time_s, tolerance * 0.1,
-                              progress=progress if every > 0 else None, progress_every=every)
+                              progress=progress if every > 0 else None, progress_every=every,
+                              sampled_blocks=constraints.record_blocks())
 
 
 def _solve_with(solver, nlp, variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, initial: dict[str, float],

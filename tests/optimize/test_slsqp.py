@@ -95,3 +95,39 @@ def test_progress_lines_name_the_solver(capsys):
 def test_an_unknown_method_is_refused_with_the_choices():
     with pytest.raises(ValueError, match="method = 'newton' is not allowed; choose one of: ipopt, slsqp"):
         SolverOptions(method="newton")
+
+
+def test_only_rows_near_a_records_low_points_enter_the_subproblem():
+    # margins along a block: low points at rows 2 and 7 (a plateau 7-8 counts at its last row, 8)
+    g = np.array([5.0, 4.0, 1.0, 4.0, 5.0, 6.0, 3.0, 2.0, 2.0, 4.0, 0.5])
+    lbg, ubg = np.zeros(len(g)), np.full(len(g), np.inf)
+    keep = slsqp.near_low_points(g, lbg, ubg, [slice(0, 10)], width=1)
+    assert np.flatnonzero(keep).tolist() == [1, 2, 3, 7, 8, 9, 10]  # row 10 is outside the block: always kept
+
+
+def _moving_low_point_problem():
+    """max a - (b - 2)^2 on rows 2 + cos(t_k - b) - a >= 0 over t_k in [0, 2 pi): the lowest row,
+    at t = b + pi, holds a <= 1 whatever b, so the optimum is a = 1, b = 2.  Started at b = 0,
+    the low point moves from t = pi to t = 2 + pi - 2 pi = 5.14: the rows carried at the start
+    (near t = pi) alone would allow a = 2 + cos(pi - 2) = 1.58."""
+    variables = VariableSet([Variable("a", -5.0, 5.0, 1.0, "level", "-"), Variable("b", -5.0, 5.0, 1.0, "phase", "-")])
+    x = variables.symbols()
+    t = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    cons = ConstraintSet()
+    cons.add("margin along the record", 2.0 + ca.cos(ca.DM(t) - x["b"]) - x["a"], 0.0, np.inf, "-", 1.0,
+             [f"t = {v:.3f}" for v in t], "", along_record=True)
+    return variables, -(x["a"] - (x["b"] - 2.0) ** 2), cons
+
+
+def test_a_low_point_that_moves_is_exchanged_in_and_every_row_holds():
+    variables, objective, cons = _moving_low_point_problem()
+    out = solve(variables, objective, cons, {"a": 0.0, "b": 0.0}, SolverOptions(method="slsqp", hard_limit_grace=None))
+    assert out.success and not out.violated
+    # on the 200-row grid the lowest row can sit half a step off t = b + pi: a up to 2 - cos(pi / 200)
+    assert 1.0 - 1e-6 <= out.values["a"] <= 2.0 - np.cos(np.pi / 200) + 1e-6
+    assert out.values["b"] == pytest.approx(2.0, abs=1e-2)
+    stats = out.solver_stats[0]
+    assert stats["exchanges"] >= 1 and stats["rows_in_subproblem"] < 200
+    row = next(c for c in out.constraints if c.name == "margin along the record")
+    # raising every row's bound by e lowers a by e: d f* / d bound summed over the (two) active rows is +1
+    assert row.binding and row.multiplier_sum == pytest.approx(1.0, rel=1e-3)
