@@ -817,10 +817,52 @@ class CodesignOutcome(SolvedRun):
     attempts: list = field(default_factory=list)  # one line per solver run
 
 
+GRID_REFINEMENTS = 2
+"""Warm re-solves of :func:`optimize` with the margin grid refined where the exact linear
+analysis of the optimum finds a gain or phase margin short: the |S| and |T| rows hold at the
+grid's frequencies only, and a peak between two of them can fall short (one default optimum:
+9.93 dB against 10 dB at 1.47 Hz).  The analysis costs no simulation, so every caller (the
+demo, ``hyde optimize``, the studies) gets it before any certification."""
+
+
 def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), initial: dict | None = None,
-             fallback_exact: bool = True) -> CodesignOutcome:
-    """Solve the co-design NLP (``optimize.codesign.run_codesign``) and split the optimum into
-    parameters and gains."""
+             fallback_exact: bool = True, grid_refinements: int = GRID_REFINEMENTS) -> CodesignOutcome:
+    """Solve the co-design NLP (``optimize.codesign.run_codesign``), refine the margin grid
+    where the optimum's margins fall short off it (:data:`GRID_REFINEMENTS`), and split the
+    optimum into parameters and gains.  The outcome's problem is the one last solved; its
+    iterations and wall time are summed over the solves."""
     run = run_codesign(problem, options, initial, fallback_exact, objective_scale=10.0)
+    attempts, iterations, wall = list(run.attempts), run.solve.iterations, run.solve.wall_time_s
     p, g = split_values(run.solve.values, problem.params, problem.structure)
-    return CodesignOutcome(problem, run.solve, p, g, run.outputs, run.attempts)
+    for _ in range(grid_refinements):
+        short = margins_short_off_the_grid(problem, p, g) if run.solve.success else []
+        if not short:
+            break
+        refined = problem.margins.margin_grid_refined_at_hz + tuple(short)
+        problem = replace(problem, margins=replace(problem.margins, margin_grid_refined_at_hz=refined))
+        run = run_codesign(problem, options, design_values(p, g), fallback_exact, objective_scale=10.0)
+        attempts += [f"margin grid refined at {', '.join(f'{f:.4g}' for f in short)} Hz"] + list(run.attempts)
+        iterations, wall = iterations + run.solve.iterations, wall + run.solve.wall_time_s
+        p, g = split_values(run.solve.values, problem.params, problem.structure)
+    solve = replace(run.solve, iterations=iterations, wall_time_s=wall)
+    return CodesignOutcome(problem, solve, p, g, run.outputs, attempts)
+
+
+def margins_short_off_the_grid(problem: SMSPProblem, p: SMSPParams, gains: CartesianGains) -> list[float]:
+    """Frequencies [Hz] where the exact linear analysis (``optimize.verify.linear_checks``)
+    finds a gain or phase margin short and the margin grid is not refined within 1 % yet."""
+    from optimize.verify import linear_checks  # it simulates too; the solve needs none of it
+
+    refined, out = list(problem.margins.margin_grid_refined_at_hz), []
+    for c in linear_checks(p, gains, problem.structure, problem.requirements):
+        if not c.passed and ("gain margin" in c.requirement or "phase margin" in c.requirement) \
+                and grid_not_refined_near(refined + out, c.frequency_hz):
+            out.append(round(float(c.frequency_hz), 4))
+    return out
+
+
+def grid_not_refined_near(refined, frequency_hz: float | None) -> bool:
+    """True if the margin grid is not refined within 1 % of frequency_hz yet (and it is a frequency)."""
+    if frequency_hz is None or not math.isfinite(frequency_hz) or frequency_hz <= 0:
+        return False
+    return not any(abs(f / frequency_hz - 1.0) < 0.01 for f in refined)

@@ -9,7 +9,7 @@ from dataclasses import replace
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import LPM, SMSPParams
 from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
-                           decision_variables, optimize)
+                           decision_variables, grid_not_refined_near, optimize)
 from optimize.codesign import WALL_TIME_STATUSES
 from optimize.relaxed import shortfall_verdict
 from optimize.solve import SolverOptions
@@ -103,7 +103,7 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
         elif r.startswith("load pressure"):
             changes["pressure_reserve_pa"] = max(changes.get("pressure_reserve_pa", 0.0), margins.pressure_reserve_pa
                                                  + max(0.5e6, (c.limit - c.measured) * 1e6 + 0.2e6))
-        elif ("gain margin" in r or "phase margin" in r) and _not_refined(refined, c.frequency_hz):
+        elif ("gain margin" in r or "phase margin" in r) and grid_not_refined_near(refined, c.frequency_hz):
             refined.append(round(c.frequency_hz, 4))
         elif "gain margin" in r:
             changes["gain_margin_reserve_db"] = margins.gain_margin_reserve_db + 1.0
@@ -115,13 +115,6 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     if len(refined) > len(margins.margin_grid_refined_at_hz):
         changes["margin_grid_refined_at_hz"] = tuple(refined)
     return replace(margins, **changes) if changes else None
-
-
-def _not_refined(refined: list[float], frequency_hz: float | None) -> bool:
-    """True if the grid is not refined within 1 % of frequency_hz yet (and it is a frequency)."""
-    if frequency_hz is None or not math.isfinite(frequency_hz) or frequency_hz <= 0:
-        return False
-    return not any(abs(f / frequency_hz - 1.0) < 0.01 for f in refined)
 
 
 def describe_margins(m: DesignMargins) -> str:

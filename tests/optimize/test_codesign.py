@@ -11,7 +11,7 @@ import pytest
 
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize
+from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, margins_short_off_the_grid, optimize
 from optimize.solve import SolverOptions
 from optimize.smsp_certify import certify_design
 from optimize.verify import linear_checks
@@ -26,7 +26,9 @@ def test_slsqp_converges_without_the_ipopt_fallback(outcome):
     """One co-design solve (about 20 s with SLSQP) in the fast suite: the main job's optimum."""
     assert outcome.solve.success, outcome.solve.status
     assert not outcome.solve.violated
-    assert len(outcome.attempts) == 1 and outcome.attempts[0].startswith("SLSQP: SLSQP_Converged"), outcome.attempts
+    solver_runs = [a for a in outcome.attempts if not a.startswith("margin grid refined")]
+    assert solver_runs and all(a.startswith("SLSQP: SLSQP_Converged") for a in solver_runs), outcome.attempts
+    assert len(solver_runs) <= 3, outcome.attempts  # the first solve and at most GRID_REFINEMENTS warm ones
 
 
 def test_the_default_optimum_is_the_baseline_sizing(outcome):
@@ -63,3 +65,23 @@ def test_spoiled_gain_fails_the_margin_checks():
     spoiled = replace(gains, heave=replace(gains.heave, velocity_gain_1_s=50 * gains.heave.velocity_gain_1_s))
     failed = [c.requirement for c in linear_checks(p, spoiled, WITH_FEEDFORWARD, SMSPRequirements()) if not c.passed]
     assert any(r.startswith("heave") and "margin" in r for r in failed), failed
+
+
+def test_the_optimum_holds_its_margins_between_the_grid_frequencies(outcome):
+    """The |S| and |T| rows hold at the margin grid only; optimize() refines the grid where the
+    exact analysis finds a margin short (optimize.smsp.GRID_REFINEMENTS), so the optimum it
+    returns meets every margin of the linear checks, and nothing is left to refine."""
+    checks = linear_checks(outcome.params, outcome.gains, WITH_FEEDFORWARD, SMSPRequirements())
+    assert all(c.passed for c in checks if "margin" in c.requirement), [c for c in checks if not c.passed]
+    assert margins_short_off_the_grid(outcome.problem, outcome.params, outcome.gains) == []
+
+
+def test_a_margin_short_off_the_grid_names_its_frequency_once():
+    p = SMSPParams()
+    gains = with_unit_feedforward(paper_style_gains(p), p)
+    spoiled = replace(gains, heave=replace(gains.heave, velocity_gain_1_s=50 * gains.heave.velocity_gain_1_s))
+    problem = SMSPProblem(p, SMSPRequirements(), SMSPDuty())
+    short = margins_short_off_the_grid(problem, p, spoiled)
+    assert short and all(f > 0 for f in short)
+    refined = replace(problem, margins=replace(problem.margins, margin_grid_refined_at_hz=tuple(short)))
+    assert margins_short_off_the_grid(refined, p, spoiled) == []  # refined there already: a reserve must answer it
