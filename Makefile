@@ -7,16 +7,20 @@ TEST_STAMP := $(VENV)/.installed-test
 
 .PHONY: demo test test-slow bench clean
 
+# uv installs what pip would, from the same index, in 19 s against pip's 41 s (venv included,
+# this 2-core machine); without uv (no network to fetch it, say) pip does it
+INSTALL = $(VENV)/bin/uv pip install --quiet --python $(VENV)/bin/python --compile-bytecode
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV)/bin/python -m pip install --quiet -e .
+	$(VENV)/bin/python -m pip install --quiet uv || true
+	$(INSTALL) -e . || $(VENV)/bin/python -m pip install --quiet -e .
 	touch $(STAMP)
 
-# the test tools (pytest, python-control, hypothesis, the notebook runner) on top: 11 s more
-# that `make demo` does not need
+# the test tools (pytest, python-control, hypothesis, the notebook runner) on top, which
+# `make demo` does not need
 $(TEST_STAMP): $(STAMP)
-	$(VENV)/bin/python -m pip install --quiet -e '.[test]'
+	$(INSTALL) -e '.[test]' || $(VENV)/bin/python -m pip install --quiet -e '.[test]'
 	touch $(TEST_STAMP)
 
 demo: $(STAMP)

@@ -285,6 +285,21 @@ def _evaluate_in_order(record_checks, seeds, workers: int, scheduler: str | None
             cluster.close()
 
 
+def scheduler_map(scheduler: str | None):
+    """A ``map(function, *iterables)`` that runs on the cluster at ``scheduler`` and returns the
+    results in order (the builtin ``map`` without one)."""
+    if scheduler is None:
+        return map
+
+    def on_cluster(function, *iterables):
+        client, _ = _client(1, scheduler)
+        try:
+            return client.gather(client.map(function, *iterables, pure=False))
+        finally:
+            client.close()
+    return on_cluster
+
+
 @contextmanager
 def shared_workers(workers: int, scheduler: str | None = None):
     """The scheduler address to pass to several certifications in a row, so that they share one

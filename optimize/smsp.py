@@ -374,7 +374,25 @@ class DutySamples:
         return cls(t, (hx + arm * px, hx - arm * px), (hv + arm * pv, hv - arm * pv), (ha + arm * pa, ha - arm * pa))
 
 
-@lru_cache(maxsize=16)
+def record_mean_supply_velocity(duty: "SMSPDuty", mast_spacing_m: float, seed: int) -> float:
+    """One training record's mean supply demand per unit area [m/s]: the masts' upward
+    velocities summed, time mean over the design-length record of ``seed``."""
+    s = DutySamples.from_profile(duty.profile("design", seed), duty.duty_dt_s, mast_spacing_m)
+    return float(np.mean(np.maximum(s.velocity[0], 0.0) + np.maximum(s.velocity[1], 0.0)))
+
+
+_RECORD_MEANS: dict = {}  # (duty, mast spacing, seed) -> record_mean_supply_velocity, filled by the two below
+
+
+def prefetch_demand(duty: "SMSPDuty", mast_spacing_m: float, mapper=map):
+    """Compute the training records' means that :func:`demand_mean_supply_velocity` will ask for
+    with ``mapper(function, *iterables)`` (e.g. on a cluster's workers: 40 records take 7 s on
+    one core) and keep them."""
+    seeds = [s for s in duty.demand_seeds() if (duty, mast_spacing_m, s) not in _RECORD_MEANS]
+    values = mapper(record_mean_supply_velocity, [duty] * len(seeds), [mast_spacing_m] * len(seeds), seeds)
+    _RECORD_MEANS.update({(duty, mast_spacing_m, s): float(v) for s, v in zip(seeds, values)})
+
+
 def demand_mean_supply_velocity(duty: "SMSPDuty", mast_spacing_m: float) -> float:
     """The mean supply demand per unit area [m/s] (the masts' upward velocities summed, time
     mean over a record) at ``duty.demand_quantile`` over the sea state's records of the duty's
@@ -385,10 +403,8 @@ def demand_mean_supply_velocity(duty: "SMSPDuty", mast_spacing_m: float) -> floa
     seeds = duty.demand_seeds()
     if len(seeds) < 2:
         return 0.0
-    means = []
-    for seed in seeds:
-        s = DutySamples.from_profile(duty.profile("design", seed), duty.duty_dt_s, mast_spacing_m)
-        means.append(float(np.mean(np.maximum(s.velocity[0], 0.0) + np.maximum(s.velocity[1], 0.0))))
+    prefetch_demand(duty, mast_spacing_m)
+    means = [_RECORD_MEANS[(duty, mast_spacing_m, seed)] for seed in seeds]
     return float(np.mean(means) + NormalDist().inv_cdf(duty.demand_quantile) * np.std(means, ddof=1))
 
 

@@ -18,10 +18,10 @@ from pathlib import Path
 
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
-from optimize.certify import DEFAULT_RECORDS, shared_workers
+from optimize.certify import DEFAULT_RECORDS, scheduler_map, shared_workers
 from optimize.checks import Verification
 from optimize.result import result_dict, write_json_atomic
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize
+from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize, prefetch_demand
 from optimize.smsp_certify import certify_design
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.plots import tracking_figure
@@ -58,17 +58,18 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     fb = paper_style_gains(paper)
     designs.append(("paper design, eq. 11 feedback", paper, fb, FEEDBACK_ONLY, None))
     designs.append(("paper hardware, feedforward", paper, with_unit_feedforward(fb, paper), WITH_FEEDFORWARD, None))
-    say(f"  [1/2] co-designing on {duty.design_records} design record(s) ...")
-    outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s,
-                                                                                        progress_every=10))
-    s = outcome.solve
-    say(f"        {'; '.join(outcome.attempts)}; {s.wall_time_s:.1f} s")
-    designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
-    say(f"  [2/2] certifying each design on {records} unseen records (seeds {duty.verify_seed}-"
-        f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
-        f"the optimum runs every record) ...")
     certs = {}
     with shared_workers(workers) as scheduler:
+        say(f"  [1/2] co-designing on {duty.design_records} design record(s) ...")
+        prefetch_demand(duty, paper.mast_spacing_m, scheduler_map(scheduler))  # the pump rows' training records
+        outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s,
+                                                                                            progress_every=10))
+        s = outcome.solve
+        say(f"        {'; '.join(outcome.attempts)}; {s.wall_time_s:.1f} s")
+        designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
+        say(f"  [2/2] certifying each design on {records} unseen records (seeds {duty.verify_seed}-"
+            f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
+            f"the optimum runs every record) ...")
         for name, p, gains, structure, oc in designs:
             certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers, scheduler=scheduler,
                                          stop_early=oc is None)

@@ -48,6 +48,28 @@ def test_the_pump_row_asks_the_sea_states_demand_quantile_not_the_design_records
     assert demand_mean_supply_velocity(replace(duty, demand_records=0), 2.0) == 0.0
 
 
+def test_training_records_computed_elsewhere_give_the_same_demand():
+    """The demo computes the training records on its cluster (prefetch_demand with the cluster's
+    map); the demand is the same, each record is computed once, and what is kept is not asked again."""
+    from statistics import NormalDist
+
+    from optimize.smsp import demand_mean_supply_velocity, prefetch_demand, record_mean_supply_velocity
+
+    duty = SMSPDuty(design_duration_s=20.0, demand_records=4)
+    asked = []
+
+    def mapper(function, *columns):
+        asked.append(list(columns[2]))
+        return [function(*args) for args in zip(*columns)]
+
+    prefetch_demand(duty, 2.25, mapper)
+    prefetch_demand(duty, 2.25, mapper)
+    assert asked == [duty.demand_seeds(), []]
+    means = [record_mean_supply_velocity(duty, 2.25, seed) for seed in duty.demand_seeds()]
+    expected = np.mean(means) + NormalDist().inv_cdf(duty.demand_quantile) * np.std(means, ddof=1)
+    assert demand_mean_supply_velocity(duty, 2.25) == pytest.approx(expected, rel=1e-12)
+
+
 @pytest.mark.parametrize("bad", [0, MAX_DESIGN_RECORDS + 1, 2.0])
 def test_design_records_out_of_range_is_refused(bad):
     with pytest.raises(ValueError, match=f"design_records = {bad!r} must be an integer from 1 to {MAX_DESIGN_RECORDS}"):
