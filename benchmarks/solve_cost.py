@@ -1,8 +1,9 @@
 """Where the default SMSP co-design solve spends its time (issue 12, "a solve that is fast").
 
 The default SS5 / destroyer / time-scale-0.5 problem, solved cold from the default start by the
-default solver (SLSQP, ``optimize.slsqp``) and by the baseline, Ipopt with the limited-memory
-Hessian (the solver before it), in the same run.  For each: status and iterations, the wall
+default solver (SLSQP, ``optimize.slsqp``, with its row exchange) and by the baseline, Ipopt
+with the limited-memory Hessian (the solver before it), and by SLSQP on every row (before the
+exchange), in the same run.  For each: status and iterations, the wall
 time split into the model's evaluations (the t_wall_nlp_* counters) and the rest (the solver's
 own work on the constraint rows), and the cost of one evaluation of g, its Jacobian and the
 objective's gradient at the start, per constraint kind.
@@ -55,17 +56,17 @@ def evaluation_costs(problem: SMSPProblem) -> list[tuple[str, int, float, float]
     return out
 
 
-def cold_solve(problem: SMSPProblem, method: str) -> dict:
+def cold_solve(problem: SMSPProblem, method: str, row_exchange: bool = True) -> dict:
     """One cold solve in this process (no hard limit): status, iterations, wall, evaluations, the rest."""
     variables, objective, cons = problem.build()
     outcome = solve(variables, objective, cons, problem.initial_guess(),
-                    SolverOptions(method=method, max_iterations=1000, hard_limit_grace=None), objective_scale=10.0)
+                    SolverOptions(method=method, max_iterations=1000, hard_limit_grace=None, row_exchange=row_exchange), objective_scale=10.0)
     stats = outcome.solver_stats[0]
     evaluations = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
     return {"status": outcome.status, "iterations": outcome.iterations, "wall_s": outcome.wall_time_s,
             "evaluations_s": evaluations, "rest_s": outcome.wall_time_s - evaluations,
             "pump_kw": outcome.values["pump_power_w"] / 1e3, "objective": outcome.objective,
-            "rows": int(cons.vector().numel())}
+            "rows": stats.get("rows_in_subproblem", int(cons.vector().numel()))}
 
 
 def main() -> int:
@@ -74,17 +75,20 @@ def main() -> int:
     print("| constraint kind | rows | evaluation ms | Jacobian ms |\n|---|---:|---:|---:|")
     for kind, rows, g_ms, j_ms in evaluation_costs(problem):
         print(f"| {kind} | {rows} | {g_ms:.1f} | {j_ms:.1f} |")
-    runs = {"default: SLSQP (optimize.slsqp)": cold_solve(problem, "slsqp"),
-            "baseline: Ipopt, limited-memory Hessian": cold_solve(problem, "ipopt")}
+    runs = {"default: SLSQP (optimize.slsqp), rows exchanged": cold_solve(problem, "slsqp"),
+            "baseline: Ipopt, limited-memory Hessian": cold_solve(problem, "ipopt"),
+            "SLSQP on every row (before the exchange)": cold_solve(problem, "slsqp", row_exchange=False)}
     print("\n| solver | status | iterations | wall s | evaluations s | rest s | rest per iteration s | objective | pump kW "
-          "| rows |")
+          "| rows in the subproblem |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, r in runs.items():
         print(f"| {name} | {r['status']} | {r['iterations']} | {r['wall_s']:.1f} | {r['evaluations_s']:.1f} | "
               f"{r['rest_s']:.1f} | {r['rest_s'] / max(r['iterations'], 1):.3f} | {r['objective']:.6f} | "
               f"{r['pump_kw']:.3f} | {r['rows']} |")
-    default, base = runs.values()
-    print(f"\nspeed-up of the default over the baseline: {base['wall_s'] / default['wall_s']:.1f}x; iterations "
+    default, base, every_row = runs.values()
+    print(f"\nspeed-up of the exchange over SLSQP on every row: {every_row['wall_s'] / default['wall_s']:.2f}x; "
+          f"objectives differ by {100 * abs(default['objective'] / every_row['objective'] - 1):.4f} %")
+    print(f"speed-up of the default over the baseline: {base['wall_s'] / default['wall_s']:.1f}x; iterations "
           f"{default['iterations']} / {base['iterations']}; objectives differ by "
           f"{100 * abs(default['objective'] / base['objective'] - 1):.4f} %")
     return 0

@@ -39,6 +39,9 @@ class SolverOptions:
     verbose : print the solver's iteration log
     progress_every : print one line (iteration, objective, largest constraint violation) every
         this many iterations; 0 prints nothing (a study's points are silent)
+    row_exchange : SLSQP's subproblem carries the rows sampled along a record only near their
+        low points, exchanging in any it left out that the answer violates (``optimize.slsqp``);
+        False carries every row
     """
 
     max_iterations: int = 400
@@ -51,6 +54,7 @@ class SolverOptions:
     ipopt_options: dict = field(default_factory=dict)
     hard_limit_grace: float | None = 0.25
     hard_limit_extra_s: float = 10.0
+    row_exchange: bool = True
 
     def __post_init__(self):
         if self.method is not None and self.method not in METHODS:
@@ -167,7 +171,7 @@ def _slsqp_solver(nlp, options: SolverOptions, objective_scale: float, tolerance
     every = options.progress_every if not options.verbose else 1
     return slsqp.ElasticSLSQP(nlp, options.max_iterations, options.max_wall_time_s, tolerance * 0.1,
                               progress=progress if every > 0 else None, progress_every=every,
-                              sampled_blocks=constraints.record_blocks())
+                              sampled_blocks=constraints.record_blocks() if options.row_exchange else ())
 
 
 def _solve_with(solver, nlp, variables: VariableSet, objective: ca.MX, constraints: ConstraintSet, initial: dict[str, float],
