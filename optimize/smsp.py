@@ -845,8 +845,9 @@ def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), ini
              fallback_exact: bool = True, grid_refinements: int = GRID_REFINEMENTS) -> CodesignOutcome:
     """Solve the co-design NLP (``optimize.codesign.run_codesign``), refine the margin grid
     where the optimum's margins fall short off it (:data:`GRID_REFINEMENTS`), and split the
-    optimum into parameters and gains.  The outcome's problem is the one last solved; its
-    iterations and wall time are summed over the solves."""
+    optimum into parameters and gains.  The outcome's problem is the one of its design (a refined
+    solve that fails leaves the design before it); iterations and wall time are summed over
+    the solves."""
     run = run_codesign(problem, options, initial, fallback_exact, objective_scale=10.0)
     attempts, iterations, wall = list(run.attempts), run.solve.iterations, run.solve.wall_time_s
     p, g = split_values(run.solve.values, problem.params, problem.structure)
@@ -855,10 +856,13 @@ def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), ini
         if not short:
             break
         refined = problem.margins.margin_grid_refined_at_hz + tuple(short)
-        problem = replace(problem, margins=replace(problem.margins, margin_grid_refined_at_hz=refined))
-        run = run_codesign(problem, options, design_values(p, g), fallback_exact, objective_scale=10.0)
-        attempts += [f"margin grid refined at {', '.join(f'{f:.4g}' for f in short)} Hz"] + list(run.attempts)
-        iterations, wall = iterations + run.solve.iterations, wall + run.solve.wall_time_s
+        finer = replace(problem, margins=replace(problem.margins, margin_grid_refined_at_hz=refined))
+        again = run_codesign(finer, options, design_values(p, g), fallback_exact, objective_scale=10.0)
+        attempts += [f"margin grid refined at {', '.join(f'{f:.4g}' for f in short)} Hz"] + list(again.attempts)
+        iterations, wall = iterations + again.solve.iterations, wall + again.solve.wall_time_s
+        if not again.solve.success:  # keep the solved design: its certification names the short margin
+            break
+        problem, run = finer, again
         p, g = split_values(run.solve.values, problem.params, problem.structure)
     solve = replace(run.solve, iterations=iterations, wall_time_s=wall)
     return CodesignOutcome(problem, solve, p, g, run.outputs, attempts)
