@@ -84,7 +84,8 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
 def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions()) -> str | None:
     """After a co-design solve that ended with violated requirement groups: the relaxed problem
     (:func:`relax`) with a slack on each violated group, every other row hard, started from
-    where the solve stopped.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
+    where the solve stopped and, if it does not converge from there, from the problem's
+    ``initial_guess()``.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
     when that optimum has a shortfall, "" when it meets every group (the solve failed, not the
     requirements), None when it does not converge (or nothing was violated).  ``problem`` is any co-design problem (``build()``, an
     optional ``solver_method``)."""
@@ -93,8 +94,15 @@ def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = So
         return None
     variables, _, cons = problem.build()
     method = options.method or getattr(problem, "solver_method", None)
-    relaxation = relax(variables, cons, groups, failed.values, replace(options, method=method))
-    if not relaxation.solve.success:
+    for start in (failed.values, problem.initial_guess()):
+        # where a failed solve stops can be where the relaxed problem cannot converge either (the
+        # SMSP frigate / SS5 / time scale 0.5: Ipopt's infeasible point at the pump, valve and
+        # supply bounds); from the problem's own start it converges to the same shortfall that
+        # Ipopt reaches from the failed point (BENCHMARKS.md, "The SMSP batch rerun")
+        relaxation = relax(variables, cons, groups, start, replace(options, method=method))
+        if relaxation.solve.success:
+            break
+    else:
         return None
     scales = {g.name: g.scale for g in cons.groups}
     short = [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in relaxation.shortfalls.items()

@@ -57,3 +57,11 @@ def test_nothing_violated_gives_no_verdict():
     solved = solve(variables, objective, cons, {"a": 3.0}, SolverOptions(method="slsqp", hard_limit_grace=None))
     assert solved.success and solved.values["a"] == pytest.approx(2.0, abs=1e-6)
     assert shortfall_verdict(problem, solved) is None
+
+
+def test_a_relaxed_problem_that_fails_from_the_failed_point_is_started_again_from_the_problems_start():
+    problem = _Problem(upper=1.5)
+    broken = SolveOutcome("Invalid_Number_Detected", False, 3, 0.0, {"a": float("nan")}, float("nan"),
+                          [ConstraintReport("a above 2 m", "m", -1.5, "a", False, 0.0, violated=True)])
+    verdict = shortfall_verdict(problem, broken, SolverOptions(hard_limit_grace=None))
+    assert verdict.endswith("a above 2 m short by 0.5 m")
