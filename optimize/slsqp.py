@@ -163,8 +163,6 @@ class ElasticSLSQP:
             def sub_g(y, selected=selected):
                 return g_of(y)[selected]
 
-            t0 = max(0.0, -float(np.min(rows.inequality(sub_g(y)), initial=0.0)))
-            z0 = np.concatenate([y, [t0]])
             state = {"iterations": iterations}
 
             def fun(z, penalty=penalty):
@@ -179,13 +177,16 @@ class ElasticSLSQP:
             def merit(y, penalty=penalty, violation=violation):  # the exact penalty function the elastic row makes
                 return objective(y) + penalty * violation(y)
 
+            z0 = np.concatenate([y, [violation(y)]])
+
             def stop_on_limits(intermediate_result):
                 state["iterations"] += 1
                 z = intermediate_result.x
                 here = np.clip(z[:n], lbx, ubx)
                 state["near"] = state.get("near") or violation(here) <= NEARLY_FEASIBLE
-                if merit(here) < best["merit"]:
-                    best.update(merit=merit(here), y=here)
+                value = merit(here)
+                if value < best["merit"]:
+                    best.update(merit=value, y=here)
                 elif state["near"] and violation(here) > DIVERGED_VIOLATION:
                     state["diverged"] = True  # a long step off a feasible point: start again from that point
                     raise StopIteration
