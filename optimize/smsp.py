@@ -21,6 +21,7 @@ from statistics import NormalDist
 import casadi as ca
 import numpy as np
 
+from design.compiled import compiled_options
 from design.components.fluid import hydraulic_power_w
 from design.control.cartesian import AXIS_GAIN_FIELDS, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
@@ -412,9 +413,11 @@ ACCUMULATOR_SUBSTEPS = 4  # per duty sample: the supply pressure falls 2 MPa in 
 
 
 @lru_cache(maxsize=32)
-def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) -> ca.Function:
+def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int, compiled: bool = True) -> ca.Function:
     """The accumulator's step along ``steps`` duty intervals (``mapaccum``), symbolic in the
-    params vector: built once and called for every payload and record of that length."""
+    params vector: built once and called for every payload and record of that length.  The step
+    is compiled to C where a compiler is at hand (``compiled``; design.compiled): two thirds of
+    the SMSP Jacobian's time is this step and its derivatives, 6,000 calls a record."""
     pv, v, q, loads = ca.SX.sym("params", N_PARAMS), ca.SX.sym("oil"), ca.SX.sym("q", 2), ca.SX.sym("loads", 2)
     ps_sym = SMSPParams.from_vector(pv)
     draw = model.supply_draw(ps_sym, q, ps_sym.accumulator().pressure_pa(v), loads, DRAW_WIDTH_M3_S if width else 0.0)
@@ -436,7 +439,7 @@ def _accumulator_record(dt_s: float, width: float, substeps: int, steps: int) ->
     for j in range(substeps):
         tau = (j + 0.5) / substeps
         oil = substep(oil, (1 - tau) * q_ends[:2] + tau * q_ends[2:], (1 - tau) * load_ends[:2] + tau * load_ends[2:], pv)
-    step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil])
+    step = ca.Function("accumulator_step", [v, q_ends, load_ends, pv], [oil], compiled_options() if compiled else {})
     # loops of 50 steps nested (CasADi's default is 10): the Jacobian of a 1,500-step record about
     # 15 % cheaper, built as fast; one loop of 1,500 costs 7 s to build
     return step.mapaccum("accumulator_record", steps, {"base": 50})
