@@ -26,7 +26,7 @@ from optimize.cabin import (
     lower_rate_amplitude_rad_s,
     rig_params,
 )
-from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET, certify
+from optimize.certify import DEFAULT_RECORDS, certify
 from optimize.checks import Check, Verification
 
 VERIFY_GRID_HZ = tuple(float(f) for f in np.logspace(np.log10(0.05), np.log10(50.0), 600))
@@ -145,7 +145,7 @@ def record_checks(design: CabinDesign, req: CabinRequirements, seed: int) -> lis
 
 
 def certify_design(design: CabinDesign, req: CabinRequirements, records: int = DEFAULT_RECORDS, *,
-                   target: float = DEFAULT_TARGET, workers: int = 1, scheduler: str | None = None, progress=None):
+                   target: float | None = None, workers: int = 1, scheduler: str | None = None, progress=None):
     """The design certified on ``records`` unseen records (optimize.certify: records passed, the
     worst record, the Clopper-Pearson bound): the design rules once, then each record's checks."""
     return certify(design_checks(design, req), partial(record_checks, design, req),

@@ -27,7 +27,8 @@ from optimize.checks import Check
 
 DEFAULT_RECORDS = 50
 QUICK_RECORDS = 29  # the fewest that can show 0.9 at 95 % (records_needed(0.9)): the studies' --quick runs
-DEFAULT_TARGET = 0.90
+DEFAULT_TARGET = 0.94  # 50 of 50 records give 0.942: every record of the default count must pass
+QUICK_TARGET = 0.90  # the default where the records cannot show DEFAULT_TARGET (fewer than 49: a --quick run)
 DEFAULT_CONFIDENCE = 0.95
 EVERY_REQUIREMENT = "every requirement on the same record"
 
@@ -75,6 +76,13 @@ def passes_needed(records: int, target: float, confidence: float = DEFAULT_CONFI
         else:
             lo = mid + 1
     return lo
+
+
+def default_target(records: int, confidence: float = DEFAULT_CONFIDENCE) -> float:
+    """The target a certification on ``records`` records is judged against when none is named:
+    :data:`DEFAULT_TARGET` where the records can show it (49 or more at 95 %, all passing),
+    :data:`QUICK_TARGET` where they cannot (a study's --quick run of :data:`QUICK_RECORDS`)."""
+    return DEFAULT_TARGET if records >= records_needed(DEFAULT_TARGET, confidence) else QUICK_TARGET
 
 
 def check_target(target: float, confidence: float) -> None:
@@ -232,16 +240,18 @@ def decided_failure(results: Sequence[tuple[int, list[Check]]], records: int, ne
 
 
 def certify(static: list[Check], record_checks: Callable[[int], list[Check]], seeds: Sequence[int], *,
-            target: float = DEFAULT_TARGET, confidence: float = DEFAULT_CONFIDENCE, workers: int = 1,
+            target: float | None = None, confidence: float = DEFAULT_CONFIDENCE, workers: int = 1,
             scheduler: str | None = None, progress: Callable[[str], None] | None = None,
             stop_early: bool = True) -> Certification:
     """Run ``record_checks`` on every seed (in order, on ``workers`` local Dask workers or the
-    cluster at ``scheduler``) and tally them.  With ``stop_early``, records stop being started
+    cluster at ``scheduler``) and tally them against ``target`` (default:
+    :func:`default_target` of the record count).  With ``stop_early``, records stop being started
     once the target can no longer be met, and the tally is cut back to the record that decided
     it, so the answer is the same for any number of workers."""
     seeds = list(seeds)
     if len(set(seeds)) != len(seeds):
         raise ValueError("seeds must be distinct: a record counted twice is not independent evidence")
+    target = default_target(len(seeds), confidence) if target is None else target
     needed = passes_needed(len(seeds), target, confidence)
     results: list[tuple[int, list[Check]]] = []
     cut, reported, every = None, 0, max(1, len(seeds) // 10)

@@ -207,10 +207,8 @@ def certify_design(sim: SimulatorParams, comp: LeadInverseCompensator, req: Flex
     from optimize.certify import certify
 
     static = verify_linear(sim, comp, req, settings)
-    from optimize.certify import DEFAULT_TARGET
-
     return certify(static, partial(record_checks, sim, comp, req, settings), range(UNSEEN_SEED, UNSEEN_SEED + records),
-                   target=DEFAULT_TARGET if target is None else target, workers=workers, scheduler=scheduler,
+                   target=target, workers=workers, scheduler=scheduler,
                    progress=progress)
 
 

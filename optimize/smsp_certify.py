@@ -4,7 +4,7 @@ from __future__ import annotations
 from functools import partial
 
 from design.systems.smsp import SMSPParams
-from optimize.certify import DEFAULT_CONFIDENCE, DEFAULT_TARGET, Certification, certify
+from optimize.certify import DEFAULT_CONFIDENCE, Certification, certify
 from optimize.verify import record_checks, static_checks
 
 
@@ -14,7 +14,7 @@ def _checks_of_record(p: SMSPParams, gains, structure: str, req, duty, seed: int
 
 
 def certify_design(p: SMSPParams, gains, structure: str, req, duty, records: int | None = None, *,
-                   target: float = DEFAULT_TARGET, confidence: float = DEFAULT_CONFIDENCE, workers: int = 1,
+                   target: float | None = None, confidence: float = DEFAULT_CONFIDENCE, workers: int = 1,
                    scheduler: str | None = None, progress=None, stop_early: bool = True) -> Certification:
     """Static checks once, then every unseen record (``duty.verify_seeds(records)``, by default
     ``duty.verify_records`` of them) in the nonlinear closed loop at the lightest and heaviest

@@ -48,8 +48,10 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
     attempt's and ``margin_retries`` / ``margins`` say what was used.
     """
     margins = margins or DesignMargins()
+    # a design that can still be solved again is certified on every record: its reserves then
+    # answer the worst of them, not the first that failed (at the default target that is one)
     row = _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification, margins,
-                            records)
+                            records, stop_early=margin_retries == 0)
     history = [row.get("failed_checks", "")]
     for attempt in range(1, margin_retries + 1):
         if row["verified"] or not row["solved"] or not run_verification:
@@ -58,7 +60,7 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
         if margins is None:
             break
         retry = _solve_and_verify(params, req, duty, structure, objective, bounds, design_from_row(row), options, True,
-                                  margins, records)
+                                  margins, records, stop_early=attempt == margin_retries)
         retry["_wall_time_s"] += row["_wall_time_s"]
         history.append(retry.get("failed_checks", "") if retry["solved"] else f"not solved ({retry['status']})")
         summary = " | ".join(f"attempt {i + 1}: {h or 'verified'}" for i, h in enumerate(history))
@@ -131,7 +133,7 @@ def describe_margins(m: DesignMargins) -> str:
 
 
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
-                      margins: DesignMargins, records: int | None = None) -> dict:
+                      margins: DesignMargins, records: int | None = None, stop_early: bool = True) -> dict:
     options = options or SolverOptions()
     problem = SMSPProblem(params, req, duty, structure, margins=margins, objective=objective,
                           bounds=dict(bounds or {}))
@@ -177,7 +179,7 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
             row["reason"] += ("; the relaxed problem meets every violated requirement: the solve failed, not the "
                               "requirements" if verdict == "" else "; the relaxed problem did not converge either")
     if run_verification:
-        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records)
+        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records, stop_early=stop_early)
         failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]
         row["verified"] = bool(cert.passed)
         row.update(records=len(cert.seeds), records_passed=cert.every.passed,

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field, replace
 from functools import partial
 
-from optimize.certify import DEFAULT_TARGET, Certification, certify, shortfall
+from optimize.certify import Certification, certify, shortfall
 from optimize.checks import Verification
 from optimize.codesign import run_codesign
 from optimize.constraints import ConstraintSet
@@ -85,15 +85,16 @@ def _record_checks(module_name: str, case: Case, values: dict, seed: int):
 
 
 def certify_design(system: System, case: Case, values: dict, records: int | None = None, *,
-                   target: float = DEFAULT_TARGET, workers: int = 1, scheduler: str | None = None,
-                   progress=None) -> Certification:
+                   target: float | None = None, workers: int = 1, scheduler: str | None = None,
+                   progress=None, stop_early: bool = True) -> Certification:
     """Certify ``values`` over ``records`` unseen records of the duty (default its verify_records):
     the static checks of the linear loops, then the nonlinear closed loop record by record, and
     the worst record's trace for the figure."""
     seeds = case.duty.verify_seeds(records)
     static = system.static_checks(case, values)
     check = partial(_record_checks, type(system).__module__, case, dict(values))
-    cert = certify(static, check, seeds, target=target, workers=workers, scheduler=scheduler, progress=progress)
+    cert = certify(static, check, seeds, target=target, workers=workers, scheduler=scheduler, progress=progress,
+                   stop_early=stop_early)
     if cert.worst_seed is not None:
         cert.worst_checks = system.record_checks(case, values, cert.worst_seed)
         cert.traces = {"worst record": system.record_trace(case, values, cert.worst_seed)}
@@ -125,11 +126,13 @@ def reserved_case(system: System, design_case: Case, cert: Certification) -> Cas
 
 
 def design_and_certify(system: System, case: Case, options: SolverOptions = SolverOptions(), *, records=None,
-                       target: float = DEFAULT_TARGET, workers: int = 1, scheduler=None, retries: int = 2,
+                       target: float | None = None, workers: int = 1, scheduler=None, retries: int = 2,
                        progress=None) -> Design:
     """Co-design and certify against ``case``; a design the records fail is solved again (up to
     ``retries`` times) with reserves on the failed requirements (:func:`reserved_case`), and
-    certified against the user's ``case`` every time.  ``Design.reserves`` keeps what was added."""
+    certified against the user's ``case`` every time.  ``Design.reserves`` keeps what was added.
+    A design that can still be solved again is certified on every record (no early stop), so
+    that its reserves answer the worst of them, not the first that failed."""
     design_case, design = case, None
     for attempt in range(retries + 1):
         design = codesign(system, design_case, options, initial=design.values if design else None)
@@ -139,7 +142,7 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
         if not design.solved:
             return design
         design.certification = certify_design(system, case, design.values, records, target=target, workers=workers,
-                                              scheduler=scheduler, progress=progress)
+                                              scheduler=scheduler, progress=progress, stop_early=attempt == retries)
         if design.certification.passed or attempt == retries:
             return design
         design_case = reserved_case(system, design_case, design.certification)

@@ -66,16 +66,24 @@ def print_constraints(constraints, indent="  "):
 
 def add_certification_arguments(parser):
     """--records, --target, --workers, --scheduler: the certification over unseen records."""
-    from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET
+    from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET, QUICK_TARGET, records_needed
 
     parser.add_argument("--records", type=int, default=None,
                         help=f"unseen records the design is certified on; default the duty's verify_records "
                              f"({DEFAULT_RECORDS})")
-    parser.add_argument("--target", type=float, default=DEFAULT_TARGET,
-                        help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g}")
+    parser.add_argument("--target", type=float, default=None,
+                        help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g} "
+                             f"({QUICK_TARGET:g} on fewer than {records_needed(DEFAULT_TARGET)} records)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes for the records; default one per core, at most 4")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler (tcp://HOST:PORT)")
+
+
+def certification_target(args, records: int) -> float:
+    """--target, or the default for that many records (optimize.certify.default_target)."""
+    from optimize.certify import default_target
+
+    return default_target(records) if args.target is None else args.target
 
 
 def certification_workers(args) -> int:
@@ -97,7 +105,7 @@ def certify_and_report(args, what: str, certify, default_records: int | None = N
     records = args.records if args.records is not None else (default_records or DEFAULT_RECORDS)
     workers = certification_workers(args)
     say(f"  certifying on {records} {what}, {workers} worker(s) ...")
-    cert = certify(records, target=args.target, workers=workers, scheduler=args.scheduler,
+    cert = certify(records, target=certification_target(args, records), workers=workers, scheduler=args.scheduler,
                    progress=lambda line: say(f"    {line}"))
     print_certification(cert, "  ")
     return cert

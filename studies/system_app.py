@@ -15,8 +15,8 @@ from optimize.schema import load_config
 from optimize.system import System
 from optimize.system_run import Design, certify_design, design_and_certify, load_design, result_data
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
-                             certification_workers, print_certification, print_constraints, print_solve, say,
-                             solver_options)
+                             certification_target, certification_workers, print_certification, print_constraints,
+                             print_solve, say, solver_options)
 
 SECTIONS = ("requirements", "duty")  # the tables with an option per field; parameters come by --config
 
@@ -92,8 +92,9 @@ def run_optimize(system: System, args) -> int:
                                                         for k, v in case.requirements.as_table().items()))
     records = args.records if args.records is not None else case.duty.verify_records
     say(f"  each solve is certified in the nonlinear closed loop on {records} unseen records "
-        f"(target P(pass) >= {args.target:g})")
-    design = design_and_certify(system, case, solver_options(args), records=records, target=args.target,
+        f"(target P(pass) >= {certification_target(args, records):g})")
+    design = design_and_certify(system, case, solver_options(args), records=records,
+                                target=certification_target(args, records),
                                 workers=certification_workers(args), scheduler=args.scheduler,
                                 retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
     print_solve(design.solve, design.attempts)
@@ -117,8 +118,9 @@ def run_verify(system: System, path, args) -> int:
     say(f"hyde: verifying {path} ({system.name})")
     print_design(system, design)
     records = args.records if args.records is not None else design.case.duty.verify_records
-    say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {args.target:g})")
-    design.certification = certify_design(system, design.case, design.values, records, target=args.target,
+    target = certification_target(args, records)
+    say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {target:g})")
+    design.certification = certify_design(system, design.case, design.values, records, target=target,
                                           workers=certification_workers(args), scheduler=args.scheduler,
                                           progress=lambda line: say(f"    {line}"))
     report_certification(system, design, None)

@@ -11,7 +11,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from optimize.certify import QUICK_RECORDS
+from optimize.certify import DEFAULT_TARGET, QUICK_RECORDS, QUICK_TARGET, default_target, records_needed
 from optimize.pareto import dominated
 from optimize.solve import SolverOptions
 from optimize.system import System
@@ -60,7 +60,9 @@ def build_parser(system: System) -> argparse.ArgumentParser:
     parser.add_argument("--quick", action="store_true",
                         help=f"points {', '.join(f'{v:g}' for v in sweep.quick_values)} only, {QUICK_RECORDS} records each")
     parser.add_argument("--records", type=int, default=None, help="unseen records per point; default the duty's")
-    parser.add_argument("--target", type=float, default=0.9, help="pass probability the 95 %% bound must clear")
+    parser.add_argument("--target", type=float, default=None,
+                        help=f"pass probability the 95 %% bound must clear; default {DEFAULT_TARGET:g} "
+                             f"({QUICK_TARGET:g} on fewer than {records_needed(DEFAULT_TARGET)} records, as --quick's)")
     parser.add_argument("--max-iterations", type=int, default=400, help="Ipopt iteration limit per point")
     parser.add_argument("--workers", type=int, default=1, help="points computed at once (Dask LocalCluster when > 1)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
@@ -75,9 +77,10 @@ def main(system: System, argv=None) -> int:
     sweep, out = system.sweep, Path(args.out)
     values = sweep.quick_values if args.quick else sweep.values
     records = args.records or (QUICK_RECORDS if args.quick else system.Duty().verify_records)
+    target = default_target(records) if args.target is None else args.target
     module = type(system).__module__
     chains = [Chain((Point(f"{sweep.requirement}={v:g}", {"module": module, "requirement": sweep.requirement,
-                                                          "value": float(v), "records": records, "target": args.target,
+                                                          "value": float(v), "records": records, "target": target,
                                                           "max_iterations": args.max_iterations}),))
               for v in values]
     rows = run_study(out, chains, evaluate_point, workers=args.workers, scheduler=args.scheduler, label=system.name)
@@ -96,7 +99,7 @@ def main(system: System, argv=None) -> int:
     certified = [r for r in rows if r["certified"]]
     lines = [f"# {system.name}: {system.objective.name} against {sweep.requirement}", "",
              f"{len(certified)} of {len(rows)} points certified on {records} unseen records each "
-             f"(target P(pass) >= {args.target:g} at 95 %).", "",
+             f"(target P(pass) >= {target:g} at 95 %).", "",
              f"| {sweep.requirement} [{spec.unit}] | {system.objective.name} [{system.objective.display_unit}] | "
              f"records passed | P(pass) >= | certified |", "|---:|---:|---:|---:|---|"]
     for r in rows:

@@ -7,7 +7,8 @@ import pytest
 from scipy.stats import binomtest
 
 from optimize.certify import (
-    EVERY_REQUIREMENT, certify, clopper_pearson_lower, passes_needed, records_needed, shared_workers, shortfall, tally,
+    DEFAULT_TARGET, EVERY_REQUIREMENT, QUICK_RECORDS, QUICK_TARGET, certify, clopper_pearson_lower, default_target,
+    passes_needed, records_needed, shared_workers, shortfall, tally,
 )
 from optimize.checks import Check
 
@@ -48,6 +49,19 @@ def test_too_few_records_is_a_clear_error():
         passes_needed(20, 0.90)
     with pytest.raises(ValueError, match="target = 1.5"):
         passes_needed(50, 1.5)
+
+
+def test_the_default_target_asks_every_one_of_fifty_records_and_a_quick_run_what_it_can_show():
+    """Issue 12's "passes all of at least 50 unseen records (95 % lower bound of at least 94 %)":
+    by default 50 records must all pass; a --quick run's 29 are judged against 0.9, all they
+    can show."""
+    assert default_target(50) == DEFAULT_TARGET == 0.94 and passes_needed(50, default_target(50)) == 50
+    assert records_needed(DEFAULT_TARGET) == 49  # 49 of 49 give 0.9407
+    assert default_target(49) == DEFAULT_TARGET and default_target(48) == QUICK_TARGET
+    assert default_target(QUICK_RECORDS) == QUICK_TARGET and passes_needed(QUICK_RECORDS, QUICK_TARGET) == QUICK_RECORDS
+    one_failure = certify([], lambda seed: [Check("error", 9.0 if seed == 7 else 1.0, 5.0, "mm", seed != 7)],
+                          list(range(1, 51)))
+    assert one_failure.target == DEFAULT_TARGET and not one_failure.passed and one_failure.stopped_early
 
 
 def test_shortfall_reads_the_sense_of_a_check():

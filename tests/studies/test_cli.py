@@ -62,8 +62,8 @@ def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
     code, out, _ = _run(capsys, "verify", str(path), "--workers", "1")
     assert code == 1
     assert "FAIL  heave tracking error (payload 22 kN): 0/" in out
-    # 49 of 50 records must pass to show P(pass) >= 0.9; the second failure decides, and it stops
-    assert "NOT CERTIFIED: 0/2 unseen records pass every requirement (stopped after 2 of 50" in out
+    # all 50 records must pass to show P(pass) >= 0.94 (the default target): the first failure decides
+    assert "NOT CERTIFIED: 0/1 unseen records pass every requirement (stopped after 1 of 50" in out
 
 
 @pytest.mark.slow  # a full co-design solve and two certifications
@@ -80,7 +80,7 @@ def test_optimize_then_verify_round_trip(capsys, tmp_path):
     assert data["solver"]["success"], out + err
     cert = data["certification"]
     assert code == (0 if cert["passed"] else 1)
-    assert cert["records_asked"] == 50 and cert["seeds"][0] == 1001 and cert["target"] == 0.9
+    assert cert["records_asked"] == 50 and cert["seeds"][0] == 1001 and cert["target"] == 0.94
     assert data["design"]["pump_power_w"]["display_unit"] == "kW"
     assert (tmp_path / "tracking.png").exists()
     again, out, _ = _run(capsys, "verify", str(tmp_path / "result.json"), "--workers", "2")
