@@ -112,107 +112,23 @@ class ElasticSLSQP:
 
     def _solve(self, *, x0, lbx, ubx, lbg, ubg, **_):
         lbx, ubx, lbg, ubg = (np.asarray(a, dtype=float).ravel() for a in (lbx, ubx, lbg, ubg))
-        counts = {f"{kind}_nlp_{key}": 0 for kind in ("n_call", "t_wall") for key in ("f", "g", "jac_g")}
-        memo: dict = {}
-
-        def cached(key, fn, y, round_=0):
-            tag = (key, round_, y.tobytes())
-            if tag not in memo:
-                if len(memo) > 6:
-                    memo.clear()
-                start = time.perf_counter()
-                memo[tag] = fn(y)
-                counts[f"n_call_nlp_{key}"] += 1
-                counts[f"t_wall_nlp_{key}"] += time.perf_counter() - start
-            return memo[tag]
-
-        def values(y):  # (f, g) in one call, counted as one f and one g evaluation
-            def evaluate(v):
-                f_val, g_val = self._values(v)
-                counts["n_call_nlp_f"] += 1
-                return float(f_val), np.asarray(g_val, dtype=float).ravel()
-            return cached("g", evaluate, y)
-
-        def objective(y):
-            return values(y)[0]
-
-        def g_of(y):
-            return values(y)[1]
-
-        n = self.n_x
+        model = _Evaluations(self._values)
         y = np.clip(np.asarray(x0, dtype=float).ravel(), lbx, ubx)
         started = time.perf_counter()
         penalty, iterations, status, message = INITIAL_PENALTY, 0, CONVERGED, ""
-        selected = near_low_points(g_of(y), lbg, ubg, self.sampled_blocks)
-        rows = _Rows(lbg[selected], ubg[selected])
-        multipliers = np.zeros(rows.n_inequality + rows.n_equality)
+        selected = near_low_points(model.g(y), lbg, ubg, self.sampled_blocks)
         raises = restarts = exchanges = 0
+        sub = _Subproblem(model, self._derivative_function(selected), selected, lbg, ubg, penalty, exchanges)
+        multipliers = np.zeros(sub.rows.n_inequality + sub.rows.n_equality)
         best = {"merit": np.inf, "y": y}  # the iterate of least exact-penalty merit in this run
         while True:
-            derivative_function = self._derivative_function(selected)
-
-            def derivatives(y, tag=exchanges, fn=derivative_function):
-                return cached("jac_g", lambda v: np.asarray(fn(v), dtype=float), y, tag)
-
-            def gradient(y, derivatives=derivatives):
-                return derivatives(y)[0]
-
-            def jac_of(y, derivatives=derivatives):
-                return derivatives(y)[1:]
-
-            def sub_g(y, selected=selected):
-                return g_of(y)[selected]
-
-            state = {"iterations": iterations}
-
-            def fun(z, penalty=penalty):
-                return objective(z[:n]) + penalty * z[n]
-
-            def grad(z, penalty=penalty, gradient=gradient):
-                return np.concatenate([gradient(z[:n]), [penalty]])
-
-            def violation(y, rows=rows, sub_g=sub_g):
-                return max(0.0, -float(np.min(rows.inequality(sub_g(y)), initial=0.0)))
-
-            def merit(y, penalty=penalty, violation=violation):  # the exact penalty function the elastic row makes
-                return objective(y) + penalty * violation(y)
-
-            z0 = np.concatenate([y, [violation(y)]])
-
-            def stop_on_limits(intermediate_result):
-                state["iterations"] += 1
-                z = intermediate_result.x
-                here = np.clip(z[:n], lbx, ubx)
-                state["near"] = state.get("near") or violation(here) <= NEARLY_FEASIBLE
-                value = merit(here)
-                if value < best["merit"]:
-                    best.update(merit=value, y=here)
-                elif state["near"] and violation(here) > DIVERGED_VIOLATION:
-                    state["diverged"] = True  # a long step off a feasible point: start again from that point
-                    raise StopIteration
-                if self.progress and self.progress_every and state["iterations"] % self.progress_every == 0:
-                    self.progress(state["iterations"], objective(z[:n]), _largest_violation(g_of(z[:n]), lbg, ubg))
-                if time.perf_counter() - started > self.max_wall_time_s:
-                    state["clock"] = True
-                    raise StopIteration
-
-            constraints = [{"type": "ineq", "fun": lambda z, rows=rows, sub_g=sub_g: rows.inequality(sub_g(z[:n])) + z[n],
-                            "jac": lambda z, rows=rows, jac_of=jac_of: rows.elastic_jacobian(jac_of(z[:n]))}]
-            if rows.n_equality:
-                constraints.append({"type": "eq", "fun": lambda z, rows=rows, sub_g=sub_g: rows.equality(sub_g(z[:n])),
-                                    "jac": lambda z, rows=rows, jac_of=jac_of: rows.equality_jacobian(jac_of(z[:n]))})
-            left = self.max_iterations - iterations
-            res = minimize(fun, z0, jac=grad, method="SLSQP", callback=stop_on_limits,
-                           bounds=Bounds(np.append(lbx, 0.0), np.append(ubx, np.inf)), constraints=constraints,
-                           options={"maxiter": max(left, 1), "ftol": self.ftol})
+            res, state = self._run(sub, y, iterations, best, started, lbx, ubx, lbg, ubg)
             iterations = state["iterations"]
-            y = np.clip(res.x[:n], lbx, ubx)
-            elastic = float(res.x[n])
+            y = np.clip(res.x[:self.n_x], lbx, ubx)
+            elastic = float(res.x[self.n_x])
             message = str(res.message)
             if res.multipliers is not None and len(res.multipliers) == len(multipliers):
-                # scipy orders equality rows first; ours are inequality first (_Rows.casadi_multipliers)
-                mult = np.asarray(res.multipliers, dtype=float)
-                multipliers = np.concatenate([mult[rows.n_equality:], mult[:rows.n_equality]]) if rows.n_equality else mult
+                multipliers = sub.rows.from_scipy_order(np.asarray(res.multipliers, dtype=float))
             if state.get("clock"):
                 status = WALL_TIME
                 break
@@ -224,7 +140,7 @@ class ElasticSLSQP:
                 status = ITERATION_LIMIT if elastic <= self.feasibility_tolerance or res.status == 9 else INFEASIBLE
                 break
             failed = res.status == LINE_SEARCH_FAILED or (res.status == 0 and elastic > self.feasibility_tolerance)
-            if failed and restarts < LINE_SEARCH_RESTARTS and best["merit"] < merit(y) - 1e-9 * abs(best["merit"]):
+            if failed and restarts < LINE_SEARCH_RESTARTS and best["merit"] < sub.merit(y) - 1e-9 * abs(best["merit"]):
                 # the line search took a long step off a better point (a feasible one, typically) and the
                 # run ended where the violation is stationary: start again there with a fresh Hessian
                 restarts += 1
@@ -237,12 +153,13 @@ class ElasticSLSQP:
                 status = f"SLSQP_Failed ({message})"
                 break
             if elastic <= self.feasibility_tolerance:
-                left_out = ~selected & (_row_margins(g_of(y), lbg, ubg) < -self.feasibility_tolerance)
+                left_out = ~selected & (_row_margins(model.g(y), lbg, ubg) < -self.feasibility_tolerance)
                 if left_out.any():  # solve again from here with those rows and the low points here
                     exchanges += 1
-                    selected = selected | left_out | near_low_points(g_of(y), lbg, ubg, self.sampled_blocks)
-                    rows = _Rows(lbg[selected], ubg[selected])
-                    multipliers = np.zeros(rows.n_inequality + rows.n_equality)
+                    selected = selected | left_out | near_low_points(model.g(y), lbg, ubg, self.sampled_blocks)
+                    sub = _Subproblem(model, self._derivative_function(selected), selected, lbg, ubg, penalty,
+                                      exchanges)
+                    multipliers = np.zeros(sub.rows.n_inequality + sub.rows.n_equality)
                     best["merit"] = np.inf  # merits over other rows do not compare
                     continue
                 status = CONVERGED
@@ -252,19 +169,128 @@ class ElasticSLSQP:
                 break
             raises += 1
             penalty *= 10.0
+            sub = _Subproblem(model, sub.derivative_function, selected, lbg, ubg, penalty, exchanges)
             best["merit"] = np.inf  # merits of another penalty do not compare
-        g = g_of(y)
-        f_val, df, jac = objective(y), gradient(y), jac_of(y)
+        return self._answer(sub, y, multipliers, lbx, ubx, status, iterations, message, started, penalty, exchanges)
+
+    def _run(self, sub: "_Subproblem", y, iterations: int, best: dict, started: float, lbx, ubx, lbg, ubg):
+        """One scipy SLSQP run on ``sub`` from ``y``: (its result, a state dict with the iteration
+        count over all runs and the flags "diverged" and "clock" when the callback stopped it)."""
+        n, state = self.n_x, {"iterations": iterations}
+
+        def stop_on_limits(intermediate_result):
+            state["iterations"] += 1
+            z = intermediate_result.x
+            here = np.clip(z[:n], lbx, ubx)
+            state["near"] = state.get("near") or sub.violation(here) <= NEARLY_FEASIBLE
+            value = sub.merit(here)
+            if value < best["merit"]:
+                best.update(merit=value, y=here)
+            elif state["near"] and sub.violation(here) > DIVERGED_VIOLATION:
+                state["diverged"] = True  # a long step off a feasible point: start again from that point
+                raise StopIteration
+            if self.progress and self.progress_every and state["iterations"] % self.progress_every == 0:
+                self.progress(state["iterations"], sub.model.objective(z[:n]),
+                              _largest_violation(sub.model.g(z[:n]), lbg, ubg))
+            if time.perf_counter() - started > self.max_wall_time_s:
+                state["clock"] = True
+                raise StopIteration
+
+        rows = sub.rows
+        constraints = [{"type": "ineq", "fun": lambda z: rows.inequality(sub.g(z[:n])) + z[n],
+                        "jac": lambda z: rows.elastic_jacobian(sub.jacobian(z[:n]))}]
+        if rows.n_equality:
+            constraints.append({"type": "eq", "fun": lambda z: rows.equality(sub.g(z[:n])),
+                                "jac": lambda z: rows.equality_jacobian(sub.jacobian(z[:n]))})
+        res = minimize(lambda z: sub.model.objective(z[:n]) + sub.penalty * z[n], np.append(y, sub.violation(y)),
+                       jac=lambda z: np.append(sub.gradient(z[:n]), sub.penalty), method="SLSQP",
+                       callback=stop_on_limits, bounds=Bounds(np.append(lbx, 0.0), np.append(ubx, np.inf)),
+                       constraints=constraints, options={"maxiter": max(self.max_iterations - iterations, 1),
+                                                         "ftol": self.ftol})
+        return res, state
+
+    def _answer(self, sub: "_Subproblem", y, multipliers, lbx, ubx, status, iterations, message, started, penalty,
+                exchanges) -> dict:
+        """The nlpsol-style result at ``y`` and this call's stats."""
+        g = sub.model.g(y)
+        f_val, df, jac = sub.model.objective(y), sub.gradient(y), sub.jacobian(y)
         lam_g = np.zeros(self.n_g)
-        lam_g[selected] = rows.casadi_multipliers(multipliers)
+        lam_g[sub.selected] = sub.rows.casadi_multipliers(multipliers)
         # CasADi's convention: grad f + J' lam_g + lam_x = 0
-        lam_x = -(df + jac.T @ lam_g[selected])
+        lam_x = -(df + jac.T @ lam_g[sub.selected])
         lam_x[(y > lbx + 1e-9 * np.maximum(1.0, np.abs(lbx))) & (y < ubx - 1e-9 * np.maximum(1.0, np.abs(ubx)))] = 0.0
+        counts = sub.model.counts
         self._stats = {"return_status": status, "iter_count": iterations, "success": status == CONVERGED,
                        "message": message, "t_wall_total": time.perf_counter() - started, "elastic_penalty": penalty,
-                       "rows_in_subproblem": int(selected.sum()), "exchanges": exchanges,
+                       "rows_in_subproblem": int(sub.selected.sum()), "exchanges": exchanges,
                        **counts, "n_call_nlp_grad_f": counts["n_call_nlp_jac_g"]}
         return {"x": y, "f": f_val, "g": g, "lam_g": lam_g, "lam_x": lam_x}
+
+
+class _Evaluations:
+    """The model at the points SLSQP asks for: f and g from one call, the subproblem's derivatives,
+    each memoised (SLSQP asks for the same point several times) and counted and timed with
+    Ipopt's key names."""
+
+    def __init__(self, values_function: ca.Function):
+        self._values = values_function
+        self.counts = {f"{kind}_nlp_{key}": 0 for kind in ("n_call", "t_wall") for key in ("f", "g", "jac_g")}
+        self._memo: dict = {}
+
+    def _cached(self, key: str, fn, y: np.ndarray, round_: int = 0):
+        tag = (key, round_, y.tobytes())
+        if tag not in self._memo:
+            if len(self._memo) > 6:
+                self._memo.clear()
+            start = time.perf_counter()
+            self._memo[tag] = fn(y)
+            self.counts[f"n_call_nlp_{key}"] += 1
+            self.counts[f"t_wall_nlp_{key}"] += time.perf_counter() - start
+        return self._memo[tag]
+
+    def values(self, y: np.ndarray) -> tuple[float, np.ndarray]:
+        """(f, g) in one call, counted as one f and one g evaluation."""
+        def evaluate(v):
+            f_val, g_val = self._values(v)
+            self.counts["n_call_nlp_f"] += 1
+            return float(f_val), np.asarray(g_val, dtype=float).ravel()
+        return self._cached("g", evaluate, y)
+
+    def objective(self, y: np.ndarray) -> float:
+        return self.values(y)[0]
+
+    def g(self, y: np.ndarray) -> np.ndarray:
+        return self.values(y)[1]
+
+    def derivatives(self, fn: ca.Function, y: np.ndarray, round_: int) -> np.ndarray:
+        """fn(y) as an array, memoised per ``round_`` (an exchange changes fn's rows)."""
+        return self._cached("jac_g", lambda v: np.asarray(fn(v), dtype=float), y, round_)
+
+
+class _Subproblem:
+    """The rows one SLSQP run carries (``selected`` of g) and the exact penalty on them."""
+
+    def __init__(self, model: _Evaluations, derivative_function: ca.Function, selected: np.ndarray,
+                 lbg: np.ndarray, ubg: np.ndarray, penalty: float, round_: int):
+        self.model, self.derivative_function, self.selected = model, derivative_function, selected
+        self.rows = _Rows(lbg[selected], ubg[selected])
+        self.penalty, self.round_ = penalty, round_
+
+    def gradient(self, y: np.ndarray) -> np.ndarray:
+        return self.model.derivatives(self.derivative_function, y, self.round_)[0]
+
+    def jacobian(self, y: np.ndarray) -> np.ndarray:
+        return self.model.derivatives(self.derivative_function, y, self.round_)[1:]
+
+    def g(self, y: np.ndarray) -> np.ndarray:
+        return self.model.g(y)[self.selected]
+
+    def violation(self, y: np.ndarray) -> float:
+        return max(0.0, -float(np.min(self.rows.inequality(self.g(y)), initial=0.0)))
+
+    def merit(self, y: np.ndarray) -> float:
+        """The exact penalty function the elastic row makes."""
+        return self.model.objective(y) + self.penalty * self.violation(y)
 
 
 def _row_margins(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
@@ -322,6 +348,10 @@ class _Rows:
 
     def equality_jacobian(self, jac: np.ndarray) -> np.ndarray:
         return np.hstack([jac[self.eq], np.zeros((self.n_equality, 1))])
+
+    def from_scipy_order(self, mult: np.ndarray) -> np.ndarray:
+        """scipy's multipliers (equality rows first) in this class's order (inequality first)."""
+        return np.concatenate([mult[self.n_equality:], mult[:self.n_equality]]) if self.n_equality else mult
 
     def casadi_multipliers(self, mult: np.ndarray) -> np.ndarray:
         """SLSQP's multipliers (L = f - mult' c, inequality rows then equality rows) as CasADi's
