@@ -68,12 +68,12 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
             s = y[n + list(groups).index(g.name)] * by_name[g.name].scale
             if np.any(np.isfinite(g.lower)):
                 cons.add(g.name + " (relaxed, lower)", expr + s, lower=g.lower, upper=np.inf, unit=g.unit,
-                         scale=g.scale, labels=g.labels)
+                         scale=g.scale, labels=g.labels, along_record=g.along_record)
             if np.any(np.isfinite(g.upper)):
                 cons.add(g.name + " (relaxed, upper)", expr - s, lower=-np.inf, upper=g.upper, unit=g.unit,
-                         scale=g.scale, labels=g.labels)
+                         scale=g.scale, labels=g.labels, along_record=g.along_record)
         else:
-            cons.add(g.name, expr, g.lower, g.upper, g.unit, g.scale, g.labels, g.description)
+            cons.add(g.name, expr, g.lower, g.upper, g.unit, g.scale, g.labels, g.description, g.along_record)
     objective = sum(w * y[n + i] for i, w in enumerate(groups.values()))
     start = {**initial, **{v.name: v.upper * 0.5 for v in slacks}}
     outcome = solve(relaxed_vars, objective, cons, start, options)

@@ -5,6 +5,7 @@ import pytest
 
 from optimize.constraints import ConstraintSet
 from optimize.relaxed import relax
+from optimize.solve import SolverOptions
 from optimize.variables import Variable, VariableSet
 
 
@@ -43,3 +44,20 @@ def test_an_unknown_group_is_named():
     variables, cons = problem()
     with pytest.raises(ValueError, match="'reach 4 m' is not a constraint group; choose among: reach at least 3 m"):
         relax(variables, cons, {"reach 4 m": 1.0}, {"x_m": 5.0})
+
+
+def test_rows_along_a_record_stay_marked_so_slsqp_carries_only_their_low_points():
+    """A record's rows keep ``along_record`` in the relaxed problem: SLSQP's subproblem carries
+    the rows near the record's low point (as in the problem itself), not all 200."""
+    variables = VariableSet([Variable("x_m", 0.0, 10.0, 1.0, "x", "m")])
+    x = variables.symbols()["x_m"]
+    t = np.linspace(0.0, 1.0, 200)
+    cons = ConstraintSet()
+    cons.add("clearance along the record", x * (1.0 + (t - 0.3) ** 2), lower=3.0, unit="m", along_record=True)
+    cons.add("stay below 1 m", x, upper=1.0, unit="m")
+    r = relax(variables, cons, {"clearance along the record": 1.0}, {"x_m": 5.0}, SolverOptions(method="slsqp"))
+    assert r.solve.success
+    lowest = np.min(1.0 + (t - 0.3) ** 2)  # the sample nearest t = 0.3, where x = 1 m clears least
+    assert r.shortfalls["clearance along the record"] == pytest.approx(3.0 - lowest, abs=1e-6)
+    stats = r.solve.solver_stats[0]
+    assert stats["rows_in_subproblem"] < 20  # of 201: the low point's neighbours and the one other row
