@@ -1,11 +1,12 @@
 """CasADi SX Functions compiled to C, with their derivatives, when a C compiler is at hand.
 
-CasADi evaluates an SX Function in its virtual machine, a few nanoseconds an instruction.  The
-SMSP solve spends most of its time in two such Functions called thousands of times a Jacobian:
-the accumulator's step (6,000 calls along a record, five derivative directions each) and the
-loop's frequency response.  Compiled with the machine's C compiler (CasADi's ``jit`` with the
-``shell`` plugin) they and the derivative Functions CasADi makes of them run about three times
-faster (BENCHMARKS.md, "The compiled model").
+CasADi evaluates an SX Function in its virtual machine, a few nanoseconds an instruction.  Two
+thirds of the SMSP Jacobian was one such Function, the accumulator's step, called 6,000 times
+along a record with five derivative directions each.  Compiled with the machine's C compiler
+(CasADi's ``jit`` with the ``shell`` plugin), it and the derivative Functions CasADi makes of
+it run about three times faster: the whole solve 1.6 times (BENCHMARKS.md, "The compiled
+model").  Only small Functions pay: the loop's frequency response, 15,000 instructions, takes
+``cc`` 28 s to compile with its derivatives.
 
 The compiled code computes the same operations in the same order as the virtual machine:
 ``-O1`` without ``-ffast-math``, and ``-ffp-contract=off`` so that no compiler fuses a multiply
@@ -32,7 +33,8 @@ def _compiler_directory() -> str | None:
     works here (no ``cc`` on the path, or a trial compilation fails)."""
     if os.environ.get(ENVIRONMENT_SWITCH, "1") == "0" or shutil.which("cc") is None:
         return None
-    directory = os.path.join(tempfile.gettempdir(), f"hyde-compiled-{os.getuid()}") + os.sep
+    user = getattr(os, "getuid", lambda: "user")()  # one directory per user: /tmp is shared
+    directory = os.path.join(tempfile.gettempdir(), f"hyde-compiled-{user}") + os.sep
     os.makedirs(directory, exist_ok=True)  # CasADi's names in it are unique to each Function and process
     x = ca.SX.sym("x")
     try:
