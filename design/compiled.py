@@ -11,7 +11,7 @@ model").  Only small Functions pay: the loop's frequency response, 15,000 instru
 The compiled code computes the same operations in the same order as the virtual machine:
 ``-O1`` without ``-ffast-math``, and ``-ffp-contract=off`` so that no compiler fuses a multiply
 and an add (on aarch64 it would by default).  Its results are therefore bit-for-bit those of
-the uncompiled Function (tests/test_compiled.py), and a machine without a compiler, or a run with
+the uncompiled Function (tests/design/test_compiled.py), and a machine without a compiler, or a run with
 ``HYDE_COMPILE=0``, gets the same answers, only slower.
 """
 from __future__ import annotations
