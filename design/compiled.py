@@ -27,15 +27,18 @@ FLAGS = ("-O1", "-ffp-contract=off", "-fno-fast-math")
 ENVIRONMENT_SWITCH = "HYDE_COMPILE"  # "0" evaluates every Function in CasADi's virtual machine
 
 
-@lru_cache(maxsize=1)
 def _compiler_directory() -> str | None:
-    """A private directory for the generated sources and libraries, or None when no C compiler
-    works here (no ``cc`` on the path, or a trial compilation fails)."""
+    """This process's directory for the generated sources and libraries, or None when no C
+    compiler works here (no ``cc`` on the path, or a trial compilation fails)."""
+    return _directory_of_process(os.getpid())  # a forked child asks again: its parent's may go
+
+
+@lru_cache(maxsize=4)
+def _directory_of_process(pid: int) -> str | None:
     if os.environ.get(ENVIRONMENT_SWITCH, "1") == "0" or shutil.which("cc") is None:
         return None
-    user = getattr(os, "getuid", lambda: "user")()  # one directory per user: /tmp is shared
-    directory = os.path.join(tempfile.gettempdir(), f"hyde-compiled-{user}") + os.sep
-    os.makedirs(directory, exist_ok=True)  # CasADi's names in it are unique to each Function and process
+    directory = os.path.join(_user_directory(), str(pid)) + os.sep
+    os.makedirs(directory, exist_ok=True)
     x = ca.SX.sym("x")
     try:
         probe = ca.Function("hyde_compiler_probe", [x], [2.0 * x], _options(directory))
@@ -44,6 +47,29 @@ def _compiler_directory() -> str | None:
     except RuntimeError:
         return None
     return directory
+
+
+def _user_directory() -> str:
+    """The compiled Functions' directory of this user, one subdirectory per process.  CasADi leaves
+    a process's sources and libraries behind when the interpreter exits without collecting its
+    Functions; the subdirectories of processes that no longer run are removed here."""
+    user = getattr(os, "getuid", lambda: "user")()  # /tmp is shared between users
+    parent = os.path.join(tempfile.gettempdir(), f"hyde-compiled-{user}")
+    os.makedirs(parent, exist_ok=True)
+    for entry in os.listdir(parent) if os.name == "posix" else ():  # os.kill(pid, 0) ends a process on Windows
+        if entry.isdigit() and int(entry) != os.getpid() and not _running(int(entry)):
+            shutil.rmtree(os.path.join(parent, entry), ignore_errors=True)
+    return parent
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True  # someone else's, or cannot tell: leave it
+    return True
 
 
 def _options(directory: str) -> dict:

@@ -15,9 +15,9 @@ from optimize.smsp import _accumulator_record
 @pytest.fixture
 def fresh_probe():
     """Forget this process's answer to "can we compile?" before and after the test."""
-    compiled._compiler_directory.cache_clear()
+    compiled._directory_of_process.cache_clear()
     yield
-    compiled._compiler_directory.cache_clear()
+    compiled._directory_of_process.cache_clear()
 
 
 def _record_and_jacobian(is_compiled: bool, steps: int = 120):
@@ -65,3 +65,17 @@ def test_a_compiler_that_fails_means_the_virtual_machine(fresh_probe, monkeypatc
     broken.chmod(broken.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ['PATH']}")
     assert compiled.compiled_options() == {}
+
+
+def test_the_directories_of_processes_that_ended_are_removed(fresh_probe, monkeypatch, tmp_path):
+    import subprocess
+    import sys
+
+    monkeypatch.setattr(compiled.tempfile, "gettempdir", lambda: str(tmp_path))
+    ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    parent = tmp_path / f"hyde-compiled-{os.getuid()}"
+    (parent / ended.stdout.strip()).mkdir(parents=True)
+    (parent / ended.stdout.strip() / "hyde_jit_left.c").write_text("/* left behind */")
+    (parent / str(os.getppid())).mkdir()  # a process that still runs
+    assert compiled._user_directory() == str(parent)
+    assert not (parent / ended.stdout.strip()).exists() and (parent / str(os.getppid())).exists()
