@@ -91,7 +91,7 @@ def test_the_study_sweeps_the_requirement_and_resumes(tmp_path, capsys):
     assert system_study.main(SYSTEM, ["--out", str(out)]) == 0
     rows = (out / "front.csv").read_text().splitlines()
     assert rows[0].startswith("min_effect,") and len(rows) == 3  # header + the sweep's two points
-    assert "2 of 2 points certified" in (out / "summary.md").read_text()
+    assert "2 of 2 points certified on 50 unseen records each (target P(pass) >= 0.94" in (out / "summary.md").read_text()
     assert (out / "front.png").is_file() and (out / "worst_record.png").is_file()
     capsys.readouterr()
     assert system_study.main(SYSTEM, ["--out", str(out)]) == 0
