@@ -73,11 +73,18 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
     return row
 
 
+SPOOL_RESERVE_PER_EXCESS = 2.0
+"""Spool reserve added per unit of spool excess on the worst record: the reserve takes headroom off
+the duty's feedforward, and the feedback's share of the spool stays, so the excess falls by about
+half the reserve (measured on the Pareto study's 24 L point: by 0.57 and 0.44 of it; at 1:1 two
+retries left it at 1.037 and then 1.012 of the rating)."""
+
+
 def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
     """The reserves a failed verification calls for: each tracking error scales the tracking
-    fraction by limit / measured (and 0.9 more), a spool command past its rating adds the excess
-    plus 2 % (at least 5 %) to the spool reserve, a load pressure above the supply adds the
-    shortfall plus 0.2 MPa (at least 0.5 MPa) to the supply reserve, one below Ps/6 the same to
+    fraction by limit / measured (and 0.9 more), a spool command past its rating adds
+    :data:`SPOOL_RESERVE_PER_EXCESS` x the excess plus 2 % (at least 5 %) to the spool reserve, a
+    load pressure above the supply adds the shortfall plus 0.2 MPa (at least 0.5 MPa) to the supply reserve, one below Ps/6 the same to
     the pressure reserve, a pre-charge above 0.9 x the lowest working pressure the same to the
     pre-charge reserve, a damping check adds 0.02, a pump short over the record adds 1.5 x its
     shortfall (at least 0.5 L/min) to the pump rows' demand.
@@ -94,7 +101,8 @@ def tightened_margins(margins: DesignMargins, failed) -> DesignMargins | None:
             changes["tracking_fraction"] = min(fraction, margins.tracking_fraction * c.limit / c.measured * 0.9)
         elif r.startswith("valve within rating"):
             changes["spool_reserve"] = max(changes.get("spool_reserve", 0.0),
-                                           margins.spool_reserve + max(0.05, c.measured - c.limit + 0.02))
+                                           margins.spool_reserve
+                                           + max(0.05, SPOOL_RESERVE_PER_EXCESS * (c.measured - c.limit) + 0.02))
         elif r.startswith("pre-charge below the lowest working pressure"):
             changes["precharge_reserve_pa"] = max(changes.get("precharge_reserve_pa", 0.0), margins.precharge_reserve_pa
                                                   + max(0.5e6, -c.measured * 1e6 + 0.2e6))

@@ -21,12 +21,13 @@ def test_a_tracking_failure_scales_the_tracking_fraction_by_limit_over_measured(
     assert m.spool_reserve == 0.0 and m.pressure_reserve_pa == DesignMargins().pressure_reserve_pa
 
 
-def test_the_worst_tracking_failure_sets_the_fraction_and_a_spool_overrun_adds_its_excess():
+def test_the_worst_tracking_failure_sets_the_fraction_and_a_spool_overrun_adds_twice_its_excess():
     m = tightened_margins(DesignMargins(), [failed("heave tracking error (payload 22 kN)", 9.73, 6.4, "mm"),
                                             failed("pitch tracking error (payload 0 kN)", 0.11, 0.1, "deg"),
                                             failed("valve within rating, largest spool command (payload 22 kN)", 1.065, 1.0)])
     assert m.tracking_fraction == pytest.approx(0.8 * 6.4 / 9.73 * 0.9)
-    assert m.spool_reserve == pytest.approx(0.085)
+    # SPOOL_RESERVE_PER_EXCESS: the worst record's excess falls by about half the reserve added
+    assert m.spool_reserve == pytest.approx(2.0 * 0.065 + 0.02)
 
 
 def test_a_small_spool_overrun_still_adds_five_percent_to_the_existing_reserve():
