@@ -59,10 +59,8 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
     on_the_clock = outcome.status in WALL_TIME_STATUSES
     if on_the_clock:
         attempts.append(f"stopped by the wall-time limit ({options.max_wall_time_s:g} s): a failure, not retried")
-    if not outcome.success and fallback_exact and not on_the_clock and (options.method == "slsqp"
-                                                                         or not options.exact_hessian):
-        again = (replace(options, method="ipopt", exact_hessian=False) if options.method == "slsqp"
-                 else replace(options, exact_hessian=True))
+    again = fallback_options(problem, options)
+    if not outcome.success and fallback_exact and not on_the_clock and again is not None:
         retry = solve(variables, objective, cons, start, again, objective_scale=objective_scale)
         attempts.append(f"{_label(again)}: {retry.status}, {retry.iterations} it")
         retry.iterations += outcome.iterations
@@ -76,6 +74,16 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
         at = [at] if isinstance(at, ca.DM) else at
         outputs = {k: float(v) for k, v in zip(named, at)}
     return CodesignRun(outcome, outputs, attempts)
+
+
+def fallback_options(problem, options: SolverOptions) -> SolverOptions | None:
+    """The solver options of the retry after a failed run of ``options``: SLSQP's is retried by
+    Ipopt with the limited-memory Hessian, that one with exact second derivatives; None after an
+    exact-Hessian run."""
+    method = options.method or getattr(problem, "solver_method", "ipopt")
+    if method == "slsqp":
+        return replace(options, method="ipopt", exact_hessian=False)
+    return None if options.exact_hessian else replace(options, method=method, exact_hessian=True)
 
 
 def _label(options: SolverOptions) -> str:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import LPM, SMSPParams
-from optimize.smsp import (DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements,
-                           decision_variables, grid_not_refined_near, optimize)
-from optimize.codesign import WALL_TIME_STATUSES
+from optimize.smsp import (CodesignOutcome, DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem,
+                           SMSPRequirements, decision_variables, grid_not_refined_near, optimize)
+from optimize.codesign import WALL_TIME_STATUSES, fallback_options
 from optimize.relaxed import shortfall_verdict
 from optimize.solve import SolverOptions
 from optimize.smsp_certify import certify_design
@@ -140,6 +140,44 @@ def describe_margins(m: DesignMargins) -> str:
             + ("".join(f", margin grid refined at {f:.4g} Hz" for f in m.margin_grid_refined_at_hz)))
 
 
+@dataclass
+class _Solved:
+    """The co-design solve of a point and, when it failed with requirements violated, the relaxed
+    problem's answer (``optimize.relaxed.shortfall_verdict``: a shortfall, "" when it meets every
+    requirement, None when it did not converge)."""
+
+    outcome: CodesignOutcome
+    verdict: str | None = None
+    relaxed: bool = False  # whether the relaxed problem was asked
+
+
+def _solve(problem: SMSPProblem, options: SolverOptions, initial: dict | None) -> _Solved:
+    """The solver of ``options`` alone; when it fails with requirements violated, the relaxed
+    problem from where it stopped, and the fallback solver (``optimize.codesign.fallback_options``)
+    only if that finds no shortfall.  The relaxed problem goes first because it is cheap and the
+    fallback is not: at the energy front's 17 MPa point SLSQP failed in 19 s, the relaxed problem
+    found the shortfall in 16 s, and Ipopt's limited-memory fallback ran past the 900 s safety
+    limit (BENCHMARKS.md, "The SMSP Pareto study rerun")."""
+    first = optimize(problem, options, initial, fallback_exact=False)
+    s = first.solve
+    if s.success or s.status in WALL_TIME_STATUSES:
+        return _Solved(first)
+    solved = _Solved(first)
+    if s.violated:
+        solved = _Solved(first, shortfall_verdict(problem, s, options), True)
+    again = fallback_options(problem, options)
+    if solved.verdict or again is None:
+        return solved
+    retry = optimize(problem, again, initial, fallback_exact=False)
+    total = replace(retry.solve, iterations=s.iterations + retry.solve.iterations,
+                    wall_time_s=s.wall_time_s + retry.solve.wall_time_s, solver_stats=s.solver_stats + retry.solve.solver_stats)
+    retry = replace(retry, solve=total, attempts=list(first.attempts) + list(retry.attempts))
+    r = retry.solve
+    if not solved.relaxed and not r.success and r.status not in WALL_TIME_STATUSES and r.violated:
+        return _Solved(retry, shortfall_verdict(problem, r, options), True)
+    return _Solved(retry, solved.verdict, solved.relaxed)
+
+
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
                       margins: DesignMargins, records: int | None = None, stop_early: bool = True) -> dict:
     options = options or SolverOptions()
@@ -151,13 +189,13 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     start = time.perf_counter()
     try:
         problem.variables()  # bounds outside the design space raise ValueError here, before any work
-        outcome = optimize(problem, options, initial)
+        solved = _solve(problem, options, initial)
     except (InfeasibleRequirements, ValueError) as exc:
         row.update(status="infeasible requirements", reason=str(exc))
         row.update({f"{DESIGN_PREFIX}{v.name}": math.nan for v in decision_variables(req, structure)})
         row["_wall_time_s"] = time.perf_counter() - start
         return row
-    s = outcome.solve
+    outcome, s = solved.outcome, solved.outcome.solve
     row.update(status=s.status, solved=bool(s.success), iterations=s.iterations, _solve_time_s=s.wall_time_s,
                attempts="; ".join(outcome.attempts))
     row["objective"] = s.objective
@@ -178,16 +216,18 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
     row["_bound_multipliers"] = dict(s.bound_multipliers)
     if not s.success:
         row["reason"] = f"solver: {s.status}" + (f"; violated: {row['violated']}" if row["violated"] else "")
-        if s.status not in WALL_TIME_STATUSES and s.violated:  # infeasible here: is it the requirements?
-            verdict = shortfall_verdict(problem, s, options)
-            if verdict:
-                row.update(status="infeasible requirements", reason=f"{verdict} (the co-design solve: {s.status})")
-                row["_wall_time_s"] = time.perf_counter() - start
-                return row
+        if solved.verdict:  # infeasible here, and the relaxed problem says it is the requirements
+            row.update(status="infeasible requirements", reason=f"{solved.verdict} (the co-design solve: {s.status})",
+                       attempts=row["attempts"] + "; then the relaxed problem")
+            row["_wall_time_s"] = time.perf_counter() - start
+            return row
+        if solved.relaxed:
             row["reason"] += ("; the relaxed problem meets every violated requirement: the solve failed, not the "
-                              "requirements" if verdict == "" else "; the relaxed problem did not converge either")
+                              "requirements" if solved.verdict == "" else "; the relaxed problem did not converge either")
     if run_verification:
-        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records, stop_early=stop_early)
+        # an unsolved design is not solved again with other margins: its first failed record decides
+        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records,
+                              stop_early=stop_early or not s.success)
         failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]
         row["verified"] = bool(cert.passed)
         row.update(records=len(cert.seeds), records_passed=cert.every.passed,
