@@ -84,29 +84,38 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
 def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions()) -> str | None:
     """After a co-design solve that ended with violated requirement groups: the relaxed problem
     (:func:`relax`) with a slack on each violated group, every other row hard, started from
-    where the solve stopped and, if it does not converge from there, from the problem's
-    ``initial_guess()``.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
+    where the solve stopped and from the problem's ``initial_guess()``; the lesser of the two
+    optima decides.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
     when that optimum has a shortfall, "" when it meets every group (the solve failed, not the
-    requirements), None when it does not converge (or nothing was violated).  ``problem`` is any co-design problem (``build()``, an
-    optional ``solver_method``)."""
+    requirements), None when it does not converge from either start (or nothing was violated).
+    ``problem`` is any co-design problem (``build()``, an optional ``solver_method``)."""
     groups = {c.name: 1.0 for c in failed.constraints if c.violated}
     if not groups:
         return None
     variables, _, cons = problem.build()
     method = options.method or getattr(problem, "solver_method", None)
-    for start in (failed.values, problem.initial_guess()):
-        # where a failed solve stops can be where the relaxed problem cannot converge either (the
-        # SMSP frigate / SS5 / time scale 0.5: Ipopt's infeasible point at the pump, valve and
-        # supply bounds); from the problem's own start it converges to the same shortfall that
-        # Ipopt reaches from the failed point (BENCHMARKS.md, "The SMSP batch rerun")
-        relaxation = relax(variables, cons, groups, start, replace(options, method=method))
-        if relaxation.solve.success:
-            break
-    else:
-        return None
     scales = {g.name: g.scale for g in cons.groups}
-    short = [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in relaxation.shortfalls.items()
-             if value > SHORTFALL_TOLERANCE * scales[name]]
+    best = None
+    # both starts: the relaxed problem has local optima, and where a failed solve stopped is not
+    # always near the best.  On the SMSP energy front (supply held at 11-17 MPa) the second
+    # start gave a lesser optimum at 3 of the 5 points (BENCHMARKS.md, "The SMSP Pareto study
+    # rerun"); from Ipopt's infeasible point of the frigate / SS5 / 0.5 case at the pump, valve
+    # and supply bounds the relaxed problem did not converge at all.
+    for start in (failed.values, problem.initial_guess()):
+        relaxation = relax(variables, cons, groups, start, replace(options, method=method))
+        if relaxation.solve.success and (best is None or relaxation.solve.objective < best.solve.objective):
+            best = relaxation
+        if best is not None and not _short(best, scales):
+            break
+    if best is None:
+        return None
+    short = _short(best, scales)
     if not short:
         return ""
     return "cannot be met (the least shortfall found by the relaxed problem, a local optimum): " + "; ".join(short)
+
+
+def _short(relaxation: Relaxation, scales: dict) -> list[str]:
+    """"<group> short by <value> <unit>" for each group the relaxed optimum leaves short."""
+    return [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in relaxation.shortfalls.items()
+            if value > SHORTFALL_TOLERANCE * scales[name]]

@@ -65,3 +65,28 @@ def test_a_relaxed_problem_that_fails_from_the_failed_point_is_started_again_fro
                           [ConstraintReport("a above 2 m", "m", -1.5, "a", False, 0.0, violated=True)])
     verdict = shortfall_verdict(problem, broken, SolverOptions(hard_limit_grace=None))
     assert verdict.endswith("a above 2 m short by 0.5 m")
+
+
+class _TwoWays:
+    """a^2 >= 9 m^2 with a in [-2.5, 1.5] m: short whichever way, less on the negative side."""
+
+    solver_method = "slsqp"
+
+    def build(self):
+        variables = VariableSet([Variable("a", -2.5, 1.5, 1.0, "a", "m")])
+        x = variables.symbols()
+        cons = ConstraintSet()
+        cons.add("a squared above 9 m2", x["a"] ** 2, 9.0, np.inf, "m2", 1.0, ["a"], "")
+        return variables, x["a"] ** 2, cons
+
+    def initial_guess(self):
+        return {"a": -1.0}
+
+
+def test_the_lesser_shortfall_of_the_two_starts_is_the_verdict():
+    # from the failed point (a = 1 m) the relaxed problem ends at a = 1.5 m, 6.75 m2 short; from the
+    # problem's start at a = -2.5 m, 2.75 m2 short
+    stopped = SolveOutcome("SLSQP_Failed", False, 5, 0.0, {"a": 1.0}, 1.0,
+                           [ConstraintReport("a squared above 9 m2", "m2", -8.0, "a", False, 0.0, violated=True)])
+    verdict = shortfall_verdict(_TwoWays(), stopped, SolverOptions(hard_limit_grace=None))
+    assert verdict.endswith("a squared above 9 m2 short by 2.75 m2")
