@@ -228,11 +228,21 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     return 0
 
 
+def certified_note(row: dict) -> str:
+    """"passed/records (lower bound)" of a certified or failed point, "-" for one never certified."""
+    records = row.get("records")
+    if not isinstance(records, (int, float)) or not math.isfinite(records) or not records:
+        return "-"
+    return f"{int(row['records_passed'])}/{int(records)} ({number(row.get('pass_probability_lower_bound')):.3f})"
+
+
 def summary(rows: list[dict], quick: bool) -> str:
     """summary.md: how each point is made, then per front its figure and one table row per point."""
     lines = [f"# SMSP Pareto fronts{f' (quick run: two points a front, certified on {QUICK_RECORDS} records)' if quick else ''}", "",
              "Each point is a full co-design optimum (optimize.smsp: SLSQP, exact first derivatives), warm-started from the previous point "
-             "of its front and verified in the nonlinear closed loop on an unseen sea-state record. "
+             "of its front and certified in the nonlinear closed loop on unseen sea-state records (optimize.certify: "
+             "`certified` gives the records that pass every requirement and the 95 % lower bound on the probability "
+             "that one does; a point is verified when every requirement's bound clears the target). "
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
              "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
              "`optimize.smsp_point.tightened_margins`); the reserves column says what was used. A front with an end "
@@ -241,12 +251,13 @@ def summary(rows: list[dict], quick: bool) -> str:
     for front in FRONTS:
         fr = [r for r in rows if r["front"] == front.name]
         lines += [f"## {front.title}", "", f"![{front.name}](front_{front.name}.png)", "",
-                  f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | design | reason "
-                  "| reserves |", "|---|---|---|---|---|---|---|"]
+                  f"| {front.epsilon_label} | {front.objective_label} | slope [{front.slope_unit}] | point | certified "
+                  "| design | reason | reserves |", "|---|---|---|---|---|---|---|---|"]
         for r in fr:
             eps = "least (front's end)" if r["epsilon"] is None else f"{r['epsilon']:g}"
             lines.append(f"| {eps} | {number(r.get('y')):.3g} | {number(r.get('slope')):.3g} | "
-                         f"{r['point']} | {hardware_summary(r) if r['point'] != BEYOND_END else '-'} | {r.get('reason') or ''} | {margin_note(r)} |")
+                         f"{r['point']} | {certified_note(r)} | {hardware_summary(r) if r['point'] != BEYOND_END else '-'} | "
+                         f"{r.get('reason') or ''} | {margin_note(r)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

@@ -51,3 +51,11 @@ def test_points_below_the_end_are_marked_and_say_where_the_end_is():
     assert marked[16.0]["point"] == "failed"  # above the end: a real failure
     assert marked[None]["point"] == "on front" and marked[None]["x"] == 12.9
     assert marked[114.0]["point"] == "on front" and math.isclose(marked[114.0]["y"], 30.1)
+
+
+def test_the_summary_names_each_points_certification():
+    from studies.smsp_pareto import certified_note
+
+    assert certified_note({"records": 50, "records_passed": 50, "pass_probability_lower_bound": 0.94184}) == "50/50 (0.942)"
+    assert certified_note({"records": 50.0, "records_passed": 21.0, "pass_probability_lower_bound": 0.3011}) == "21/50 (0.301)"
+    assert certified_note({"records": float("nan")}) == "-" and certified_note({}) == "-"  # a csv row never certified
