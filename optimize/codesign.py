@@ -63,10 +63,7 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
     if not outcome.success and fallback_exact and not on_the_clock and again is not None:
         retry = solve(variables, objective, cons, start, again, objective_scale=objective_scale)
         attempts.append(f"{_label(again)}: {retry.status}, {retry.iterations} it")
-        retry.iterations += outcome.iterations
-        retry.wall_time_s += outcome.wall_time_s
-        retry.solver_stats = outcome.solver_stats + retry.solver_stats
-        outcome = retry
+        outcome = after_retry(outcome, retry)
     named = dict(getattr(problem, "outputs", {}) or {})
     outputs = {}
     if named:
@@ -74,6 +71,12 @@ def run_codesign(problem, options: SolverOptions = SolverOptions(), initial: dic
         at = [at] if isinstance(at, ca.DM) else at
         outputs = {k: float(v) for k, v in zip(named, at)}
     return CodesignRun(outcome, outputs, attempts)
+
+
+def after_retry(first: SolveOutcome, retry: SolveOutcome) -> SolveOutcome:
+    """The retry's outcome with the iterations, wall time and solver statistics of both runs."""
+    return replace(retry, iterations=first.iterations + retry.iterations, wall_time_s=first.wall_time_s + retry.wall_time_s,
+                   solver_stats=first.solver_stats + retry.solver_stats)
 
 
 def fallback_options(problem, options: SolverOptions) -> SolverOptions | None:

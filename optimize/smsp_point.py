@@ -10,7 +10,7 @@ from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import LPM, SMSPParams
 from optimize.smsp import (CodesignOutcome, DesignMargins, HARDWARE_VARIABLES, InfeasibleRequirements, SMSPDuty, SMSPProblem,
                            SMSPRequirements, decision_variables, grid_not_refined_near, optimize)
-from optimize.codesign import WALL_TIME_STATUSES, fallback_options
+from optimize.codesign import WALL_TIME_STATUSES, after_retry, fallback_options
 from optimize.relaxed import shortfall_verdict
 from optimize.solve import SolverOptions
 from optimize.smsp_certify import certify_design
@@ -169,9 +169,7 @@ def _solve(problem: SMSPProblem, options: SolverOptions, initial: dict | None) -
     if solved.verdict or again is None:
         return solved
     retry = optimize(problem, again, initial, fallback_exact=False)
-    total = replace(retry.solve, iterations=s.iterations + retry.solve.iterations,
-                    wall_time_s=s.wall_time_s + retry.solve.wall_time_s, solver_stats=s.solver_stats + retry.solve.solver_stats)
-    retry = replace(retry, solve=total, attempts=list(first.attempts) + list(retry.attempts))
+    retry = replace(retry, solve=after_retry(s, retry.solve), attempts=list(first.attempts) + list(retry.attempts))
     r = retry.solve
     if not solved.relaxed and not r.success and r.status not in WALL_TIME_STATUSES and r.violated:
         return _Solved(retry, shortfall_verdict(problem, r, options), True)

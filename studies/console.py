@@ -66,17 +66,24 @@ def print_constraints(constraints, indent="  "):
 
 def add_certification_arguments(parser):
     """--records, --target, --workers, --scheduler: the certification over unseen records."""
-    from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET, QUICK_TARGET, records_needed
+    from optimize.certify import DEFAULT_RECORDS
 
     parser.add_argument("--records", type=int, default=None,
                         help=f"unseen records the design is certified on; default the duty's verify_records "
                              f"({DEFAULT_RECORDS})")
-    parser.add_argument("--target", type=float, default=None,
-                        help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g} "
-                             f"({QUICK_TARGET:g} on fewer than {records_needed(DEFAULT_TARGET)} records)")
+    add_target_argument(parser)
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes for the records; default one per core, at most 4")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler (tcp://HOST:PORT)")
+
+
+def add_target_argument(parser):
+    """--target: the pass probability the bound must clear (None: the default for the record count)."""
+    from optimize.certify import DEFAULT_TARGET, QUICK_TARGET, records_needed
+
+    parser.add_argument("--target", type=float, default=None,
+                        help=f"pass probability the 95 %% lower bound must clear; default {DEFAULT_TARGET:g} "
+                             f"({QUICK_TARGET:g} on fewer than {records_needed(DEFAULT_TARGET)} records, as --quick's)")
 
 
 def certification_target(args, records: int) -> float:

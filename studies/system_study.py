@@ -11,12 +11,12 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from optimize.certify import DEFAULT_TARGET, QUICK_RECORDS, QUICK_TARGET, default_target, records_needed
+from optimize.certify import QUICK_RECORDS
 from optimize.pareto import dominated
 from optimize.solve import SolverOptions
 from optimize.system import System
 from optimize.system_run import design_and_certify, load_system
-from studies.console import EXIT_FAILED, EXIT_OK, say
+from studies.console import EXIT_FAILED, EXIT_OK, add_target_argument, certification_target, say
 from studies.reporting import write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 
@@ -60,9 +60,7 @@ def build_parser(system: System) -> argparse.ArgumentParser:
     parser.add_argument("--quick", action="store_true",
                         help=f"points {', '.join(f'{v:g}' for v in sweep.quick_values)} only, {QUICK_RECORDS} records each")
     parser.add_argument("--records", type=int, default=None, help="unseen records per point; default the duty's")
-    parser.add_argument("--target", type=float, default=None,
-                        help=f"pass probability the 95 %% bound must clear; default {DEFAULT_TARGET:g} "
-                             f"({QUICK_TARGET:g} on fewer than {records_needed(DEFAULT_TARGET)} records, as --quick's)")
+    add_target_argument(parser)
     parser.add_argument("--max-iterations", type=int, default=400, help="Ipopt iteration limit per point")
     parser.add_argument("--workers", type=int, default=1, help="points computed at once (Dask LocalCluster when > 1)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
@@ -77,7 +75,7 @@ def main(system: System, argv=None) -> int:
     sweep, out = system.sweep, Path(args.out)
     values = sweep.quick_values if args.quick else sweep.values
     records = args.records or (QUICK_RECORDS if args.quick else system.Duty().verify_records)
-    target = default_target(records) if args.target is None else args.target
+    target = certification_target(args, records)
     module = type(system).__module__
     chains = [Chain((Point(f"{sweep.requirement}={v:g}", {"module": module, "requirement": sweep.requirement,
                                                           "value": float(v), "records": records, "target": target,
