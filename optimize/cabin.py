@@ -47,9 +47,9 @@ from design.systems import cabin_geometry as geo
 from design.systems import cabin_linear as lin
 from design.systems.cabin import GRAVITY_M_S2, LPM, CabinParams
 from optimize.codesign import SolvedRun, run_codesign
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
-from optimize.variables import Variable, VariableSet, narrowed
+from design.contract.variables import Variable, VariableSet, narrowed
 
 PADE_ORDER = 3
 SENSITIVITY_GRID_HZ = tuple(float(f) for f in np.concatenate([np.logspace(np.log10(0.1), np.log10(5.0), 60),

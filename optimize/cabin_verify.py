@@ -27,7 +27,7 @@ from optimize.cabin import (
     rig_params,
 )
 from optimize.certify import DEFAULT_RECORDS, certify
-from optimize.checks import Check, Verification
+from design.contract.checks import Check, Verification
 
 VERIFY_GRID_HZ = tuple(float(f) for f in np.logspace(np.log10(0.05), np.log10(50.0), 600))
 """1.2 % steps up to 50 Hz: the sharp oil-column peaks of small bores sit at 10-15 Hz."""

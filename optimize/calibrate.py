@@ -217,7 +217,7 @@ def read_params_file(path, fields: set, *, owner: str, measurement_only: tuple =
     returned); anything else, a value that is not a number or a file that is not TOML raises
     ResultFileError naming the file and the key."""
     from optimize.result_file import ResultFileError
-    from optimize.schema import tomllib
+    from design.contract.schema import tomllib
 
     where = str(path)
     try:

@@ -23,7 +23,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Sequence
 
-from optimize.checks import Check
+from design.contract.checks import Check
 
 DEFAULT_RECORDS = 50
 QUICK_RECORDS = 29  # the fewest that can show 0.9 at 95 % (records_needed(0.9)): the studies' --quick runs

@@ -2,7 +2,7 @@
 
 Ipopt's ``Invalid_Number_Detected`` names no constraint, and CasADi's warning names a row
 index ("NaN detected for output g, at (row 812, col 0)").  :func:`nonfinite_report` evaluates
-the objective and every :class:`~optimize.constraints.ConstraintGroup` separately, with
+the objective and every :class:`~design.contract.constraints.ConstraintGroup` separately, with
 CasADi Functions of the scaled decision vector, and names what is NaN or Inf by its group,
 its row label (``t = 3.20 s``, a plant and frequency, ...) and the decision values in SI
 units.  When every value is finite it looks at the first derivatives, which is where a
@@ -19,8 +19,8 @@ import re
 import casadi as ca
 import numpy as np
 
-from optimize.constraints import ConstraintSet
-from optimize.variables import VariableSet
+from design.contract.constraints import ConstraintSet
+from design.contract.variables import VariableSet
 
 __all__ = ["diagnose", "diagnose_solve", "nonfinite_report"]
 

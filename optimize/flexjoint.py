@@ -58,9 +58,9 @@ from design.systems.flexjoint import FlexJointParams, PulsePair, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams, Smoothing
 from design.vector_form import VectorForm
 from optimize.codesign import SolvedRun, run_codesign
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
-from optimize.variables import Variable, VariableSet, narrowed
+from design.contract.variables import Variable, VariableSet, narrowed
 
 BAR = 1e5
 CM3 = 1e-6

@@ -37,7 +37,7 @@ from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams
 from design.vector_form import VectorForm
-from optimize.checks import Check, Verification
+from design.contract.checks import Check, Verification
 from optimize.flexjoint import (
     MONITORED, N_COMP, N_X, PEAK_ROWS, FlexJointRequirements, LeadInverseCompensator, closed_loop, peak_limits,
     torque_samples,

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 SLACK_PREFIX = "shortfall of "
 SHORTFALL_TOLERANCE = 1e-4  # a shortfall below this many of its group's scale is met (solver tolerance)

@@ -84,7 +84,7 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
 
     # imported here: optimize.smsp_config imports optimize.smsp; the result file reuses the
     # configuration's ranges, so a value is held to the same range wherever it comes from
-    from optimize.schema import Field, check_value
+    from design.contract.schema import Field, check_value
     from optimize.smsp_config import SCHEMA
 
     schema = SCHEMA[section]
@@ -117,14 +117,14 @@ def _check_table(raw: dict, section: str, cls, where: str) -> dict:
 
 def _json_value(value) -> str:
     """A value as the message shows it: JSON's null, true and false; numbers %g-style; repr otherwise."""
-    from optimize.schema import format_value
+    from design.contract.schema import format_value
 
     text = "null" if value is None else format_value(value)
     return text if len(text) <= 60 else text[:50] + "... (abbreviated)"
 
 
 def _check_tuple(value, name: str, key: str, schema: dict, where: str) -> tuple:
-    from optimize.schema import Field, check_value
+    from design.contract.schema import Field, check_value
 
     schema_key, may_be_empty = _TUPLE_FIELDS[key]
     if not isinstance(value, list):

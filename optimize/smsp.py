@@ -32,9 +32,9 @@ from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSP
 from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
 from optimize.certify import DEFAULT_RECORDS
 from optimize.codesign import SolvedRun, run_codesign
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolveOutcome, SolverOptions
-from optimize.variables import Variable, VariableSet, narrowed
+from design.contract.variables import Variable, VariableSet, narrowed
 
 
 @dataclass(frozen=True)

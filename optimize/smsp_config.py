@@ -6,7 +6,7 @@ from dataclasses import replace
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
 from optimize.smsp import MAX_DEMAND_RECORDS, MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
-from optimize.schema import Field, Schema, load_config
+from design.contract.schema import Field, Schema, load_config
 
 _PARAMS = {
     "bore_m": ("m", 0.02, 0.3, "cylinder bore"),
@@ -108,7 +108,7 @@ def apply_config(values: dict, params=None, req=None, duty=None):
 
 def load_smsp_config(path):
     """(params, requirements, duty) of a TOML file checked against :data:`SCHEMA`, over the defaults;
-    ``optimize.schema.ConfigError`` names what is wrong."""
+    ``design.contract.schema.ConfigError`` names what is wrong."""
     return apply_config(load_config(path, SCHEMA))
 
 

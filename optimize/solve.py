@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.diagnose import diagnose_solve
 from optimize.hard_limit import call_with_hard_limit
 from optimize.limits import SAFETY_WALL_TIME_S  # noqa: F401  (re-exported)
-from optimize.variables import VariableSet
+from design.contract.variables import VariableSet
 from optimize import slsqp
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level", slsqp.CONVERGED)

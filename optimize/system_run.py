@@ -1,4 +1,4 @@
-"""The shared work on any contract system (optimize.system): co-design, certification, result file.
+"""The shared work on any contract system (design.contract.system): co-design, certification, result file.
 
 Numbers only leave this module: a :class:`Design` carries SI values, Ipopt's report and the
 certification, never a CasADi symbol.
@@ -11,14 +11,14 @@ from dataclasses import dataclass, field, replace
 from functools import partial
 
 from optimize.certify import Certification, certify, shortfall
-from optimize.checks import Verification
+from design.contract.checks import Verification
 from optimize.codesign import run_codesign
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.result_file import ResultFileError, base_result, design_values, require
-from optimize.schema import ConfigError
+from design.contract.schema import ConfigError
 from optimize.solve import SolveOutcome, SolverOptions
-from optimize.system import Case, System
-from optimize.variables import VariableSet
+from design.contract.system import Case, System
+from design.contract.variables import VariableSet
 
 
 def load_system(module_name: str) -> System:
@@ -26,7 +26,7 @@ def load_system(module_name: str) -> System:
     module = importlib.import_module(module_name)
     system = getattr(module, "SYSTEM", None)
     if not isinstance(system, System):
-        raise TypeError(f"{module_name}: SYSTEM must be an optimize.system.System instance")
+        raise TypeError(f"{module_name}: SYSTEM must be an design.contract.system.System instance")
     return system
 
 
@@ -41,7 +41,7 @@ class _Problem:
         variables = VariableSet(self.system.variables(self.case))
         model = self.system.model(self.case, variables.symbols())
         if not isinstance(model.constraints, ConstraintSet):
-            raise TypeError(f"{self.system.name}: model().constraints must be an optimize.constraints.ConstraintSet")
+            raise TypeError(f"{self.system.name}: model().constraints must be an design.contract.constraints.ConstraintSet")
         self.outputs = dict(model.outputs)
         return variables, model.objective, model.constraints
 

@@ -20,7 +20,7 @@ from design.systems.smsp_loops import (
     ANALYSIS_GRID, AXES, closed_loop_poles, effective_damping, loop_polynomials, loop_response, margins,
     numeric_coefficients,
 )
-from optimize.checks import Check, Verification  # noqa: F401  (re-exported)
+from design.contract.checks import Check, Verification  # noqa: F401  (re-exported)
 from optimize.simulate import SimulationError, Trace, simulate
 
 

@@ -295,7 +295,7 @@ def write_design_files(out: Path, rows: list[dict], specs: list[dict]):
     """designs/<slug>/result.json of every design point (``hyde verify`` re-checks them)."""
     from design.systems.cabin import CabinParams
     from optimize.cabin import split_values
-    from optimize.checks import Check, Verification
+    from design.contract.checks import Check, Verification
     from optimize.result_file import write_json_atomic
     from studies.cabin_app import result_data
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from optimize.calibrate import calibrate, file_sha256, params_toml
 from optimize.result_file import write_json_atomic
-from studies.cli import CALIBRATIONS
+from studies.registry import CALIBRATIONS
 from studies.console import EXIT_FAILED, EXIT_OK, say
 from studies.reporting import save_figure_atomic, write_text_atomic
 

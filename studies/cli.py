@@ -1,7 +1,7 @@
 """The ``hyde`` command line: optimize, verify, study, demo.
 
-``SYSTEMS`` is the registry.  A system written against the contract (optimize.system: a module
-with a ``SYSTEM``) needs nothing but its line here: ``hyde optimize NAME``, ``hyde verify`` and
+``SYSTEMS`` (studies.registry) is the registry.  A system written against the contract
+(design.contract.system: a module with a ``SYSTEM``) needs nothing but its line there: ``hyde optimize NAME``, ``hyde verify`` and
 ``hyde study NAME`` are derived from it (studies.system_app, studies.system_study).  The three
 published systems still have modules of their own options (``build_parser``),
 ``run_optimize(args)`` and ``run_verify(path)``.  A result file names its system, so
@@ -9,7 +9,6 @@ published systems still have modules of their own options (``build_parser``),
 """
 from __future__ import annotations
 
-from optimize.limits import SAFETY_WALL_TIME_S
 import argparse
 import ast
 import importlib
@@ -20,25 +19,11 @@ import textwrap
 from pathlib import Path
 
 from optimize.result_file import ResultFileError, read_result_file
-from optimize.schema import ConfigError
+from design.contract.schema import ConfigError
 from optimize.certify import DEFAULT_RECORDS
+from optimize.limits import SAFETY_WALL_TIME_S
 from studies.console import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_certification_arguments
-
-SYSTEMS = {
-    "smsp": "studies.smsp_app",
-    "flexjoint": "studies.flexjoint_app",
-    "cabin": "studies.cabin_app",
-    "servo": "design.systems.merritt_servo",
-}
-CALIBRATIONS = {"cabin": "optimize.cabin_calibration", "flexjoint": "optimize.flexjoint_calibration"}
-STUDIES = {
-    "smsp-pareto": "studies.smsp_pareto",
-    "smsp-batch": "studies.smsp_batch",
-    "smsp-circuits": "studies.smsp_circuits",
-    "smsp-design": "studies.smsp_design",
-    "flexjoint": "studies.flexjoint_study",
-    "cabin": "studies.cabin_study",
-}
+from studies.registry import CALIBRATIONS, STUDIES, SYSTEMS  # noqa: F401  (the registry, re-exported)
 
 
 def is_contract_system(module_name: str) -> bool:

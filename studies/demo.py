@@ -19,7 +19,7 @@ from pathlib import Path
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
 from optimize.certify import DEFAULT_RECORDS, scheduler_map, shared_workers
-from optimize.checks import Verification
+from design.contract.checks import Verification
 from optimize.result import result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize, prefetch_demand
 from optimize.smsp_certify import certify_design

@@ -10,7 +10,7 @@ from design.profiles.seastate import ship_response
 from optimize.result import load_result, result_dict, write_json_atomic
 from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, design_values, optimize
 from optimize.smsp_point import MARGIN_RETRIES, describe_margins, tightened_margins
-from optimize.checks import Verification
+from design.contract.checks import Verification
 from optimize.smsp_certify import certify_design
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
                              print_constraints, print_solve, say, solver_options)

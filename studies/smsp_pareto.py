@@ -294,7 +294,7 @@ def load_config_dict(path) -> dict:
     section -> key -> value; {} without a path."""
     if not path:
         return {}
-    from optimize.schema import load_config
+    from design.contract.schema import load_config
     from optimize.smsp_config import SCHEMA
 
     return load_config(path, SCHEMA)

@@ -1,4 +1,4 @@
-"""``hyde optimize NAME`` and ``hyde verify`` for any contract system (optimize.system).
+"""``hyde optimize NAME`` and ``hyde verify`` for any contract system (design.contract.system).
 
 The options are derived from the system's declared Requirements and Duty: one ``--name`` per
 field, with its unit, default and allowed range in the help; ``--config FILE`` (TOML with
@@ -11,8 +11,8 @@ import argparse
 from pathlib import Path
 
 from optimize.result_file import read_result_file, write_json_atomic
-from optimize.schema import load_config
-from optimize.system import System
+from design.contract.schema import load_config
+from design.contract.system import System
 from optimize.system_run import Design, certify_design, design_and_certify, load_design, result_data
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
                              certification_target, certification_workers, print_certification, print_constraints,

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from optimize.system import Trace  # noqa: E402
+from design.contract.system import Trace  # noqa: E402
 from studies.axes import engineering_axis  # noqa: E402
 from studies.reporting import save_figure_atomic  # noqa: E402
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import dominated
 from optimize.solve import SolverOptions
-from optimize.system import System
+from design.contract.system import System
 from optimize.system_run import design_and_certify, load_system
 from studies.console import EXIT_FAILED, EXIT_OK, add_target_argument, certification_target, say
 from studies.reporting import write_text_atomic

@@ -6,7 +6,7 @@ included) whose names do not start with ``_``; and the methods of those classes 
 not start with ``_`` (so ``__init__`` and the other dunders are left out). Left out as well:
 functions nested in functions, ``@<name>.setter`` / ``.deleter`` methods (the property's getter
 carries the docstring), ``@overload`` stubs, and a contract system's implementations of the
-methods ``optimize.system.System`` documents (the contract says what each one returns).
+methods ``design.contract.system.System`` documents (the contract says what each one returns).
 """
 import ast
 from pathlib import Path
@@ -40,7 +40,7 @@ def _exempt(node):
 
 
 def _contract_methods(root=ROOT):
-    """Names of the documented methods of the contract's base class, optimize.system.System."""
+    """Names of the documented methods of the contract's base class, design.contract.system.System."""
     tree = ast.parse((root / "optimize" / "system.py").read_text(encoding="utf-8"))
     base = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "System")
     return {m.name for m in base.body if isinstance(m, ast.FunctionDef) and ast.get_docstring(m)}

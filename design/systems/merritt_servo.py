@@ -1,7 +1,7 @@
 """Merritt's position servo: a valve-controlled single-rod cylinder moving a mass, pump and accumulator supply.
 
 The textbook servo (H. E. Merritt, Hydraulic Control Systems, 1967, ch. 5-7), written only against
-hyde's system contract (optimize.system; docs/writing_a_system.md): a critical-centre four-way
+hyde's system contract (design.contract.system; docs/writing_a_system.md): a critical-centre four-way
 valve (two three-way valves on opposite spools), a single-rod cylinder, a mass with viscous friction
 and a load force, a compensated pump and a gas accumulator; proportional position feedback with
 load-force feedback (damping the oil column at the cost of stiffness).  Pressures are gauge.
@@ -24,11 +24,11 @@ from design.integrate import held_input_step
 from design.linear import siso_coefficients
 from design.profiles.moves import PEAK_ACCELERATION, PEAK_VELOCITY, minimum_jerk
 from design.smooth import saturation
-from optimize.checks import Check
-from optimize.constraints import ConstraintSet
-from optimize.loop_shaping import add_loop_rows, loop_checks
-from optimize.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
-from optimize.variables import Variable
+from design.contract.checks import Check
+from design.contract.constraints import ConstraintSet
+from design.control.loop_shaping import add_loop_rows, loop_checks
+from design.contract.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
+from design.contract.variables import Variable
 
 DESCRIPTION = ("Merritt's position servo: a valve-controlled single-rod cylinder moving a mass, pump and "
                "accumulator supply (a fourth system, written only against the contract)")

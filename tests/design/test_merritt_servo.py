@@ -16,7 +16,7 @@ from design.components.cylinder import chamber_volume_m3
 from design.profiles.moves import PEAK_ACCELERATION, PEAK_VELOCITY
 from design.systems import merritt_servo as servo
 from design.linear import hurwitz_minors
-from optimize.loop_shaping import characteristic
+from design.control.loop_shaping import characteristic
 from optimize.system_run import certify_design, design_and_certify, load_design, result_data
 
 SYSTEM = servo.SYSTEM

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from optimize.calibrate import DataError, FitParameter, fit, read_measurements
-from optimize.schema import tomllib
+from design.contract.schema import tomllib
 from studies import cli
 
 COLUMNS = {"x": "s", "y": "-"}

@@ -10,7 +10,7 @@ from optimize.certify import (
     DEFAULT_TARGET, EVERY_REQUIREMENT, QUICK_RECORDS, QUICK_TARGET, certify, clopper_pearson_lower, default_target,
     passes_needed, records_needed, shared_workers, shortfall, tally,
 )
-from optimize.checks import Check
+from design.contract.checks import Check
 
 
 def test_all_passed_bound_is_the_closed_form():

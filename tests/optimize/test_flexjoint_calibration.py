@@ -17,7 +17,7 @@ import pytest
 
 import optimize.flexjoint_calibration as cal
 from optimize.calibrate import DataError
-from optimize.schema import tomllib
+from design.contract.schema import tomllib
 from studies import cli
 
 SIGMA = 0.015  # V^2, the data file's stated assumption

@@ -19,7 +19,7 @@ import pytest
 
 from design.control.cartesian import AXIS_GAIN_FIELDS
 from design.systems.smsp import SMSPParams
-from optimize.checks import Check
+from design.contract.checks import Check
 from optimize.smsp import (MARGIN_GRID_RAD_S, MARGIN_REFINEMENT, DesignMargins, SMSPDuty, SMSPRequirements,
                            loop_function, split_values)
 from optimize.smsp_point import describe_margins, tightened_margins
@@ -111,7 +111,7 @@ def test_the_refined_grid_sees_the_peak_the_fixed_grid_misses(narrow_peak_design
 
 def test_a_check_with_or_without_a_frequency_survives_the_stored_json_round_trip():
     """Studies store rows as strict JSON and rebuild checks with Check(**c) (studies/cabin_study.py)."""
-    from optimize.checks import Verification
+    from design.contract.checks import Verification
     v = Verification([gain_margin_short(1.62), Check("heave damping", 0.69, 0.7, "-", False, "payload 0 kN")])
     back = [Check(**c) for c in json.loads(json.dumps(v.as_dict(), allow_nan=False))["checks"]]
     assert back == v.checks

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from optimize.checks import Check
+from design.contract.checks import Check
 from optimize.smsp import DesignMargins
 from optimize.smsp_point import tightened_margins
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from design.systems.smsp import SMSPParams
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.multistart import starting_point, verdict
 from optimize.pareto import Front, dominated
 from optimize.sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements
 from optimize.solve import SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 
 def test_multipliers_are_d_objective_d_bound():

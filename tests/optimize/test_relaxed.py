@@ -3,10 +3,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.relaxed import relax
 from optimize.solve import SolverOptions
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 
 def problem():

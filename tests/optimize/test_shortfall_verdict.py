@@ -4,10 +4,10 @@ geometric travel bound) or the solve failed."""
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.relaxed import shortfall_verdict
 from optimize.solve import ConstraintReport, SolveOutcome, SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 
 class _Problem:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from optimize import slsqp
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 
 def _disc_problem(upper_b=5.0, radius_sq=4.0):

@@ -2,9 +2,9 @@
 import casadi as ca
 import numpy as np
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.solve import SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 
 def _rosenbrock(options, capsys):

@@ -5,10 +5,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimize.checks import Check
-from optimize.constraints import ConstraintSet
-from optimize.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
-from optimize.variables import Variable
+from design.contract.checks import Check
+from design.contract.constraints import ConstraintSet
+from design.contract.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
+from design.contract.variables import Variable
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.hard_limit import ChildFailed, call_with_hard_limit, can_fork
 from optimize.solve import KILLED_STATUS, SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 pytestmark = pytest.mark.skipif(not can_fork(), reason="the hard limit needs os.fork (POSIX)")
 

@@ -10,10 +10,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
+from design.contract.constraints import ConstraintSet
 from optimize.diagnose import diagnose, nonfinite_report
 from optimize.solve import SolverOptions, solve
-from optimize.variables import Variable, VariableSet
+from design.contract.variables import Variable, VariableSet
 
 BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
 QUIET = SolverOptions(max_iterations=50, max_wall_time_s=20.0)

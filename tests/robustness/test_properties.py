@@ -4,7 +4,7 @@ Three families, each drawn by hypothesis with modest example counts (the folder 
 about two minutes on a shared 2-core machine):
 
 * the TOML configuration loader (``optimize.smsp_config.load_smsp_config``): whatever the
-  file holds, the only exception is :class:`optimize.schema.ConfigError`, every line of its
+  file holds, the only exception is :class:`design.contract.schema.ConfigError`, every line of its
   message starts with the file's path and names the offending field (or says the file is
   not TOML), and near-miss keys and sections get a "did you mean" suggestion;
 * the command line (``studies.cli.main``): argument lists that must be rejected before any
@@ -51,7 +51,7 @@ from design.systems.smsp import (
 from optimize.smsp import SMSPDuty
 from studies import cli, smsp_app
 from studies.cli import SYSTEMS
-from optimize.schema import ConfigError
+from design.contract.schema import ConfigError
 from optimize.smsp_config import SCHEMA, load_smsp_config
 
 FAST = settings(max_examples=75, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 from unittest import mock
 
 from design.systems.smsp import SMSPParams, paper_style_gains
-from optimize.checks import Check
+from design.contract.checks import Check
 from optimize.smsp import DesignMargins
 from studies import cli, console, smsp_app
 

@@ -1,10 +1,10 @@
-"""optimize/variables.py and optimize/constraints.py: scaling and bookkeeping."""
+"""design/contract/variables.py and design/contract/constraints.py: scaling and bookkeeping."""
 import casadi as ca
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
-from optimize.variables import Variable, VariableSet
+from design.contract.constraints import ConstraintSet
+from design.contract.variables import Variable, VariableSet
 
 
 def test_scale_and_unscale_round_trip():

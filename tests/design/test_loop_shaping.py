@@ -1,4 +1,4 @@
-"""optimize/loop_shaping.py on the loop whose answers are known in closed form:
+"""design/control/loop_shaping.py on the loop whose answers are known in closed form:
 L(s) = K / (s (tau s + 1)), T(s) = K / (tau s^2 + s + K)."""
 import math
 
@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from optimize.constraints import ConstraintSet
-from optimize.loop_shaping import add_loop_rows, characteristic, loop_checks
+from design.contract.constraints import ConstraintSet
+from design.control.loop_shaping import add_loop_rows, characteristic, loop_checks
 
 TAU = 0.01
 

@@ -1,11 +1,11 @@
-"""The system contract (optimize.system) and the shared work on it (optimize.system_run,
+"""The system contract (design.contract.system) and the shared work on it (optimize.system_run,
 studies.system_app), on the smallest system there is (tests/optimize/toy_system.py)."""
 import json
 
 import pytest
 
 from optimize.result_file import ResultFileError, write_json_atomic
-from optimize.schema import ConfigError
+from design.contract.schema import ConfigError
 from optimize.system_run import codesign, certify_design, design_and_certify, load_design, reserved_case, result_data
 from studies import system_app
 from tests.optimize.toy_system import SYSTEM, ToyDuty, ToyRequirements

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from design.linear import cabs2, cadd, cdiv, hurwitz_minors, polyval_jw
-from optimize.checks import Check
+from design.contract.checks import Check
 
 GRID_POINTS = 96  # the |S| rows: 0.1 to 100 x the bandwidth, 1.075 apart (the check finds the peak between)
 CHECK_POINTS = 3000

@@ -1,4 +1,4 @@
-"""Tests for :mod:`optimize.schema`, the TOML configuration validator."""
+"""Tests for :mod:`design.contract.schema`, the TOML configuration validator."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from optimize.schema import ConfigError, Field, describe, load_config, validate
+from design.contract.schema import ConfigError, Field, describe, load_config, validate
 
 SCHEMA = {
     "plant": {

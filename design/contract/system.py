@@ -26,7 +26,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from optimize.schema import ConfigError, Field, check_value, validate
+from design.contract.schema import ConfigError, Field, check_value, validate
 
 SPEC = "hyde.spec"  # the dataclass-field metadata key that holds a quantity's Field
 
@@ -115,7 +115,7 @@ class Model:
     """What :meth:`System.model` returns: CasADi expressions of the decision variables."""
 
     objective: object  # ca.MX [the objective's SI unit, System.objective]
-    constraints: object  # optimize.constraints.ConstraintSet
+    constraints: object  # design.contract.constraints.ConstraintSet
     outputs: dict = field(default_factory=dict)  # name -> ca.MX, evaluated at the optimum
 
 
@@ -181,7 +181,7 @@ class System:
         return Case(**parts)
 
     def variables(self, case: Case) -> list:
-        """The decision variables (optimize.variables.Variable), SI units, bounds and scales."""
+        """The decision variables (design.contract.variables.Variable), SI units, bounds and scales."""
         raise NotImplementedError
 
     def model(self, case: Case, x: dict) -> Model:
@@ -193,7 +193,7 @@ class System:
         raise NotImplementedError
 
     def static_checks(self, case: Case, design: dict) -> list:
-        """Checks (optimize.checks.Check) of the design that need no record: its linear loops."""
+        """Checks (design.contract.checks.Check) of the design that need no record: its linear loops."""
         raise NotImplementedError
 
     def record_checks(self, case: Case, design: dict, seed: int) -> list:
