@@ -30,9 +30,30 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 __all__ = ["Field", "Schema", "ConfigError", "validate", "load_config", "describe", "check_value",
-           "format_value"]
+           "format_value", "DIMENSIONLESS", "shown_unit", "snap_to_range"]
 
 _KINDS = (float, int, str, bool)
+
+DIMENSIONLESS = "1"
+"""The unit of a dimensionless number (a ratio, a count, a gain), as the SI writes it: a numeric
+field must state its unit, and this one says it has none.  Messages and help show no unit for it."""
+
+
+def shown_unit(unit: str) -> str:
+    """The unit as messages print it: nothing for a dimensionless (or unit-less text) field."""
+    return "" if unit in ("", DIMENSIONLESS) else unit
+
+
+def snap_to_range(value: float, low: float | None, high: float | None, rel: float) -> float:
+    """``value``, or the bound it lies on within a relative ``rel`` of the range's magnitude
+    (max(|low|, |high|)), e.g. 0.9500000000000001 -> 0.95; a value further out is returned as is,
+    for the range check to refuse."""
+    bounds = [b for b in (low, high) if b is not None]
+    size = max((abs(b) for b in bounds), default=1.0) or 1.0  # a range [0, 0] is measured against 1
+    for bound in bounds:
+        if abs(value - bound) <= rel * size:
+            return bound
+    return value
 
 
 @dataclass(frozen=True)
@@ -44,7 +65,8 @@ class Field:
     name : str
         Key inside its section, SI-suffixed, e.g. ``"bore_m"``.
     unit : str
-        Unit symbol, e.g. ``"m"``, ``"N"``, ``"Pa"``; ``""`` if dimensionless.
+        Unit symbol, e.g. ``"m"``, ``"N"``, ``"Pa"``; :data:`DIMENSIONLESS` (``"1"``) for a
+        dimensionless number, ``""`` for text and true/false fields.
     kind : type
         One of ``float``, ``int``, ``str`` or ``bool``.
     low, high : float or None, optional
@@ -165,11 +187,13 @@ def _fmt(value: object) -> str:
 
 def _with_unit(text: str, unit: str) -> str:
     """Append ``unit`` to ``text`` with a space, if there is a unit."""
+    unit = shown_unit(unit)
     return f"{text} {unit}" if unit else text
 
 
 def _paren_unit(unit: str) -> str:
     """Return ``" (unit)"`` or ``""`` for dimensionless fields."""
+    unit = shown_unit(unit)
     return f" ({unit})" if unit else ""
 
 
@@ -568,7 +592,7 @@ def _describe_allowed(field: Field) -> str:
 
 def _describe_row(key: str, field: Field) -> tuple[str, ...]:
     """Return the table cells (key, unit, type, allowed, description)."""
-    unit = field.unit or "-"
+    unit = shown_unit(field.unit) or "-"
     kind = field.kind.__name__
     return (key, unit, kind, _describe_allowed(field), field.description)
 

@@ -7,13 +7,13 @@ import numpy as np
 
 from design.contract.checks import Check
 from design.contract.constraints import ConstraintSet
-from design.contract.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
+from design.contract.system import DIMENSIONLESS, Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
 from design.contract.variables import Variable
 
 
 @dataclass(frozen=True)
 class ToyParameters(Declared):
-    scatter: float = quantity(0.05, "", 0.0, 1.0, "relative scatter of the gain's effect between records")
+    scatter: float = quantity(0.05, DIMENSIONLESS, 0.0, 1.0, "relative scatter of the gain's effect between records")
 
 
 @dataclass(frozen=True)
@@ -23,7 +23,7 @@ class ToyRequirements(Declared):
 
 @dataclass(frozen=True)
 class ToyDuty(DutyRecords):
-    design_records: int = quantity(2, "", 1, 100, "records the optimiser designs on", kind=int)
+    design_records: int = quantity(2, DIMENSIONLESS, 1, 100, "records the optimiser designs on", kind=int)
 
 
 class ToySystem(System):
@@ -41,7 +41,7 @@ class ToySystem(System):
 
     def model(self, case, x):
         cons = ConstraintSet()
-        cons.add("effect", x["gain_n"], lower=case.requirements.min_effect, unit="N")
+        cons.add("effect", x["gain_n"], lower=case.requirements.min_effect, unit="N", checked_by="effect")
         return Model(x["gain_n"] ** 2, cons, {"gain_n": x["gain_n"]})
 
     def initial_guess(self, case):
