@@ -26,13 +26,17 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from design.contract.schema import ConfigError, Field, check_value, validate
+from design.contract.schema import DIMENSIONLESS, ConfigError, Field, check_value, validate
 
 SPEC = "hyde.spec"  # the dataclass-field metadata key that holds a quantity's Field
 
 
 def quantity(default, unit: str, low=None, high=None, description: str = "", *, kind=float, choices=None):
-    """A dataclass field with its unit, inclusive range [low, high] and one-line meaning."""
+    """A dataclass field with its unit, inclusive range [low, high] and one-line meaning.  A
+    dimensionless number says so with the unit ``DIMENSIONLESS`` ("1"); text fields take ""."""
+    if low is not None and high is not None and not low <= high:
+        raise ValueError(f"quantity({default!r}, {unit!r}, low={low!r}, high={high!r}, {description!r}): the range "
+                         f"is empty; low must be <= high")
     return field(default=default, metadata={SPEC: Field("", unit, kind, low, high, choices, description)})
 
 
@@ -77,10 +81,10 @@ class DutyRecords(Declared):
     """The seeds of a duty's records: the optimiser designs on ``design_records`` records from
     ``design_seed``; certification uses ``verify_records`` other records from ``verify_seed``."""
 
-    design_seed: int = quantity(1, "", 0, 10**9, "first record the optimiser designs on", kind=int)
-    design_records: int = quantity(4, "", 1, 1000, "records the optimiser designs on", kind=int)
-    verify_seed: int = quantity(1001, "", 0, 10**9, "first unseen record of the certification", kind=int)
-    verify_records: int = quantity(50, "", 1, 100000, "unseen records the design is certified on", kind=int)
+    design_seed: int = quantity(1, DIMENSIONLESS, 0, 10**9, "first record the optimiser designs on", kind=int)
+    design_records: int = quantity(4, DIMENSIONLESS, 1, 1000, "records the optimiser designs on", kind=int)
+    verify_seed: int = quantity(1001, DIMENSIONLESS, 0, 10**9, "first unseen record of the certification", kind=int)
+    verify_records: int = quantity(50, DIMENSIONLESS, 1, 100000, "unseen records the design is certified on", kind=int)
 
     def design_seeds(self) -> list[int]:
         """Seeds of the records the optimiser sees."""

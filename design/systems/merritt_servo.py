@@ -27,7 +27,7 @@ from design.smooth import saturation
 from design.contract.checks import Check
 from design.contract.constraints import ConstraintSet
 from design.control.loop_shaping import add_loop_rows, loop_checks
-from design.contract.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
+from design.contract.system import DIMENSIONLESS, Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
 from design.contract.variables import Variable
 
 DESCRIPTION = ("Merritt's position servo: a valve-controlled single-rod cylinder moving a mass, pump and "
@@ -42,15 +42,15 @@ class Parameters(Declared):
 
     mass_kg: float = quantity(500.0, "kg", 1.0, 1e5, "moving mass")
     stroke_m: float = quantity(0.3, "m", 0.05, 3.0, "cylinder stroke; the piston works about mid-stroke")
-    rod_to_bore: float = quantity(0.5, "", 0.2, 0.8, "rod diameter / bore")
+    rod_to_bore: float = quantity(0.5, DIMENSIONLESS, 0.2, 0.8, "rod diameter / bore")
     dead_volume_m3: float = quantity(2e-4, "m^3", 1e-6, 0.01, "oil between valve and piston at the end of each chamber")
     friction_n_s_m: float = quantity(2000.0, "N s/m", 0.0, 1e6, "viscous friction of piston, rod seals and guide")
     bulk_modulus_pa: float = quantity(690e6, "Pa", 1e8, 2e9, "effective bulk modulus of the oil, hoses included")
     valve_rated_drop_pa: float = quantity(3.5e6, "Pa", 1e5, 2e7, "drop per land at which the valve's flow is rated")
     valve_time_constant_s: float = quantity(1 / (2 * math.pi * 60), "s", 1e-4, 0.1, "spool first-order lag")
     valve_leakage_m3_s_pa: float = quantity(1e-13, "m^3/(s Pa)", 0.0, 1e-10, "laminar leakage per land at centre")
-    precharge_fraction: float = quantity(0.9, "", 0.25, 0.95, "accumulator pre-charge / lowest working pressure")
-    polytropic_index: float = quantity(1.4, "", 1.0, 1.67, "accumulator gas: 1 isothermal, 1.4 adiabatic")
+    precharge_fraction: float = quantity(0.9, DIMENSIONLESS, 0.25, 0.95, "accumulator pre-charge / lowest working pressure")
+    polytropic_index: float = quantity(1.4, DIMENSIONLESS, 1.0, 1.67, "accumulator gas: 1 isothermal, 1.4 adiabatic")
 
 
 @dataclass(frozen=True)
@@ -59,9 +59,9 @@ class Requirements(Declared):
 
     bandwidth_hz: float = quantity(4.0, "Hz", 0.1, 100.0, "closed-loop -3 dB bandwidth of position")
     stiffness_n_m: float = quantity(2e6, "N/m", 0.0, 1e10, "static stiffness against the load force")
-    sensitivity_peak: float = quantity(2.0, "", 1.1, 10.0, "peak of |S(jw)|: 2 keeps >= 6 dB and >= 29 deg margins")
+    sensitivity_peak: float = quantity(2.0, DIMENSIONLESS, 1.1, 10.0, "peak of |S(jw)|: 2 keeps >= 6 dB and >= 29 deg margins")
     tracking_error_m: float = quantity(0.02, "m", 1e-5, 1.0, "largest |reference - position| on a record")
-    supply_sag: float = quantity(0.15, "", 0.01, 0.6, "largest fall of the supply below its setting, fraction")
+    supply_sag: float = quantity(0.15, DIMENSIONLESS, 0.01, 0.6, "largest fall of the supply below its setting, fraction")
     min_chamber_pa: float = quantity(0.3e6, "Pa", 0.0, 1e7, "lowest chamber pressure (no cavitation)")
 
 
@@ -69,7 +69,7 @@ class Requirements(Declared):
 class Duty(DutyRecords):
     """Random point-to-point moves under random load changes, and the records' seeds."""
 
-    design_records: int = quantity(8, "", 2, 1000, "records the optimiser designs on", kind=int)
+    design_records: int = quantity(8, DIMENSIONLESS, 2, 1000, "records the optimiser designs on", kind=int)
     duration_s: float = quantity(8.0, "s", 1.0, 600.0, "length of a record")
     move_m: float = quantity(0.1, "m", 1e-3, 1.0, "moves go to targets uniform in +-move_m about mid-stroke")
     move_time_s: float = quantity(0.8, "s", 0.01, 60.0, "a move lasts 1-2 x this (minimum-jerk profile)")
@@ -77,7 +77,7 @@ class Duty(DutyRecords):
     load_force_n: float = quantity(5000.0, "N", 0.0, 1e7, "load force levels uniform in +-load_force_n")
     load_change_s: float = quantity(1.0, "s", 0.01, 600.0, "mean time between load changes (exponential)")
     load_ramp_s: float = quantity(0.1, "s", 0.0, 10.0, "a load change ramps over this time (minimum-jerk)")
-    demand_z: float = quantity(3.0, "", 0.0, 10.0, "accumulator sizing: mean + z std of the design records' demand")
+    demand_z: float = quantity(3.0, DIMENSIONLESS, 0.0, 10.0, "accumulator sizing: mean + z std of the design records' demand")
     dt_s: float = quantity(5e-4, "s", 1e-5, 5e-3, "simulation step (classical RK4, inputs held)")
 
 
