@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from design.contract.schema import snap_to_range
+
 FORMAT = "hyde-result/1"
 
 
@@ -140,9 +142,10 @@ def require(data, key, kind, where):
 
 
 def design_values(data: dict, variables, where: str, implied: dict | None = None) -> dict[str, float]:
-    """The design section's values, each a finite number inside its variable's bounds;
-    ``implied`` gives the value of a variable added after a file was written (what the file
-    meant by leaving it out), any other missing variable is an error."""
+    """The design section's values, each a finite number inside its variable's bounds (a value on
+    a bound within rounding, schema.ON_BOUND, is put on it, where the solve left it); ``implied``
+    gives the value of a variable added after a file was written (what the file meant by leaving
+    it out), any other missing variable is an error."""
     design = require(data, "design", dict, where)
     values = {}
     for name, entry in design.items():
@@ -158,6 +161,7 @@ def design_values(data: dict, variables, where: str, implied: dict | None = None
     for v in variables:
         if v.name not in values:
             raise ResultFileError(f"{where}: design.{v.name} is missing")
+        values[v.name] = snap_to_range(values[v.name], v.lower, v.upper)
         if not (v.lower <= values[v.name] <= v.upper):
             raise ResultFileError(f"{where}: design.{v.name} = {values[v.name]:g} is out of range; allowed {v.lower:g} to {v.upper:g}")
     return values

@@ -30,7 +30,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 __all__ = ["Field", "Schema", "ConfigError", "validate", "load_config", "describe", "check_value",
-           "format_value", "DIMENSIONLESS", "shown_unit", "snap_to_range"]
+           "format_value", "DIMENSIONLESS", "ON_BOUND", "shown_unit", "snap_to_range"]
 
 _KINDS = (float, int, str, bool)
 
@@ -44,7 +44,12 @@ def shown_unit(unit: str) -> str:
     return "" if unit in ("", DIMENSIONLESS) else unit
 
 
-def snap_to_range(value: float, low: float | None, high: float | None, rel: float) -> float:
+ON_BOUND = 1e-9
+"""A value this close to a bound, relative to the range's magnitude, is on it: rounding (a scaled
+solve's unscaling, a solver's last step), not a design outside or inside its range."""
+
+
+def snap_to_range(value: float, low: float | None, high: float | None, rel: float = ON_BOUND) -> float:
     """``value``, or the bound it lies on within a relative ``rel`` of the range's magnitude
     (max(|low|, |high|)), e.g. 0.9500000000000001 -> 0.95; a value further out is returned as is,
     for the range check to refuse."""

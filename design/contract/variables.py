@@ -11,6 +11,8 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from design.contract.schema import snap_to_range
+
 
 @dataclass(frozen=True)
 class Variable:
@@ -79,10 +81,11 @@ class VariableSet:
         return np.array(out)
 
     def unscale(self, y) -> dict[str, float]:
-        """{name: physical value [SI]} from a scaled vector; no clipping (unlike :meth:`scale`)."""
+        """{name: physical value [SI]} from a scaled vector; no clipping (unlike :meth:`scale`), but a
+        value on its bound within rounding (schema.ON_BOUND) is that bound exactly: (0.95 / n) * n
+        may be 0.9500000000000001, which a result file's range check would refuse."""
         y = np.asarray(y, dtype=float).ravel()
-        return {v.name: float(y[i] * v.nominal) for i, v in enumerate(self.variables)}
-
+        return {v.name: snap_to_range(float(y[i] * v.nominal), v.lower, v.upper) for i, v in enumerate(self.variables)}
 
 def narrowed(variables: list[Variable], bounds: dict) -> list[Variable]:
     """``variables`` with some bounds narrowed, ``bounds`` = {name: (lower, upper)} in SI; equal
