@@ -14,7 +14,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
+
 from design.systems.flexjoint import check_range, numeric_or_none
+from design.vector_form import VectorForm
 
 IDENTIFIED_GAIN_S = 0.025
 """K_OL, identified from Fig. 3.6 (sec. 3.3.1)."""
@@ -183,3 +186,79 @@ def loop_coefficients(law: FirstOrderLaw, plant_num, plant_den, measured_num=Non
         return num, polymul(c_den, plant_den)
     loop_num = num if measured_num is None else polymul(c_num, measured_num)
     return num, polyadd(polymul(c_den, plant_den), loop_num)
+
+
+# --- the compensator --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LeadInverseCompensator(VectorForm):
+    """Open-loop compensator C(s) = (tau s + 1) / (K (s + eps)) x (tau_z s + 1) / (tau_p s + 1).
+
+    The first factor is sec. 3.3.2's inverse of eq. 3.14, K_OL s / (tau_o s + 1), with Fig. 3.15's
+    pole eps (:class:`design.control.flexjoint_controllers.InverseCompensator`, whose first-order
+    law it uses); the second is a lead, hyde's addition: the thesis's inverse leaves the amplifier
+    (eq. 3.9) and the valve (eq. 3.1) uncompensated, 18 deg of lag at 10 Hz and 36 deg at 15 Hz.
+    tau_z = tau_p switches the lead off.  Like every compensator of the thesis it acts on the
+    desired acceleration in volts, alpha_d,v (Fig. 3.15): feedforward, no feedback.
+
+    Two states: x[0] the inverse's integrator, x[1] the lead's filter.
+    """
+
+    gain_s: float = STEP_MODEL_GAIN / STEP_MODEL_CORNER_RAD_S
+    """K: the gain K_OL of the model inverted, K_OL s / (tau_o s + 1) (eq. 3.14) [s]; default sec.
+    5.4.3's 0.4 / 15.71 = 0.02546 s."""
+    time_constant_s: float = 1.0 / STEP_MODEL_CORNER_RAD_S
+    """tau: the inverse's zero at -1/tau (eq. 3.14's tau_o)."""
+    pole_rad_s: float = 0.0
+    """eps: the inverse's pole (sec. 3.3.2; the thesis adopted 0)."""
+    lead_time_constant_s: float = 1.0e-3
+    """tau_z: the lead's zero at -1/tau_z."""
+    lead_filter_s: float = 1.0e-3
+    """tau_p: the lead's pole at -1/tau_p."""
+
+    feedback = False  # a class attribute, not a field: what tracking_coefficients asks a law
+    N_STATES = 2
+
+    def __post_init__(self):
+        check_range("LeadInverseCompensator", "gain_s", self.gain_s, low=0.0)
+        check_range("LeadInverseCompensator", "time_constant_s", self.time_constant_s, low=0.0, low_inclusive=True)
+        check_range("LeadInverseCompensator", "pole_rad_s", self.pole_rad_s, low=0.0, low_inclusive=True)
+        check_range("LeadInverseCompensator", "lead_time_constant_s", self.lead_time_constant_s, low=0.0,
+                    low_inclusive=True)
+        check_range("LeadInverseCompensator", "lead_filter_s", self.lead_filter_s, low=0.0)
+
+    @classmethod
+    def thesis_inverse(cls) -> "LeadInverseCompensator":
+        """Sec. 5.4.3's full inverse of 0.4 s / (s + 15.71), 2.50 + 39.28 / s, without lead."""
+        return cls()
+
+    def inverse(self) -> InverseCompensator:
+        """The inverse factor alone, (tau s + 1) / (K (s + eps)), lead left out."""
+        return InverseCompensator(self.gain_s, self.time_constant_s, self.pole_rad_s)
+
+    def law(self):
+        """Itself: tracking_coefficients(sim, compensator) asks for ``law().feedback`` and
+        ``law().coefficients()``."""
+        return self
+
+    def coefficients(self):
+        """(num, den) of C(s), highest power first (numbers or CasADi symbols)."""
+        c_num, c_den = self.inverse().law().coefficients()
+        return (polymul(c_num, [self.lead_time_constant_s, 1.0]), polymul(c_den, [self.lead_filter_s, 1.0]))
+
+    def _lead_output(self, x_lead, e):
+        ratio = self.lead_time_constant_s / self.lead_filter_s
+        return ratio * e + (1.0 - ratio) * x_lead
+
+    def state_derivative(self, x, e):
+        """d/dt [integrator, lead filter] for input e = alpha_d,v [V]."""
+        law = self.inverse().law()
+        return ca.vertcat(law.state_derivative(x[0], self._lead_output(x[1], e)), (e - x[1]) / self.lead_filter_s)
+
+    def output(self, x, e):
+        """v_e [V], the servo-amplifier input."""
+        return self.inverse().law().output(x[0], self._lead_output(x[1], e))
+
+    @property
+    def high_frequency_gain(self):
+        """|C(j inf)| = tau tau_z / (K tau_p) [V/V]."""
+        return self.time_constant_s * self.lead_time_constant_s / (self.gain_s * self.lead_filter_s)
