@@ -23,7 +23,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Sequence
 
-from design.contract.checks import Check
+from design.contract.checks import Check, relative_shortfall, shortfall  # noqa: F401  (re-exported)
 
 DEFAULT_RECORDS = 50
 QUICK_RECORDS = 29  # the fewest that can show 0.9 at 95 % (records_needed(0.9)): the studies' --quick runs
@@ -91,18 +91,6 @@ def check_target(target: float, confidence: float) -> None:
         raise ValueError(f"target = {target!r} must lie strictly between 0 and 1 (a pass probability)")
     if not (isinstance(confidence, (int, float)) and 0.0 < confidence < 1.0):
         raise ValueError(f"confidence = {confidence!r} must lie strictly between 0 and 1")
-
-
-def shortfall(check: Check) -> float:
-    """How far ``check`` is from failing, in its unit: positive passes, negative fails.
-
-    A check's sense (an upper or a lower limit) is read from the check itself: a passing check
-    below its limit is an upper limit, and so on.
-    """
-    if check.measured == check.limit or not (math.isfinite(check.measured) and math.isfinite(check.limit)):
-        return 0.0 if check.passed else -math.inf
-    upper = (check.measured < check.limit) == check.passed
-    return (check.limit - check.measured) if upper else (check.measured - check.limit)
 
 
 @dataclass
@@ -190,13 +178,6 @@ def _tally(name: str, per_record: list[tuple[int, Check | None]], confidence: fl
     seed, worst = min(present, key=lambda sc: shortfall(sc[1]))
     return RequirementTally(name, worst.unit, worst.limit, n, passed, seed, worst.measured, worst.where,
                             clopper_pearson_lower(passed, n, confidence))
-
-
-def relative_shortfall(check: Check) -> float:
-    """:func:`shortfall` relative to the limit (absolute where the limit is 0), so that checks of
-    different units can be ranked: the record's worst check is the one with the least."""
-    gap = shortfall(check)
-    return gap / abs(check.limit) if math.isfinite(check.limit) and check.limit != 0.0 else gap
 
 
 def tally(static: list[Check], results: Sequence[tuple[int, list[Check]]], target: float, confidence: float,

@@ -30,6 +30,7 @@ class Relaxation:
     solve: SolveOutcome
     shortfalls: dict = field(default_factory=dict)  # group name -> shortfall >= 0 in the group's unit
     units: dict = field(default_factory=dict)
+    scales: dict = field(default_factory=dict)  # group name -> its scale (what "short" is measured against)
 
     @property
     def values(self) -> dict:
@@ -68,12 +69,13 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
             s = y[n + list(groups).index(g.name)] * by_name[g.name].scale
             if np.any(np.isfinite(g.lower)):
                 cons.add(g.name + " (relaxed, lower)", expr + s, lower=g.lower, upper=np.inf, unit=g.unit,
-                         scale=g.scale, labels=g.labels, along_record=g.along_record)
+                         scale=g.scale, labels=g.labels, along_record=g.along_record, checked_by=g.checked_by)
             if np.any(np.isfinite(g.upper)):
                 cons.add(g.name + " (relaxed, upper)", expr - s, lower=-np.inf, upper=g.upper, unit=g.unit,
-                         scale=g.scale, labels=g.labels, along_record=g.along_record)
+                         scale=g.scale, labels=g.labels, along_record=g.along_record, checked_by=g.checked_by)
         else:
-            cons.add(g.name, expr, g.lower, g.upper, g.unit, g.scale, g.labels, g.description, g.along_record)
+            cons.add(g.name, expr, g.lower, g.upper, g.unit, g.scale, g.labels, g.description, g.along_record,
+                     g.checked_by)
     objective = sum(w * y[n + i] for i, w in enumerate(groups.values()))
     start = {**initial, **{v.name: v.upper * 0.5 for v in slacks}}
     outcome = solve(relaxed_vars, objective, cons, start, options)
@@ -81,15 +83,15 @@ def relax(variables: VariableSet, constraints: ConstraintSet, groups: dict, init
     return Relaxation(outcome, shortfalls, {name: by_name[name].unit for name in groups})
 
 
-def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions()) -> str | None:
+def least_shortfall(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions(),
+                    groups: dict | None = None) -> Relaxation | None:
     """After a co-design solve that ended with violated requirement groups: the relaxed problem
-    (:func:`relax`) with a slack on each violated group, every other row hard, started from
-    where the solve stopped and from the problem's ``initial_guess()``; the lesser of the two
-    optima decides.  Returns "cannot be met (...): <group> short by <value> <unit>; ..."
-    when that optimum has a shortfall, "" when it meets every group (the solve failed, not the
-    requirements), None when it does not converge from either start (or nothing was violated).
-    ``problem`` is any co-design problem (``build()``, an optional ``solver_method``)."""
-    groups = {c.name: 1.0 for c in failed.constraints if c.violated}
+    (:func:`relax`) with a slack on each of ``groups`` ({group: weight}; default every violated
+    group, weighted alike), every other row hard, started from where the solve stopped and from
+    the problem's ``initial_guess()``; the lesser of the two optima.  None when it converges from
+    neither start (or there is nothing to relax).  ``problem`` is any co-design problem
+    (``build()``, ``initial_guess()``, an optional ``solver_method``)."""
+    groups = groups if groups is not None else {c.name: 1.0 for c in failed.constraints if c.violated}
     if not groups:
         return None
     variables, _, cons = problem.build()
@@ -105,11 +107,28 @@ def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = So
         relaxation = relax(variables, cons, groups, start, replace(options, method=method))
         if relaxation.solve.success and (best is None or relaxation.solve.objective < best.solve.objective):
             best = relaxation
-        if best is not None and not _short(best, scales):
+        if best is not None and not unmet(best, scales):
             break
+    if best is not None:
+        best.scales = scales
+    return best
+
+
+def unmet(relaxation: Relaxation, scales: dict | None = None) -> dict:
+    """{group: shortfall [its unit]} of the groups the relaxed optimum leaves short (beyond
+    SHORTFALL_TOLERANCE of the group's scale)."""
+    scales = scales or relaxation.scales
+    return {name: value for name, value in relaxation.shortfalls.items() if value > SHORTFALL_TOLERANCE * scales[name]}
+
+
+def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = SolverOptions()) -> str | None:
+    """:func:`least_shortfall` in words: "cannot be met (...): <group> short by <value> <unit>; ..."
+    when the relaxed optimum has a shortfall, "" when it meets every group (the solve failed, not
+    the requirements), None when it does not converge from either start (or nothing was violated)."""
+    best = least_shortfall(problem, failed, options)
     if best is None:
         return None
-    short = _short(best, scales)
+    short = _short(best, best.scales)
     if not short:
         return ""
     return "cannot be met (the least shortfall found by the relaxed problem, a local optimum): " + "; ".join(short)
@@ -117,5 +136,4 @@ def shortfall_verdict(problem, failed: SolveOutcome, options: SolverOptions = So
 
 def _short(relaxation: Relaxation, scales: dict) -> list[str]:
     """"<group> short by <value> <unit>" for each group the relaxed optimum leaves short."""
-    return [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in relaxation.shortfalls.items()
-            if value > SHORTFALL_TOLERANCE * scales[name]]
+    return [f"{name} short by {value:.4g} {relaxation.units[name]}" for name, value in unmet(relaxation, scales).items()]

@@ -13,10 +13,11 @@ from pathlib import Path
 from optimize.result_file import read_result_file, write_json_atomic
 from design.contract.schema import load_config
 from design.contract.system import System
-from optimize.system_run import Design, certify_design, design_and_certify, load_design, result_data
-from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
-                             certification_target, certification_workers, print_certification, print_constraints,
-                             print_solve, say, solver_options)
+from optimize.system_run import (CANNOT_BE_MET, CERTIFIED, NOT_CERTIFIED, Design, certify_design, design_and_certify,
+                                 load_design, result_data)
+from studies.console import (add_certification_arguments, add_solver_arguments, certification_target,
+                             certification_workers, preflight, print_certification, print_constraints, print_solve,
+                             say, solver_options)
 
 SECTIONS = ("requirements", "duty")  # the tables with an option per field; parameters come by --config
 
@@ -35,20 +36,22 @@ def _allowed(spec) -> str:
 
 def build_parser(system: System, prog: str) -> argparse.ArgumentParser:
     """The options of ``hyde optimize NAME``: each requirement and duty field, --config, --out,
-    the solver's and the certification's."""
+    the solver's and the certification's; a value out of its declared range is refused as it is parsed."""
+    from design.contract.schema import shown_unit
+    from studies.console import add_margin_retries_argument, declared_type
+
     parser = argparse.ArgumentParser(prog=prog, description=system.description)
     for section, cls in zip(SECTIONS, (system.Requirements, system.Duty)):
         group = parser.add_argument_group(section)
         defaults = cls()
         for name, spec in cls.fields().items():
-            unit = f" [{spec.unit}]" if spec.unit else ""
-            group.add_argument(_option(name), dest=f"{section}.{name}", type=spec.kind, default=None,
+            unit = f" [{shown_unit(spec.unit)}]" if shown_unit(spec.unit) else ""
+            group.add_argument(_option(name), dest=f"{section}.{name}", type=declared_type(spec), default=None,
                                metavar=spec.kind.__name__.upper(),
                                help=f"{spec.description}{unit}; default {getattr(defaults, name)!r}, {_allowed(spec)}")
     parser.add_argument("--config", default=None, help="TOML file with [parameters], [requirements], [duty] tables")
     parser.add_argument("--out", default=f"results/{system.name}", help=f"output directory (default results/{system.name})")
-    parser.add_argument("--margin-retries", type=int, default=2,
-                        help="solve again with reserves on what the records failed, at most this often; default 2")
+    add_margin_retries_argument(parser, 2)
     add_solver_arguments(parser)
     add_certification_arguments(parser)
     return parser
@@ -84,45 +87,61 @@ def print_design(system: System, design: Design):
         say(f"  {line}")
 
 
+def print_verdict(design: Design):
+    """The verdict in one line, and its reason: what every hyde command ends with."""
+    say(f"  verdict: {design.verdict.upper()} (exit {design.exit_code}): {design.reason}")
+
+
 def run_optimize(system: System, args) -> int:
-    """Co-design, certify, write ``--out``/result.json: exit 0 when solved and certified."""
+    """The one path (optimize.system_run.design_and_certify) for the command line: the exit code
+    is the verdict's (optimize.system_run.EXIT_CODES); result.json is written for every verdict."""
     case = case_from_args(system, args)
     out = Path(args.out)
+    records = args.records if args.records is not None else case.duty.verify_records
+    target = certification_target(args, records)
+    preflight(out, records, target)
     say(f"hyde: {system.name} co-design: " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                                         for k, v in case.requirements.as_table().items()))
-    records = args.records if args.records is not None else case.duty.verify_records
     say(f"  each solve is certified in the nonlinear closed loop on {records} unseen records "
-        f"(target P(pass) >= {certification_target(args, records):g})")
-    design = design_and_certify(system, case, solver_options(args), records=records,
-                                target=certification_target(args, records),
+        f"(target P(pass) >= {target:g})")
+    design = design_and_certify(system, case, solver_options(args), records=records, target=target,
                                 workers=certification_workers(args), scheduler=args.scheduler,
                                 retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
     print_solve(design.solve, design.attempts)
+    if design.verdict == CANNOT_BE_MET:
+        say("  cannot be met, the least shortfall of each requirement (relaxed problem, a local optimum):")
+        for name, (value, unit) in design.shortfalls.items():
+            say(f"    {name}: short by {value:.4g} {unit}")
+        say("  the design below is the relaxed problem's" if design.certification is None
+            else "  the best compromise below meets the rest, and is certified against the requirements it reached:")
     print_design(system, design)
     print_constraints(design.solve.constraints)
     if design.reserves:
         say("  design reserves kept: " + ", ".join(f"{k} {v:+.4g}" for k, v in design.reserves.items()))
     if design.certification is not None:
         report_certification(system, design, out)
-    else:
-        say("  not certified: the solve failed")
     write_json_atomic(out / "result.json", result_data(system, design))
     say(f"  wrote {out / 'result.json'}")
-    return EXIT_OK if design.passed else EXIT_FAILED
+    print_verdict(design)
+    return design.exit_code
 
 
 def run_verify(system: System, path, args) -> int:
-    """Certify a stored design again: exit 0 when it passes."""
+    """Certify a stored design again: exit 0 when certified, 1 when not."""
     data, where = read_result_file(path)
     design = load_design(system, data, where)
-    say(f"hyde: verifying {path} ({system.name})")
-    print_design(system, design)
     records = args.records if args.records is not None else design.case.duty.verify_records
     target = certification_target(args, records)
+    preflight(None, records, target)
+    say(f"hyde: verifying {path} ({system.name})")
+    print_design(system, design)
     say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {target:g})")
     design.certification = certify_design(system, design.case, design.values, records, target=target,
                                           workers=certification_workers(args), scheduler=args.scheduler,
                                           progress=lambda line: say(f"    {line}"))
     report_certification(system, design, None)
-    return EXIT_OK if design.certification.passed else EXIT_FAILED
-
+    cert = design.certification
+    design.verdict = CERTIFIED if cert.passed else NOT_CERTIFIED
+    design.reason = cert.summary()
+    print_verdict(design)
+    return design.exit_code

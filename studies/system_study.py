@@ -37,7 +37,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
                                 records=spec["records"], target=spec["target"])
     row = {spec["requirement"]: spec["value"], "solved": design.solved, "status": design.solve.status,
            "iterations": design.solve.iterations, "objective": design.solve.objective, "certified": design.passed,
-           "records_passed": None, "records": None, "p_pass_lower": None, "worst_requirement": "", "worst_seed": None,
+           "verdict": design.verdict, "reason": design.reason, "records_passed": None, "records": None, "p_pass_lower": None, "worst_requirement": "", "worst_seed": None,
            "reserves": ", ".join(f"{k} {v:+.4g}" for k, v in design.reserves.items())}
     cert = design.certification
     if cert is not None:
@@ -104,7 +104,7 @@ def main(system: System, argv=None) -> int:
         bound = "" if r["p_pass_lower"] is None else f"{r['p_pass_lower']:.3f}"
         passed = "" if r["records"] is None else f"{r['records_passed']}/{r['records']}"
         lines.append(f"| {r[sweep.requirement]:g} | {r[objective]:.4g} | {passed} | {bound} | "
-                     f"{'yes' if r['certified'] else 'no: ' + (r['worst_requirement'] or r['status'])} |")
+                     f"{'yes' if r['certified'] else r.get('verdict', 'no') + ': ' + (r['worst_requirement'] or r['status'])} |")
     if certified:
         last = certified[-1]
         case = point_case(system, {"requirement": sweep.requirement, "value": last[sweep.requirement]})

@@ -41,7 +41,7 @@ def _exempt(node):
 
 def _contract_methods(root=ROOT):
     """Names of the documented methods of the contract's base class, design.contract.system.System."""
-    tree = ast.parse((root / "optimize" / "system.py").read_text(encoding="utf-8"))
+    tree = ast.parse((root / "design" / "contract" / "system.py").read_text(encoding="utf-8"))
     base = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "System")
     return {m.name for m in base.body if isinstance(m, ast.FunctionDef) and ast.get_docstring(m)}
 

@@ -1,6 +1,7 @@
 """Pass/fail verdicts of a verification, shared by every system."""
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -72,3 +73,22 @@ class Verification:
     def as_dict(self) -> dict:
         """The verdict and every check as plain values, for result.json; the traces are left out."""
         return {"passed": self.passed, "checks": [asdict(c) for c in self.checks]}
+
+
+def shortfall(check: Check) -> float:
+    """How far ``check`` is from failing, in its unit: positive passes, negative fails.
+
+    A check's sense (an upper or a lower limit) is read from the check itself: a passing check
+    below its limit is an upper limit, and so on.
+    """
+    if check.measured == check.limit or not (math.isfinite(check.measured) and math.isfinite(check.limit)):
+        return 0.0 if check.passed else -math.inf
+    upper = (check.measured < check.limit) == check.passed
+    return (check.limit - check.measured) if upper else (check.measured - check.limit)
+
+
+def relative_shortfall(check: Check) -> float:
+    """:func:`shortfall` relative to the limit (absolute where the limit is 0), so that checks of
+    different units can be ranked: the record's worst check is the one with the least."""
+    gap = shortfall(check)
+    return gap / abs(check.limit) if math.isfinite(check.limit) and check.limit != 0.0 else gap

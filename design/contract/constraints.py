@@ -27,6 +27,10 @@ class ConstraintGroup:
     """One row per sample of a motion record, in time order.  The margin's low points sit at the
     record's events, which a design change scales but hardly moves, so SLSQP's subproblem may
     carry only the rows near them (optimize.slsqp, ``sampled_blocks``)."""
+    checked_by: tuple = ()
+    """The requirements (``Check.requirement`` of a static or record check, matched as a prefix)
+    that re-verify this group's assumption in the nonlinear closed loop.  Every group of a
+    contract system must name at least one (optimize.system_run checks it before any solve)."""
 
     @property
     def size(self) -> int:
@@ -41,12 +45,14 @@ class ConstraintSet:
         self.groups: list[ConstraintGroup] = []
 
     def add(self, name, expr, lower=-np.inf, upper=np.inf, unit="", scale=1.0, labels=None, description="",
-            along_record=False):
+            along_record=False, checked_by=()):
         """Append group ``name``: ``lower <= expr <= upper`` in ``unit``, seen by the NLP as expr / ``scale``.
 
         Bounds broadcast to every row; ``labels`` (default: row numbers) must name each row;
-        ``along_record``: one row per record sample, in time order (:class:`ConstraintGroup`).
+        ``along_record``: one row per record sample, in time order; ``checked_by``: the
+        requirement(s) of the checks that re-verify the group (:class:`ConstraintGroup`).
         """
+        checked_by = (checked_by,) if isinstance(checked_by, str) else tuple(checked_by)
         expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
         n = int(expr.numel())
         lower = np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy()
@@ -54,7 +60,8 @@ class ConstraintSet:
         labels = list(labels) if labels is not None else [f"{i}" for i in range(n)]
         if len(labels) != n:
             raise ValueError(f"constraint {name}: {len(labels)} labels for {n} rows")
-        self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description, along_record))
+        self.groups.append(ConstraintGroup(name, expr, lower, upper, unit, scale, labels, description, along_record,
+                                           checked_by))
 
     def vector(self) -> ca.MX:
         """Every group's expression divided by its scale, stacked: the NLP's g."""

@@ -163,6 +163,7 @@ class System:
     objective: ClassVar[Objective] = Objective("objective", "", "")
     sweep: ClassVar[Sweep | None] = None
     reserves: ClassVar[dict] = {}  # a record check's requirement -> the Requirements field (same unit) a retry tightens
+    solver_method: ClassVar[str] = "ipopt"  # "slsqp" suits few variables against many rows (the SMSP)
 
     def case(self, parameters=None, requirements=None, duty=None) -> Case:
         """A Case with the defaults of whatever is not given."""
@@ -212,3 +213,26 @@ class System:
         """Lines describing a design for the console; by default each variable in its display unit."""
         return [f"{v.description}: {design[v.name] * v.display_factor:.4g} {v.display_unit}"
                 for v in self.variables(case)]
+
+    # --- hooks of the one path (optimize.system_run.design_and_certify); each has a default ---
+
+    def relaxed_groups(self, case: Case, violated: list[str]) -> dict:
+        """{constraint group: weight} the relaxed problem gives a slack after a failed solve, from
+        the names of the groups that solve left violated; every other group stays hard.  The
+        default relaxes exactly the violated groups, weighted alike; a system may put its
+        requirements first (a larger weight is given up last)."""
+        return {name: 1.0 for name in violated}
+
+    def compromise_case(self, case: Case, shortfalls: dict) -> Case | None:
+        """After "cannot be met": the case of the best compromise to solve and certify instead
+        ({group: least shortfall in its unit}), e.g. each unmet target loosened by its
+        shortfall; None (the default) reports the shortfalls and certifies nothing."""
+        return None
+
+    def reserved_case(self, design_case: Case, certification) -> Case | None:
+        """The case a margin retry solves after ``certification`` failed: by default each failed
+        requirement that ``reserves`` maps to a Requirements field is tightened by
+        RESERVE_FACTOR x the worst record's shortfall; None when no failure has a reserve."""
+        from design.contract.reserves import tightened_by_reserves
+
+        return tightened_by_reserves(self.reserves, design_case, certification)

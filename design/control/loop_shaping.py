@@ -39,22 +39,24 @@ def loop_at(num, den, w, integrators: int = 1):
 
 
 def add_loop_rows(cons, num, den, *, bandwidth_rad_s: float, sensitivity_peak: float, at: str, integrators: int = 1):
-    """Add to ``cons`` the loop's stability, sensitivity-peak and bandwidth rows, labelled ``at``."""
+    """Add to ``cons`` the loop's stability, sensitivity-peak and bandwidth rows, labelled ``at``;
+    :func:`loop_checks` re-verifies them (each group's ``checked_by``)."""
     poly = characteristic(num, den, integrators)
     n = len(poly) - 1
     scaled = [poly[k] * bandwidth_rad_s ** (n - k) / (poly[0] * bandwidth_rad_s ** n) for k in range(n + 1)]
     cons.add(f"closed loop stable (Routh-Hurwitz), {at}", ca.vertcat(*scaled[1:], *hurwitz_minors(scaled)), lower=0.0,
              labels=[f"a{k}" for k in range(1, n + 1)] + [f"minor {m}" for m in range(1, n)],
-             description="coefficients and Hurwitz minors of s^k D + N with s = w_b z")
+             description="coefficients and Hurwitz minors of s^k D + N with s = w_b z", checked_by="closed loop stable")
     grid = bandwidth_rad_s * np.logspace(-1, 2, GRID_POINTS)
     s2 = [cabs2(cdiv(ONE, cadd(ONE, loop_at(num, den, w, integrators)))) for w in grid]
     cons.add(f"sensitivity peak, {at}", ca.vertcat(*s2), upper=sensitivity_peak ** 2,
-             labels=[f"{w:.4g} rad/s" for w in grid], description="|S(jw)|^2")
+             labels=[f"{w:.4g} rad/s" for w in grid], description="|S(jw)|^2", checked_by="sensitivity peak")
     t2 = []
     for w in (0.25, 0.5, 1.0):
         loop = loop_at(num, den, w * bandwidth_rad_s, integrators)
         t2.append(cabs2(cdiv(loop, cadd(ONE, loop))))
-    cons.add(f"bandwidth, {at}", ca.vertcat(*t2), lower=0.5, labels=["w_b/4", "w_b/2", "w_b"], description="|T(jw)|^2")
+    cons.add(f"bandwidth, {at}", ca.vertcat(*t2), lower=0.5, labels=["w_b/4", "w_b/2", "w_b"], description="|T(jw)|^2",
+             checked_by="bandwidth")
 
 
 def loop_checks(num, den, *, bandwidth_hz: float, sensitivity_peak: float, at: str, integrators: int = 1) -> list:

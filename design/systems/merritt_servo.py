@@ -33,6 +33,7 @@ from design.contract.variables import Variable
 DESCRIPTION = ("Merritt's position servo: a valve-controlled single-rod cylinder moving a mass, pump and "
                "accumulator supply (a fourth system, written only against the contract)")
 ATMOSPHERE_PA = 1.0e5  # the accumulator's gas law takes absolute pressures
+PUMP_CHECK = "pump covers the record's mean draw"
 LAMINAR = 1e-3  # orifice drops below 0.1 % of the rated drop are laminar: no infinite slope at zero flow
 
 
@@ -94,7 +95,8 @@ def accumulator(p: Parameters, volume_m3, supply_pa, sag):
 
 
 def dynamics(p: Parameters, sag: float, d, s, reference_m, force_n, spool_limit=1.0):
-    """(state derivative, spool command, supply pressure) of the closed loop; numbers or CasADi."""
+    """(state derivative, spool command, supply pressure, the valve's draw on the supply) of the
+    closed loop; numbers or CasADi."""
     bore, qr, ps, qp, vacc, kp, kf = d
     a1, a2 = piston_area_m2(bore), annulus_area_m2(bore, p.rod_to_bore * bore)
     valve = ThreeWayServoValve(qr, p.valve_rated_drop_pa, p.valve_time_constant_s, p.valve_leakage_m3_s_pa)
@@ -109,7 +111,7 @@ def dynamics(p: Parameters, sag: float, d, s, reference_m, force_n, spool_limit=
                     p.bulk_modulus_pa / chamber_volume_m3(p.dead_volume_m3, a1, half + x) * (q1_in - q1_out - a1 * v),
                     p.bulk_modulus_pa / chamber_volume_m3(p.dead_volume_m3, a2, half - x) * (q2_in - q2_out + a2 * v),
                     (saturation(command, spool_limit, 0.0) - xv) / p.valve_time_constant_s, pump - q1_in - q2_in)
-    return ds, command, supply
+    return ds, command, supply, q1_in + q2_in
 
 
 @lru_cache(maxsize=None)
@@ -121,7 +123,7 @@ def _linear_function(p: Parameters, sag: float, position_m: float) -> ca.Functio
     pressure barely moves within the loop's bandwidth."""
     d = ca.SX.sym("d", 7)
     s, u, f = ca.SX.sym("s", 6), ca.SX.sym("u"), ca.SX.sym("f")
-    ds, _, _ = dynamics(p, sag, ca.vertsplit(ca.vertcat(d[:5], 0.0, 0.0)), s, 0.0, f, spool_limit=1e9)
+    ds, _, _, _ = dynamics(p, sag, ca.vertsplit(ca.vertcat(d[:5], 0.0, 0.0)), s, 0.0, f, spool_limit=1e9)
     ds[4] += u / p.valve_time_constant_s  # the spool command, once the gains are zero
     rest = ca.vertcat(_rest_pressures(p, d[2]), 0.0)
     at = ca.vertcat(position_m, 0.0, rest, _oil_at_supply(p, sag, d[4], d[2]))
@@ -145,8 +147,9 @@ def rest_state(case, design) -> np.ndarray:
 
 
 def simulate(case, design, reference_m, force_n, start) -> np.ndarray:
-    """Rows position [m], piston and rod pressure [Pa], accumulator oil [m^3], spool command and
-    supply pressure [Pa] of the nonlinear closed loop, sampled at the start of each dt_s step."""
+    """Rows position [m], piston and rod pressure [Pa], accumulator oil [m^3], spool command,
+    supply pressure [Pa] and the valve's draw on the supply [m^3/s] of the nonlinear closed loop,
+    sampled at the start of each dt_s step."""
     run = _record_function(case.parameters, case.requirements.supply_sag, case.duty.dt_s, len(reference_m))
     _, out = run(start, np.vstack([reference_m, force_n]), _design(design))
     return np.array(out)
@@ -242,36 +245,47 @@ class MerrittServo(System):
         force = p.mass_kg * acc_max + p.friction_n_s_m * v_max + load
         a2 = annulus_area_m2(x["bore_m"], p.rod_to_bore * x["bore_m"])
         low = (1 - req.supply_sag) * ps  # the rules hold at the lowest supply a record may see
-        cons.add("load pressure within 2/3 of the supply", force / a2 - 2 / 3 * low, upper=0.0, unit="Pa", scale=1e6)
+        cons.add("load pressure within 2/3 of the supply", force / a2 - 2 / 3 * low, upper=0.0, unit="Pa", scale=1e6,
+                 checked_by=("tracking error", "spool command"))
         moving = [moving_chamber_pressures(low, a1, a2, f) for f in (force, -force)]
         cons.add("chamber pressure while moving", ca.vertcat(*moving[0], *moving[1]), lower=req.min_chamber_pa,
                  unit="Pa", scale=1e6, labels=[f"{c}, load {f}" for f in ("+", "-")
-                                               for c in ("p1 out", "p2 out", "p1 in", "p2 in")])
+                                               for c in ("p1 out", "p2 out", "p1 in", "p2 in")],
+                 checked_by="lowest chamber pressure")
         (p1_out, _, _, p2_in), _ = moving  # the resisting load: the least drop across the metering lands
         cons.add("valve flow at the peak velocity",
                  ca.vertcat(orifice_drop_pa(a1 * v_max, 1.0, qr, p.valve_rated_drop_pa) - (low - p1_out),
                             orifice_drop_pa(a2 * v_max, 1.0, qr, p.valve_rated_drop_pa) - (low - p2_in)),
-                 upper=0.0, unit="Pa", scale=1e6, labels=["extending", "retracting"])
+                 upper=0.0, unit="Pa", scale=1e6, labels=["extending", "retracting"],
+                 checked_by=("spool command", "tracking error"))
         windows, travel, mean_speed = window_demand(duty)
         store = accumulator(p, x["accumulator_volume_m3"], ps, req.supply_sag)
         usable = store.usable_volume_m3((1 - req.supply_sag) * ps + ATMOSPHERE_PA, ps + ATMOSPHERE_PA)
         leak = supply_leakage_m3_s(p.valve_leakage_m3_s_pa, ps, ps, 2)
         cons.add("accumulator covers the demand over a window", a1 * travel + (leak - qp) * windows - usable,
-                 upper=0.0, unit="m^3", scale=1e-4, labels=[f"{w:.3g} s" for w in windows])
-        cons.add("pump covers the mean demand", a1 * mean_speed + leak - qp, upper=0.0, unit="m^3/s", scale=1e-4)
+                 upper=0.0, unit="m^3", scale=1e-4, labels=[f"{w:.3g} s" for w in windows],
+                 checked_by=("supply pressure", "accumulator oil"))
+        cons.add("pump covers the mean demand", a1 * mean_speed + leak - qp, upper=0.0, unit="m^3/s", scale=1e-4,
+                 checked_by=PUMP_CHECK)
         for frac in self.positions:
             closed, bf, num, den = linear_loops(case, x, frac * p.stroke_m / 2)
             at = f"position {frac:+.1f} half-stroke"
             add_loop_rows(cons, num, den, bandwidth_rad_s=2 * math.pi * req.bandwidth_hz,
                           sensitivity_peak=req.sensitivity_peak, at=at)
             compliance = ca.solve(closed, bf)[0]  # deflection per newton of load
-            cons.add(f"static stiffness, {at}", compliance * req.stiffness_n_m, upper=1.0)
+            cons.add(f"static stiffness, {at}", compliance * req.stiffness_n_m, upper=1.0, checked_by="static stiffness")
             kv = num[-1] / den[-1]
             cons.add(f"tracking error estimate, {at}", v_max / kv + load * compliance, upper=req.tracking_error_m,
-                     unit="m", scale=req.tracking_error_m)
+                     unit="m", scale=req.tracking_error_m, checked_by="tracking error")
         power = hydraulic_power_w(qp, ps)
         return Model(power, cons,
                      {"pump_power_w": power, "usable_accumulator_volume_m3": usable})
+
+    def relaxed_groups(self, case, violated):
+        """The requirements' rows at every position (bandwidth, |S| peak, stiffness, tracking), so
+        that what cannot be met is a requirement; stability and the sizing rules stay hard."""
+        wanted = ("bandwidth", "sensitivity peak", "static stiffness", "tracking error estimate")
+        return {f"{name}, position {frac:+.1f} half-stroke": 1.0 for name in wanted for frac in self.positions}
 
     def initial_guess(self, case):
         return {"bore_m": 0.08, "valve_rated_flow_m3_s": 2e-3, "supply_pressure_pa": 2.1e7, "pump_flow_m3_s": 1e-3,
@@ -294,18 +308,21 @@ class MerrittServo(System):
     def record_checks(self, case, design, seed):
         req, half = case.requirements, case.parameters.stroke_m / 2
         t, ref, _, out = self._simulate(case, design, seed)
-        x, p1, p2, oil, command, supply = out
+        x, p1, p2, oil, command, supply, draw = out
         low = (1 - req.supply_sag) * design["supply_pressure_pa"]
         return [Check.at_most("tracking error", np.abs(ref - x), req.tracking_error_m, "m", t=t),
                 Check.at_most("spool command", np.abs(command), 1.0, "", t=t),
                 Check.at_most("travel", np.abs(x), half, "m", t=t),
                 Check.at_least("lowest chamber pressure", np.minimum(p1, p2), req.min_chamber_pa, "Pa", t=t),
                 Check.at_least("supply pressure", supply, low, "Pa", t=t),
-                Check.at_least("accumulator oil", oil, 1e-9, "m^3", t=t)]
+                Check.at_least("accumulator oil", oil, 1e-9, "m^3", t=t),
+                # the model's pump rule restated on the record: an accumulator hides a short pump
+                # for as long as its oil lasts, the record's mean draw does not
+                Check.at_least(PUMP_CHECK, design["pump_flow_m3_s"], float(np.mean(draw)), "m^3/s")]
 
     def record_trace(self, case, design, seed):
         t, ref, force, out = self._simulate(case, design, seed)
-        x, p1, p2, oil, command, supply = out
+        x, p1, p2, oil, command, supply, _ = out
         req, ps = case.requirements, design["supply_pressure_pa"]
         return Trace(t, [("position [mm]", [("reference", ref * 1e3), ("position", x * 1e3)], []),
                          ("tracking error [mm]", [("error", (ref - x) * 1e3)],
@@ -320,8 +337,9 @@ class MerrittServo(System):
 def _step_function(p: Parameters, sag: float, dt_s: float) -> ca.Function:
     """(state, [reference, force], design) -> (next state, monitored at the step's start)."""
     s, u, d = ca.SX.sym("s", 6), ca.SX.sym("u", 2), ca.SX.sym("d", 7)
-    ds, command, supply = dynamics(p, sag, ca.vertsplit(d), s, u[0], u[1])
-    return held_input_step("servo_step", s, u, d, ds, ca.vertcat(s[0], s[2], s[3], s[5], command, supply), dt_s=dt_s)
+    ds, command, supply, draw = dynamics(p, sag, ca.vertsplit(d), s, u[0], u[1])
+    return held_input_step("servo_step", s, u, d, ds, ca.vertcat(s[0], s[2], s[3], s[5], command, supply, draw),
+                           dt_s=dt_s)
 
 
 @lru_cache(maxsize=None)

@@ -6,7 +6,7 @@ import pytest
 
 from optimize.result_file import ResultFileError, write_json_atomic
 from design.contract.schema import ConfigError
-from optimize.system_run import codesign, certify_design, design_and_certify, load_design, reserved_case, result_data
+from optimize.system_run import codesign, certify_design, design_and_certify, load_design, result_data
 from studies import system_app
 from tests.optimize.toy_system import SYSTEM, ToyDuty, ToyRequirements
 
@@ -41,7 +41,7 @@ def test_a_design_at_the_floor_fails_records_and_a_retry_adds_the_reserve_they_s
     case = SYSTEM.case()
     at_floor = certify_design(SYSTEM, case, {"gain_n": 1.0}, 29)
     assert not at_floor.passed and at_floor.stopped_early and 0 < at_floor.every.passed  # scatter both ways
-    tightened = reserved_case(SYSTEM, case, at_floor)
+    tightened = SYSTEM.reserved_case(case, at_floor)
     worst = min(SYSTEM.effect(case, {"gain_n": 1.0}, s) for s in at_floor.seeds)
     assert tightened.requirements.min_effect == pytest.approx(1.0 + 1.5 * (1.0 - worst))
     design = design_and_certify(SYSTEM, case, records=29, retries=3)
