@@ -872,9 +872,9 @@ def optimize(problem: SMSPProblem, options: SolverOptions = SolverOptions(), ini
 
 
 def margins_short_off_the_grid(problem: SMSPProblem, p: SMSPParams, gains: CartesianGains) -> list[float]:
-    """Frequencies [Hz] where the exact linear analysis (``optimize.verify.linear_checks``)
+    """Frequencies [Hz] where the exact linear analysis (``optimize.smsp_verify.linear_checks``)
     finds a gain or phase margin short and the margin grid is not refined within 1 % yet."""
-    from optimize.verify import linear_checks  # it simulates too; the solve needs none of it
+    from optimize.smsp_verify import linear_checks  # it simulates too; the solve needs none of it
 
     refined, out = list(problem.margins.margin_grid_refined_at_hz), []
     for c in linear_checks(p, gains, problem.structure, problem.requirements):

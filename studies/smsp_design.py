@@ -29,13 +29,13 @@ from pathlib import Path
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
 from optimize.certify import QUICK_RECORDS
-from optimize.multistart import starting_point, verdict
-from optimize.result import result_dict, write_json_atomic
-from optimize.sensitivity import PERTURBATIONS, forward_difference
+from optimize.smsp_multistart import starting_point, verdict
+from optimize.smsp_result import result_dict, write_json_atomic
+from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPProblem, split_values
 from optimize.smsp_point import MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
-from optimize.verify import verify
+from optimize.smsp_verify import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from optimize.smsp_config import apply_config

@@ -14,7 +14,7 @@ from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedfor
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, margins_short_off_the_grid, optimize
 from optimize.solve import SolverOptions
 from optimize.smsp_certify import certify_design
-from optimize.verify import linear_checks
+from optimize.smsp_verify import linear_checks
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import pytest
 
 from design.systems.smsp import SMSPParams
 from design.contract.constraints import ConstraintSet
-from optimize.multistart import starting_point, verdict
+from optimize.smsp_multistart import starting_point, verdict
 from optimize.pareto import Front, dominated
-from optimize.sensitivity import PERTURBATIONS, forward_difference
+from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements
 from optimize.solve import SolverOptions, solve
 from design.contract.variables import Variable, VariableSet

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from optimize.result import load_result
-from optimize.verify import record_checks, static_checks
+from optimize.smsp_result import load_result
+from optimize.smsp_verify import record_checks, static_checks
 from studies import smsp_app
 from studies.cli import main
 

@@ -125,7 +125,7 @@ def test_finite_problem_has_an_empty_diagnosis():
 
 @pytest.fixture(scope="module")
 def smsp_nlp():
-    from optimize.result import load_result
+    from optimize.smsp_result import load_result
     from optimize.smsp import SMSPProblem
 
     p, _, structure, req, duty, _ = load_result(BASELINE)
@@ -161,14 +161,14 @@ def test_smsp_negative_precharge_names_the_supply_pressure_margin(smsp_nlp):
 # --- the closed-loop simulation -------------------------------------------------------------
 @pytest.fixture(scope="module")
 def baseline_design():
-    from optimize.result import load_result
+    from optimize.smsp_result import load_result
 
     p, gains, structure, _, duty, _ = load_result(BASELINE)
     return p, gains, structure, replace(duty, verify_duration_s=5.0).profile("verify")
 
 
 def _nan_friction_run(baseline_design):
-    from optimize.simulate import SimulationError, simulate
+    from optimize.smsp_simulate import SimulationError, simulate
 
     p, gains, structure, profile = baseline_design
     with pytest.raises(SimulationError) as info:

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from optimize.result import load_result
-from optimize.verify import verify
+from optimize.smsp_result import load_result
+from optimize.smsp_verify import verify
 
 BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
 SHORT_RECORD_S = 20.0

@@ -21,7 +21,7 @@ from design.systems.smsp_loops import (
     numeric_coefficients,
 )
 from design.contract.checks import Check, Verification  # noqa: F401  (re-exported)
-from optimize.simulate import SimulationError, Trace, simulate
+from optimize.smsp_simulate import SimulationError, Trace, simulate
 
 
 def plant_loops(p: SMSPParams, gains: CartesianGains, structure: str, plant: Plant):

@@ -1,11 +1,11 @@
-"""optimize/result.py: the result file round-trips, and a damaged one gets one clear line."""
+"""optimize/smsp_result.py: the result file round-trips, and a damaged one gets one clear line."""
 import json
 
 import pytest
 
 from design.control.cartesian import FEEDBACK_ONLY
 from design.systems.smsp import SMSPParams, paper_style_gains
-from optimize.result import ResultFileError, load_result, result_dict, write_json_atomic
+from optimize.smsp_result import ResultFileError, load_result, result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPRequirements
 
 
