@@ -22,8 +22,10 @@ from optimize.result_file import ResultFileError, read_result_file
 from design.contract.schema import ConfigError
 from optimize.certify import DEFAULT_RECORDS
 from optimize.limits import SAFETY_WALL_TIME_S
-from studies.console import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_certification_arguments
+from studies.console import (EXIT_FAILED, EXIT_OK, EXIT_USAGE, MAX_LOCAL_WORKERS, MAX_RECORDS, MAX_TIME_S,
+                             add_certification_arguments, record_count, time_limit_s, worker_count)
 from studies.registry import CALIBRATIONS, STUDIES, SYSTEMS  # noqa: F401  (the registry, re-exported)
+from studies.runner import FolderInUse
 
 
 def is_contract_system(module_name: str) -> bool:
@@ -187,11 +189,13 @@ def build_parser() -> argparse.ArgumentParser:
                           description="The SMSP paper's design (seeds/000) verified beside hyde's co-designed optimum, "
                                       "sea state 5, destroyer, time scale 0.5.")
     demo.add_argument("--out", default="results/demo", help="output directory (default results/demo)")
-    demo.add_argument("--records", type=int, default=DEFAULT_RECORDS,
-                      help=f"unseen records each design is certified on; default {DEFAULT_RECORDS}")
-    demo.add_argument("--workers", type=int, default=None, help="local worker processes; default one per core, at most 4")
-    demo.add_argument("--max-time", type=float, default=SAFETY_WALL_TIME_S,
-                      help=f"solver wall-time safety limit [s] (default {SAFETY_WALL_TIME_S:g}); an overrun is a failure")
+    demo.add_argument("--records", type=record_count, default=DEFAULT_RECORDS,
+                      help=f"unseen records each design is certified on, 1 to {MAX_RECORDS}; default {DEFAULT_RECORDS}")
+    demo.add_argument("--workers", type=worker_count, default=None,
+                      help=f"local worker processes, 1 to {MAX_LOCAL_WORKERS}; default one per core, at most 4")
+    demo.add_argument("--max-time", type=time_limit_s, default=SAFETY_WALL_TIME_S,
+                      help=f"solver wall-time safety limit [s], above 0 to {MAX_TIME_S:g} (default "
+                           f"{SAFETY_WALL_TIME_S:g}); an overrun is a failure")
     return parser
 
 
@@ -206,7 +210,7 @@ def main(argv=None) -> int:
         return COMMANDS[args.command](args)
     except SystemExit as exc:  # --help (0) and argparse's usage errors (2) of any level
         return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_USAGE)
-    except (ConfigError, ResultFileError, ValueError) as exc:
+    except (ConfigError, ResultFileError, ValueError, FolderInUse) as exc:
         print(f"hyde: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # e.g. --out in a read-only place: one line, not a traceback

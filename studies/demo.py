@@ -18,12 +18,13 @@ from pathlib import Path
 
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
-from optimize.certify import DEFAULT_RECORDS, scheduler_map, shared_workers
+from optimize.certify import DEFAULT_RECORDS, default_target, scheduler_map, shared_workers
 from design.contract.checks import Verification
-from optimize.result import result_dict, write_json_atomic
+from optimize.smsp_result import result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize, prefetch_demand
 from optimize.smsp_certify import certify_design
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
+from studies.console import check_workers, preflight
 from studies.plots import tracking_figure
 
 
@@ -50,7 +51,8 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     """Run the demo into out: exit code 0 when the co-design solve converged and every design was
     certified or refused; the verdicts themselves are printed and stored, not hidden in the code."""
     out = Path(out)
-    workers = workers or min(4, os.cpu_count() or 1)
+    workers = check_workers(workers or min(4, os.cpu_count() or 1), None)
+    preflight(out, records, default_target(records))
     req, duty, paper = SMSPRequirements(), SMSPDuty(), SMSPParams()
     say("hyde demo: SMSP heave/pitch masts, sea state 5, destroyer, time scale 0.5 (seeds/000)")
     designs = []

@@ -107,24 +107,30 @@ def _point_path(points_dir: Path, key: str) -> Path:
     return Path(points_dir) / f"{key}.json"
 
 
-def _read_point(path: Path) -> tuple[str, dict | None]:
-    """("missing" | "unreadable" | "found", content) for a stored point file."""
+def _read_point(path: Path, row_keys=()) -> tuple[str, dict | None]:
+    """("missing" | "unreadable" | "found", content) for a stored point file.  Unreadable: not
+    UTF-8 JSON (or not a file one can read), not {"spec": {...}, "row": {...}}, an empty row (no
+    evaluate returns one), or a row lacking one of ``row_keys``: damaged, so it is recomputed."""
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except FileNotFoundError:
         return "missing", None
+    except OSError:  # a directory, no permission: what is there cannot be used, a new write replaces it
+        return "unreadable", None
     try:
-        data = json.loads(text)
-    except ValueError:
+        data = json.loads(raw.decode("utf-8"))
+    except (ValueError, RecursionError):  # UnicodeDecodeError and JSONDecodeError are ValueErrors
         return "unreadable", None
     if not (isinstance(data, dict) and isinstance(data.get("spec"), dict) and isinstance(data.get("row"), dict)):
+        return "unreadable", None
+    if not data["row"] or any(key not in data["row"] for key in row_keys):
         return "unreadable", None
     return "found", data
 
 
-def _stored_row(points_dir: Path, point: Point) -> tuple[str, dict | None]:
+def _stored_row(points_dir: Path, point: Point, row_keys=()) -> tuple[str, dict | None]:
     """("stored", row) if the point is stored with this spec, else ("missing"|"unreadable"|"changed", None)."""
-    state, data = _read_point(_point_path(points_dir, point.key))
+    state, data = _read_point(_point_path(points_dir, point.key), row_keys)
     if state != "found":
         return state, None
     if _canonical(data["spec"]) != _canonical(_json_form(point.spec, f"Point {point.key!r}: spec")):
@@ -142,17 +148,34 @@ def _remove_temp_files(points_dir: Path) -> int:
     return removed
 
 
+class FolderInUse(RuntimeError):
+    """Another running study holds the output folder; the message is one line naming it and its pid."""
+
+
+PID_FILE = ".study.pid"  # the pid of the study holding the folder, for the message of a second one
+
+
 @contextmanager
 def _locked(directory: Path):
-    """Hold an advisory lock on the directory so two runs cannot share it (released on any exit, even kill)."""
+    """Hold an advisory lock on the directory so two runs cannot share it (released on any exit,
+    even kill), with the holder's pid in PID_FILE for the message a second run gets."""
     fd = os.open(directory, os.O_RDONLY)
+    pid_file = Path(directory) / PID_FILE
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise RuntimeError(f"{directory} is in use by another running study (it holds the directory lock); "
-                               f"wait for it to finish or stop it first") from None
-        yield
+            try:
+                holder = f"pid {int(pid_file.read_text().strip())}"
+            except (OSError, ValueError):
+                holder = "it holds the directory lock"
+            raise FolderInUse(f"{directory} is in use by another running study ({holder}); wait for it to finish, "
+                              f"stop it, or give another --out") from None
+        pid_file.write_text(f"{os.getpid()}\n")
+        try:
+            yield
+        finally:
+            pid_file.unlink(missing_ok=True)
     finally:
         os.close(fd)
 
@@ -164,7 +187,7 @@ class _ChainStopped(Exception):
     """The study's process asked the chains to stop (Ctrl-C); the chain ends after its last stored point."""
 
 
-def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel) -> list[dict]:
+def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel, row_keys=()) -> list[dict]:
     """Evaluate one chain in order, storing each point as soon as it is finished.  Runs in a worker."""
     from optimize.result_file import write_json_atomic  # numpy only; imported once per worker
 
@@ -174,7 +197,7 @@ def _run_chain(index: int, chain: Chain, evaluate, points_dir: str, channel) -> 
         for point in chain.points:
             if channel.should_stop():
                 raise _ChainStopped(f"chain {index} stopped before point {point.key!r}")
-            state, row = _stored_row(points_dir, point)
+            state, row = _stored_row(points_dir, point, row_keys)
             if state == "stored":
                 channel.report({"chain": index, "key": point.key, "status": "resumed", "seconds": 0.0})
             else:
@@ -193,9 +216,10 @@ def _compute_point(point: Point, previous: dict | None, evaluate, points_dir: Pa
     """Evaluate one point, store it atomically and return the row exactly as stored."""
     spec = _json_form(point.spec, f"Point {point.key!r}: spec")
     row = evaluate(spec, copy.deepcopy(previous))
-    if not isinstance(row, dict):
-        raise TypeError(f"evaluate returned {type(row).__name__} for point {point.key!r}; "
-                        f"it must return a dict (the row)")
+    if not isinstance(row, dict) or not row:
+        what = "an empty dict" if isinstance(row, dict) else type(row).__name__
+        raise TypeError(f"evaluate returned {what} for point {point.key!r}; it must return a dict holding the "
+                        f"point's results (the row)")
     path = _point_path(points_dir, point.key)
     try:
         write_json_atomic(path, {"spec": spec, "row": row})
@@ -266,8 +290,9 @@ def _say(line: str):
 class _Tracker:
     """Counts finished points, prints one line per computed point, collects rows and failures."""
 
-    def __init__(self, label, say, out_dir, chains, states):
+    def __init__(self, label, say, out_dir, chains, states, row_keys=()):
         self.label, self.say, self.out_dir, self.chains = label, say, out_dir, chains
+        self.row_keys = tuple(row_keys)
         self.total = sum(len(c.points) for c in chains)
         self.resumed = sum(s == "stored" for s in states.values())
         self.computed, self.seconds = 0, 0.0
@@ -326,13 +351,13 @@ class _Tracker:
     def _first_unfinished(self, chain: Chain) -> str:
         points_dir = self.out_dir / POINTS_DIR
         for p in chain.points:
-            if _stored_row(points_dir, p)[0] != "stored":
+            if _stored_row(points_dir, p, self.row_keys)[0] != "stored":
                 return p.key
         return chain.points[-1].key
 
     def stored_count(self) -> int:
         points_dir = self.out_dir / POINTS_DIR
-        return sum(_stored_row(points_dir, p)[0] == "stored" for c in self.chains for p in c.points)
+        return sum(_stored_row(points_dir, p, self.row_keys)[0] == "stored" for c in self.chains for p in c.points)
 
 
 # --------------------------------------------------------------------------- the two ways to run
@@ -341,7 +366,7 @@ class _Tracker:
 def _run_serial(jobs, evaluate, points_dir, tracker):
     for index, chain in jobs:
         try:
-            rows = _run_chain(index, chain, evaluate, str(points_dir), _LocalChannel(tracker.on_event))
+            rows = _run_chain(index, chain, evaluate, str(points_dir), _LocalChannel(tracker.on_event), tracker.row_keys)
         except Exception as exc:  # noqa: BLE001 - recorded, re-raised once the other chains are done
             tracker.chain_failed(index, exc)
         else:
@@ -399,7 +424,7 @@ def _run_dask(jobs, evaluate, points_dir, client, tracker):
     queue = distributed.Queue(f"hyde-study-{tag}-events", client=client)
     stop = distributed.Event(f"hyde-study-{tag}-stop", client=client)
     channel = _DaskChannel(queue.name, stop.name)
-    futures = {client.submit(_run_chain, i, chain, evaluate, str(points_dir), channel,
+    futures = {client.submit(_run_chain, i, chain, evaluate, str(points_dir), channel, tracker.row_keys,
                              key=f"hyde-study-{tag}-chain-{i}", pure=False): i for i, chain in jobs}
     pending = set(futures)
     try:
@@ -429,6 +454,9 @@ def _run_dask(jobs, evaluate, points_dir, client, tracker):
 def _check_arguments(chains, evaluate, workers, scheduler, label, progress):
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    from studies.console import check_workers
+
+    check_workers(workers, scheduler)  # not a million local processes
     if scheduler is not None:
         if not isinstance(scheduler, str):
             raise TypeError(f"scheduler = {scheduler!r} must be a Dask scheduler address string such as "
@@ -468,7 +496,7 @@ def _check_arguments(chains, evaluate, workers, scheduler, label, progress):
 
 def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict | None], dict], *,
               workers: int = 1, scheduler: str | None = None, label: str = "study",
-              progress: Callable[[str], None] | None = None) -> list[dict]:
+              progress: Callable[[str], None] | None = None, row_keys: tuple[str, ...] = ()) -> list[dict]:
     """Evaluate every point of every chain, reusing stored points; return the rows in chain and point order.
 
     ``evaluate(spec, previous) -> row`` gets the point's spec (JSON form) and the previous point's
@@ -478,7 +506,9 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
     process that computed it.  A point stored with the same spec is not recomputed: its stored row
     is returned and handed on as the next point's ``previous``, so a resumed chain warm-starts
     exactly as an uninterrupted one.  A point stored with a different spec (or an unreadable file) is
-    recomputed, and the progress output says so.  Temp files left by a killed run are removed.
+    recomputed, and the progress output says so; so is a damaged one (an empty row, or one lacking
+    a key of ``row_keys``, the keys every row of the study holds).  Temp files left by a killed
+    run are removed.
 
     How chains run:
       * ``workers=1``, no scheduler: in this process, one after the other (plain tracebacks);
@@ -515,8 +545,8 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
         removed = _remove_temp_files(points_dir)
         states, stored_rows = {}, {}
         for point in (p for c in chains for p in c.points):
-            states[point.key], stored_rows[point.key] = _stored_row(points_dir, point)
-        tracker = _Tracker(label, say, out_dir, chains, states)
+            states[point.key], stored_rows[point.key] = _stored_row(points_dir, point, row_keys)
+        tracker = _Tracker(label, say, out_dir, chains, states, row_keys)
         jobs = [(i, c) for i, c in enumerate(chains) if tracker.left_in_chain[i]]
         for i, chain in enumerate(chains):
             if not tracker.left_in_chain[i]:  # complete already: no worker needed

@@ -28,6 +28,7 @@ from optimize.smsp import DesignMargins
 from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary,
                                  margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
+from studies.console import time_limit_s, worker_count
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from optimize.smsp_config import apply_config
@@ -281,11 +282,11 @@ def add_study_arguments(parser, default_out):
     --config and --max-time [s]."""
     parser.add_argument("--out", default=default_out, help="output directory (points are stored there as they finish)")
     parser.add_argument("--quick", action="store_true", help="a short smoke run: short records, two points per front")
-    parser.add_argument("--workers", type=int, default=default_workers(),
+    parser.add_argument("--workers", type=worker_count, default=default_workers(),
                         help=f"local worker processes (default {default_workers()}: one per core, at most 4)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
-    parser.add_argument("--max-time", type=float, default=SAFETY_WALL_TIME_S,
+    parser.add_argument("--max-time", type=time_limit_s, default=SAFETY_WALL_TIME_S,
                         help="solver wall-time safety limit per point [s]; an overrun is a failure")
 
 

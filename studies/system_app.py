@@ -48,7 +48,8 @@ def build_parser(system: System, prog: str) -> argparse.ArgumentParser:
             unit = f" [{shown_unit(spec.unit)}]" if shown_unit(spec.unit) else ""
             group.add_argument(_option(name), dest=f"{section}.{name}", type=declared_type(spec), default=None,
                                metavar=spec.kind.__name__.upper(),
-                               help=f"{spec.description}{unit}; default {getattr(defaults, name)!r}, {_allowed(spec)}")
+                               help=f"{spec.description}{unit}; default {getattr(defaults, name)!r}, "
+                                    f"{_allowed(spec)}".replace("%", "%%"))  # argparse formats help with %
     parser.add_argument("--config", default=None, help="TOML file with [parameters], [requirements], [duty] tables")
     parser.add_argument("--out", default=f"results/{system.name}", help=f"output directory (default results/{system.name})")
     add_margin_retries_argument(parser, 2)

@@ -16,7 +16,8 @@ from optimize.pareto import dominated
 from optimize.solve import SolverOptions
 from design.contract.system import System
 from optimize.system_run import design_and_certify, load_system
-from studies.console import EXIT_FAILED, EXIT_OK, add_target_argument, certification_target, say
+from studies.console import (EXIT_FAILED, EXIT_OK, add_target_argument, certification_target, iteration_limit,
+                             record_count, say, worker_count)
 from studies.reporting import write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 
@@ -59,10 +60,10 @@ def build_parser(system: System) -> argparse.ArgumentParser:
     parser.add_argument("--out", default=f"results/{system.name}-study", help="output directory")
     parser.add_argument("--quick", action="store_true",
                         help=f"points {', '.join(f'{v:g}' for v in sweep.quick_values)} only, {QUICK_RECORDS} records each")
-    parser.add_argument("--records", type=int, default=None, help="unseen records per point; default the duty's")
+    parser.add_argument("--records", type=record_count, default=None, help="unseen records per point; default the duty's")
     add_target_argument(parser)
-    parser.add_argument("--max-iterations", type=int, default=400, help="Ipopt iteration limit per point")
-    parser.add_argument("--workers", type=int, default=1, help="points computed at once (Dask LocalCluster when > 1)")
+    parser.add_argument("--max-iterations", type=iteration_limit, default=400, help="Ipopt iteration limit per point")
+    parser.add_argument("--workers", type=worker_count, default=1, help="points computed at once (Dask LocalCluster when > 1)")
     parser.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     return parser
 

@@ -30,7 +30,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 __all__ = ["Field", "Schema", "ConfigError", "validate", "load_config", "describe", "check_value",
-           "format_value", "DIMENSIONLESS", "ON_BOUND", "shown_unit", "snap_to_range"]
+           "format_value", "DIMENSIONLESS", "ON_BOUND", "allowed_values", "shown_unit", "snap_to_range"]
 
 _KINDS = (float, int, str, bool)
 
@@ -593,6 +593,12 @@ def _describe_allowed(field: Field) -> str:
     if high is not None:
         return f"<= {_fmt_number(high)}"
     return "any finite number" if field.kind is float else "any integer"
+
+
+def allowed_values(field: Field) -> str:
+    """The allowed values of ``field`` in a few words, with its unit: ``"0.1 to 100 Hz"``."""
+    text = _describe_allowed(field)
+    return _with_unit(text, field.unit) if field.kind in (int, float) and field.choices is None else text
 
 
 def _describe_row(key: str, field: Field) -> tuple[str, ...]:

@@ -3,9 +3,10 @@ import pytest
 
 from design.control.cartesian import FEEDBACK_ONLY
 from design.systems.smsp import SMSPParams, paper_style_gains
-from optimize.result import result_dict, write_json_atomic
+from optimize.smsp_result import result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPRequirements
 from studies.cli import main
+from studies.registry import SYSTEMS
 
 
 def _run(capsys, *argv):
@@ -18,7 +19,8 @@ def _run(capsys, *argv):
     (["optimize", "smsp", "--ship", "cruiser"], "ship = 'cruiser' is not a known ship; choose one of: carrier, destroyer, frigate"),
     (["optimize", "smsp", "--sea-state", "9"], "sea_state = 9 is not tabulated; allowed: 4, 5, 6"),
     (["optimize", "smsp", "--time-scale", "0"], "time_scale = 0.0 must be between 0.1 and 2.0"),
-    (["optimize", "rocket"], "system = 'rocket' is not available; choose one of: smsp, flexjoint, cabin, servo"),
+    # the registry, not a list written here: a system added by its registry line passes this test
+    (["optimize", "rocket"], f"system = 'rocket' is not available; choose one of: {', '.join(SYSTEMS)}"),
     (["optimize", "smsp", "--structure", "pid"], "structure = 'pid' is not allowed; choose one of: feedback, feedforward"),
 ])
 def test_bad_arguments(capsys, argv, message):
