@@ -3,10 +3,14 @@ folder that cannot be written, too few records for the target, a study folder in
 damaged point file each get one line (exit 2 on the command line), and nothing is solved."""
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import os
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from studies import console, runner
 from studies.cli import main
@@ -183,3 +187,28 @@ def _empty(spec, previous):
 def test_too_many_local_workers_are_refused_by_the_runner(tmp_path):
     with pytest.raises(ValueError, match="--workers = 65 local processes is too many; allowed 1 to 64"):
         run_study(tmp_path, _chains(), evaluate, workers=65, progress=lambda line: None)
+
+
+# --------------------------------------------------------------------------- any text at all
+
+NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10**30, 10**30).map(str),
+                    st.text(max_size=12), st.sampled_from(["1e12", "1e999", "-0", "0x10", " 5 ", "5_0", "9" * 5000]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(NUMBERS, st.sampled_from([(console.record_count, 1, 100000), (console.worker_count, 1, 10000),
+                                 (console.time_limit_s, 0.0, 1e6), (console.iteration_limit, 1, 10**6),
+                                 (console.retry_count, 0, 20), (console.probability, 0.0, 1.0)]))
+def test_any_text_is_a_value_in_range_or_one_line_that_gives_the_range(text, check):
+    parse, low, high = check
+    try:
+        value = parse(text)
+    except argparse.ArgumentTypeError as exc:
+        message = str(exc)
+        assert "\n" not in message and "allowed" in message and len(message) < 120
+        return
+    assert math.isfinite(value) and low <= value <= high
+    if parse in (console.time_limit_s, console.probability):
+        assert value > low  # open at the bottom
+    if parse is console.probability:
+        assert value < high
