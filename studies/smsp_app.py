@@ -12,7 +12,8 @@ from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, design_
 from optimize.smsp_point import MARGIN_RETRIES, describe_margins, tightened_margins
 from design.contract.checks import Verification
 from optimize.smsp_certify import certify_design
-from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_solver_arguments,
+from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_margin_retries_argument,
+                             add_solver_arguments, certification_target, certification_workers, preflight,
                              print_constraints, print_solve, say, solver_options)
 from studies.console import certify_and_report as console_certify
 from studies.plots import tracking_figure
@@ -31,8 +32,7 @@ def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
     opt.add_argument("--structure", default=WITH_FEEDFORWARD, help=f"controller structure: {', '.join(STRUCTURES)}")
     opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     opt.add_argument("--out", default="results/smsp", help="output directory")
-    opt.add_argument("--margin-retries", type=int, default=MARGIN_RETRIES,
-                     help=f"re-solves with the reserves a failed certification calls for; default {MARGIN_RETRIES}")
+    add_margin_retries_argument(opt, MARGIN_RETRIES)
     add_solver_arguments(opt)
     add_certification_arguments(opt)
     return opt
@@ -60,13 +60,12 @@ def run_optimize(args) -> int:
     duty = _duty_from_args(args, duty)
     duty = replace(duty, ship=ship_response(duty.sea_state, duty.ship).ship.name)  # " Frigate " -> "frigate"
     out = Path(args.out)
+    _preflight(args, duty, out)
     problem = SMSPProblem(params, req, duty, args.structure)
     say(f"hyde: SMSP co-design, sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}, "
         f"{args.structure} controller")
     say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
     options = solver_options(args)
-    if args.margin_retries < 0:
-        raise ValueError(f"margin_retries = {args.margin_retries} is not allowed; allowed 0 or more")
     try:
         outcome = optimize(problem, options)
     except InfeasibleRequirements as exc:
@@ -97,6 +96,14 @@ def run_optimize(args) -> int:
     figure = worst_record_figure(cert, req, out / "tracking.png", "SMSP optimum")
     say(f"  wrote {out / 'result.json'}" + (f" and {figure}" if figure else ""))
     return EXIT_OK if (s.success and cert.passed) else EXIT_FAILED
+
+
+def _preflight(args, duty, out):
+    """The checks before any compute (studies.console.preflight): --out writable, the records able
+    to show the target, the worker count allowed."""
+    records = duty.verify_records if args.records is None else args.records
+    preflight(out, records, certification_target(args, records))
+    certification_workers(args)
 
 
 def _solve_report_certify(outcome, req, duty, args):
@@ -151,6 +158,7 @@ def run_verify(path, args=None) -> int:
     """Certify a stored design again; ``args`` carries --records, --target, --workers, --scheduler."""
     args = args or build_parser().parse_args([])
     p, gains, structure, req, duty, _ = load_result(path)
+    _preflight(args, duty, None)
     say(f"hyde: verifying {path} ({structure} controller, sea state {duty.sea_state}, {duty.ship}, "
         f"time scale {duty.time_scale:g})")
     print_design(p, req)
