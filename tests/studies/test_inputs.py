@@ -212,3 +212,19 @@ def test_any_text_is_a_value_in_range_or_one_line_that_gives_the_range(text, che
         assert value > low  # open at the bottom
     if parse is console.probability:
         assert value < high
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--workers", "100"], "--workers = 100 local processes is too many; allowed 1 to 64"),
+    (["--records", "10"], "records = 10 cannot certify a pass probability of 0.9"),
+    (["--out", "{blocker}/out"], "--out {blocker}/out is not a writable folder ("),
+])
+def test_the_smsp_is_refused_before_its_banner(capsys, tmp_path, extra, message):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    argv = ["optimize", "smsp", "--out", str(tmp_path / "out")] + [a.format(blocker=blocker) for a in extra]
+    code = main(argv)
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""  # nothing built: the banner comes after the checks
+    assert captured.err.startswith("hyde: error: " + message.format(blocker=blocker))
+    assert len(captured.err.splitlines()) == 1
