@@ -157,3 +157,14 @@ def test_a_bad_system_does_not_load(tmp_path, monkeypatch):
         load_system("bad_system_module")
     assert load_system("tests.optimize.toy_system") is not None
     assert ToyParameters.fields()["scatter"].unit == DIMENSIONLESS
+
+
+def test_a_dimensionless_field_shows_no_unit_in_messages_and_tables():
+    from design.contract.schema import describe
+    from design.systems.merritt_servo import Parameters
+
+    with pytest.raises(ValueError) as info:
+        Parameters(rod_to_bore=2.0)
+    assert str(info.value) == "Parameters.rod_to_bore = 2.0 is out of range; allowed 0.2 to 0.8"
+    row = next(line for line in describe({"parameters": Parameters.fields()}).splitlines() if "rod_to_bore" in line)
+    assert row.split()[1] == "-"
