@@ -4,7 +4,7 @@ The prediction is the MSE of eq. 5.1 over 1.4-2.0 s of the shared simulator (des
 flexjoint_sim.py ``dynamics``, RK4 at the rig's 1 ms through a CasADi mapaccum, exact
 derivatives; smoothed dead zone) driven by the generator (zeta 0.1, 5/10/15 Hz) through each of
 Table 5.1's compensators 1, (s + 4)/(0.8 s), (s + 8)/(0.8 s), (s + 15.71)/(0.8 s), the thesis
-hardware ``optimize.flexjoint.THESIS_HARDWARE``.  The generator and the open-loop compensator do
+hardware ``design.systems.flexjoint_model.THESIS_HARDWARE``.  The generator and the open-loop compensator do
 not depend on the fitted hardware, so their command is computed once and held over each step, as
 the rig's D/A holds it; against flexjoint_tracking.tracking_mse (one RK4 loop, exact dead zone)
 the two agree within 1 % (0.1251 / 0.1251, 0.3363 / 0.3362 V^2 at 5 / 15 Hz, dead band 1.3 bar).
@@ -57,8 +57,8 @@ from design.integrate import held_input_step
 from design.systems import flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams
 from design.systems.flexjoint_sim import SMOOTH, SimulatorParams
+from design.systems.flexjoint_model import THESIS_HARDWARE
 from optimize.calibrate import DataError, FitParameter, read_measurements
-from optimize.flexjoint import THESIS_HARDWARE
 
 NAME = "flexjoint"
 COLUMNS = {"frequency": "Hz", "damping": "-", "compensator_zero": "1/s", "mse": "V^2", "sigma": "V^2"}
@@ -208,3 +208,21 @@ def observations(data: dict):
 
 
 DISPLAY = ("tracking MSE 1.4-2.0 s", "V^2", 1.0)
+
+
+CONFIG_FILE = "calibrated_config.toml"
+
+
+def config_toml(estimates: dict, calibration: dict) -> str:
+    """The calibrated rig as a ``hyde optimize flexjoint --config`` file (hyde calibrate writes it as
+    CONFIG_FILE): the fitted dead band becomes the band the design must tolerate, [requirements]
+    motor_dead_band_pa.  The fitted valve bandwidth and gain describe the thesis's valve, which the
+    co-design replaces by its own, and the noise floor explains the data only: they are kept as
+    comments, with where the fit came from."""
+    told = {k: v for k, v in estimates.items() if k != "motor_dead_band_pa"}
+    lines = ["# written by hyde calibrate flexjoint; read by hyde optimize flexjoint --config FILE",
+             "# " + ", ".join(f"{k} = {v}" for k, v in calibration.items()),
+             "# fitted, not used by the co-design (it sizes its own valve; the noise floor explains the data): "
+             + ", ".join(f"{k} = {float(v)!r}" for k, v in told.items()),
+             "[requirements]", f"motor_dead_band_pa = {float(estimates['motor_dead_band_pa'])!r}"]
+    return "\n".join(lines) + "\n"

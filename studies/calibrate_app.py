@@ -63,6 +63,8 @@ def run(argv=None) -> int:
     calibration = {"system": args.name, "data": shown, "data_sha256": file_sha256(path), "status": result.status,
                    "cost": result.cost, "worst_residual": worst, "worst_simulated_residual": worst_sim}
     write_text_atomic(out / "calibrated_params.toml", params_toml(result.estimates, calibration))
+    if hasattr(model, "config_toml"):  # a contract system reads its calibration through --config
+        write_text_atomic(out / model.CONFIG_FILE, model.config_toml(result.estimates, calibration))
     write_json_atomic(out / "calibration.json", {
         **calibration, "parameters": {p.name: {"estimate": result.estimates[p.name], "half_width_95": result.half_widths[p.name],
                                                "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,

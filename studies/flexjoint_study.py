@@ -34,13 +34,13 @@ import numpy as np
 from design.control.flexjoint_controllers import FeedforwardGain, InverseCompensator
 from design.systems import flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams
-from optimize.flexjoint import (
-    THESIS_HARDWARE, FlexJointProblem, FlexJointRequirements, ValveSizeRule, hydraulic_power_w, optimize, split_values,
-)
+from design.systems.flexjoint_checks import simulate
+from design.systems.flexjoint_model import THESIS_HARDWARE, hydraulic_power_w
+from design.systems.flexjoint_system import SYSTEM, Duty, Requirements, design_parts
 from optimize.certify import DEFAULT_RECORDS, QUICK_RECORDS
-from optimize.flexjoint_verify import VerificationSettings, certify_design, simulate, verify
 from optimize.pareto import Front, dominated
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
+from optimize.system_run import CERTIFIED, design_and_certify
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 
@@ -64,15 +64,15 @@ FRONTS = (
 INVERSE_ERROR = 0.25
 """The dead-zone inverse's estimate of the band is taken to be off by up to 25 %: the 1.3 bar is a
 reading of Table 4.2's stall torques, not a measurement of the band itself."""
-FRONT_REQUIREMENTS = {"dead_zone": {}, "dead_zone_inverse": {"dead_band_inverse_error": INVERSE_ERROR},
+FRONT_REQUIREMENTS = {"dead_zone": {}, "dead_zone_inverse": {"dead_zone_inverse_error": INVERSE_ERROR},
                       "ideal_motor": {"motor_dead_band_pa": 0.0}}
-"""What each front changes in FlexJointRequirements: the dead-zone front keeps the default
+"""What each front changes in the system's Requirements (design.systems.flexjoint_system): the dead-zone front keeps the default
 1.3 bar (the verification simulates it); the inverse front adds a dead-zone inverse to the
 compensator (verified at both ends of its estimate); the ideal-motor front shows what the dead
 zone costs."""
 QUICK_VALUES = {"dead_zone": (10.0,), "dead_zone_inverse": (15.0,), "ideal_motor": (15.0,)}
-QUICK_SETTINGS = {"dt_s": 5e-4, "max_record_s": 3.5, "n_band_points": 100}
-"""--quick: one point a front, a coarser and shorter verification record."""
+QUICK_SETTINGS = {"dt_s": 5e-4, "max_record_s": 3.5, "check_band_points": 100}
+"""--quick: one point a front, a coarser and shorter verification record (fields of the system's Duty)."""
 TABLE_5_1_FREQUENCIES_HZ = (5.0, 10.0, 15.0)
 TABLE_5_1_DAMPING = 0.1
 TABLE_5_1_RIG = {5.0: {"1": 0.162, "s+15.71": 0.240}, 10.0: {"1": 0.253, "s+15.71": 0.321},
@@ -83,10 +83,17 @@ THESIS_COMPENSATOR = InverseCompensator.tuned()
 
 
 # --- (a) the front ------------------------------------------------------------------------------
-def point_requirements(spec: dict) -> FlexJointRequirements:
+def point_requirements(spec: dict) -> Requirements:
     """Requirements of a front point: the band's upper edge ``max_frequency_hz`` = epsilon [Hz],
     plus its front's changes (FRONT_REQUIREMENTS)."""
-    return FlexJointRequirements(max_frequency_hz=spec["epsilon"], **spec.get("requirements", {}))
+    return Requirements(max_frequency_hz=spec["epsilon"], **spec.get("requirements", {}))
+
+
+def point_case(spec: dict):
+    """The system's case of a front point: its requirements, and its records simulated as
+    ``spec['verification']`` says (QUICK_SETTINGS in a quick run)."""
+    return SYSTEM.case(requirements=point_requirements(spec),
+                       duty=Duty(verify_records=spec["records"], **spec.get("verification", {})))
 
 
 def evaluate_calibration(starts: int) -> dict:
@@ -108,36 +115,35 @@ def evaluate_calibration(starts: int) -> dict:
 
 def evaluate_point(spec: dict, previous: dict | None) -> dict:
     """One front point (a runner task): solve cold, from the previous point or from the anchor's
-    optimum as ``spec['start']`` says, then verify in the nonlinear loop (the family's corners) and
-    certify on ``spec['records']`` unseen joints of the band; or the calibration (``spec['task']``)."""
+    optimum as ``spec['start']`` says, through the one path (optimize.system_run.design_and_certify:
+    the solve, the relaxed problem's "cannot be met", the fallback, the margin retries, the
+    certification: the family's corners and ``spec['records']`` unseen joints of the band); or the
+    calibration (``spec['task']``)."""
     if spec.get("task") == "calibration":
         return evaluate_calibration(spec["starts"])
-    req = point_requirements(spec)
-    problem = FlexJointProblem(requirements=req)
+    case = point_case(spec)
     anchor = (previous or {}).get("_anchor")
     initial = {"cold": None, "previous": design_from_row(previous), "anchor": anchor}[spec["start"]]
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
-    outcome = optimize(problem, options, initial=initial)
-    s = outcome.solve
-    settings = VerificationSettings(**spec["verification"])
-    v = verify(outcome.params, outcome.compensator, req, settings)
-    cert = certify_design(outcome.params, outcome.compensator, req, settings, spec["records"]) if s.success else None
+    design = design_and_certify(SYSTEM.starting_from(initial), case, options, records=spec["records"])
+    s, cert = design.solve, design.certification
+    sim, comp = design_parts(case, design.values)
+    static = list(cert.static) if cert else []
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, "status": s.status,
-           "solved": bool(s.success), "verified": bool(v.passed and cert is not None and cert.passed),
+           "solved": bool(design.solved), "verified": design.verdict == CERTIFIED, "verdict": design.verdict,
            "iterations": s.iterations,
-           "power_kw": hydraulic_power_w(outcome.params) / 1e3, **design_columns(outcome.params, outcome.compensator),
+           "power_kw": hydraulic_power_w(sim) / 1e3, **design_columns(sim, comp),
            "binding": "; ".join(c.name for c in s.constraints if c.binding),
            "variables_at_bounds": "; ".join(s.at_bounds),
-           "failed_checks": "; ".join([c.requirement for c in v.failed] + ([t.requirement for t in cert.tallies
+           "failed_checks": "; ".join([c.requirement for c in static if not c.passed] + ([t.requirement for t in cert.tallies
                                                                                if t.passed < t.records] if cert else [])),
            "records_passed": cert.every.passed if cert else None, "records": cert.every.records if cert else None,
            "p_pass_lower": cert.every.lower_bound if cert else None}
-    for c in v.checks:
+    for c in static:
         row[f"check.{short_check_name(c.requirement)}"] = c.measured
-    row["reason"] = ("" if row["verified"] else
-                     (f"solver: {s.status}" if not s.success else f"verification: {row['failed_checks']}"))
-    row.update({f"x.{k}": val for k, val in s.values.items()})
-    row["_anchor"] = anchor if spec["start"] != "cold" else dict(s.values)
+    row["reason"] = "" if row["verified"] else f"{design.verdict}: {design.reason}"
+    row.update({f"x.{k}": val for k, val in design.values.items()})
+    row["_anchor"] = anchor if spec["start"] != "cold" else dict(design.values)
     return row
 
 
@@ -202,7 +208,7 @@ def mark_fronts(rows: list[dict]) -> list[dict]:
     return rows
 
 
-COLUMNS = ["front", "epsilon", "x", "y", "point", "status", "solved", "verified", "power_kw", "valve_flow_cm3_s",
+COLUMNS = ["front", "epsilon", "x", "y", "point", "status", "solved", "verified", "verdict", "power_kw", "valve_flow_cm3_s",
            "valve_rated_pressure_bar", "valve_bandwidth_hz", "supply_pressure_bar", "motor_displacement_cm3_rad",
            "comp_gain_ms", "comp_time_constant_ms", "comp_pole_rad_s", "lead_time_constant_ms", "lead_filter_ms",
            "iterations", "warm_start", "binding", "variables_at_bounds", "failed_checks", "reason"]
@@ -247,11 +253,11 @@ def design_label(front: str, row: dict) -> str:
     return f"hyde {what} design (5-{number(row['epsilon']):g} Hz)"
 
 
-def table_5_1(chosen: dict[str, dict], dead_band_pa: float, settings: VerificationSettings) -> list[dict]:
+def table_5_1(chosen: dict[str, dict], dead_band_pa: float, duty: Duty) -> list[dict]:
     """MSE [V^2] of eq. 5.1 over 1.4-2.0 s at 5, 10, 15 Hz, zeta 0.1, by hyde's simulation, the
     rig's Table 5.1 beside; dead zone at ``dead_band_pa`` and off."""
     window = flexjoint_tracking.TABLE_5_1_WINDOW_S
-    req = FlexJointRequirements(max_frequency_hz=15.0, motor_dead_band_pa=dead_band_pa)
+    req = Requirements(max_frequency_hz=15.0, motor_dead_band_pa=dead_band_pa)
     thesis_design = f"Moog 15-010, 86.25 bar, MPJ-22-1V, {hydraulic_power_w(THESIS_HARDWARE) / 1e3:.3g} kW"
     out = []
     for f in TABLE_5_1_FREQUENCIES_HZ:
@@ -265,12 +271,12 @@ def table_5_1(chosen: dict[str, dict], dead_band_pa: float, settings: Verificati
                 r[f"hyde_mse_v2_{tag}"] = flexjoint_tracking.tracking_mse(gen, sim, ctrl, window)
             out.append(r)
         for name, row in chosen.items():
-            sim_h, comp_h = split_values(design_from_row(row), THESIS_HARDWARE, ValveSizeRule())
+            sim_h, comp_h = design_parts(SYSTEM.case(), design_from_row(row))
             r = {"frequency_hz": f, "damping": TABLE_5_1_DAMPING, "case": design_label(name, row),
                  "design": f"{hardware_text(row)}, {number(row['power_kw']):.3g} kW", "rig_mse_v2": None}
             for tag, band in (("dead_zone", dead_band_pa), ("no_dead_zone", 0.0)):
                 tr = simulate(gen, sim_h, comp_h, with_inverse(dataclasses.replace(req, motor_dead_band_pa=band), name),
-                              window[1], settings)
+                              window[1], duty.dt_s)
                 r[f"hyde_mse_v2_{tag}"] = flexjoint_tracking.mean_squared_error(tr["t"], tr["error_v"], window)
             out.append(r)
     return out
@@ -287,7 +293,7 @@ TABLE_COLUMNS = ["frequency_hz", "damping", "case", "design", "rig_mse_v2", "hyd
                  "hyde_mse_v2_no_dead_zone"]
 
 
-def thesis_band_edge_hz(req: FlexJointRequirements, controller=THESIS_COMPENSATOR) -> float | None:
+def thesis_band_edge_hz(req: Requirements, controller=THESIS_COMPENSATOR) -> float | None:
     """The highest band edge f such that the thesis's design meets the tolerances over
     min_frequency_hz .. f (linearised T, 0.25 Hz steps), or None if it fails at the band's start."""
     edges = np.arange(req.min_frequency_hz, 30.0001, 0.25)
@@ -304,11 +310,11 @@ def thesis_band_edge_hz(req: FlexJointRequirements, controller=THESIS_COMPENSATO
 DESIGN_COLORS = {"dead_zone": "tab:blue", "dead_zone_inverse": "tab:green", "ideal_motor": "tab:purple"}
 
 
-def with_inverse(req: FlexJointRequirements, front: str) -> FlexJointRequirements:
+def with_inverse(req: Requirements, front: str) -> Requirements:
     """``req`` with the dead-zone inverse of ``front``'s designs, if they have one (their
     simulations must run the compensator they were designed with)."""
-    error = FRONT_REQUIREMENTS[front].get("dead_band_inverse_error", 1.0)
-    return dataclasses.replace(req, dead_band_inverse_error=error)
+    error = FRONT_REQUIREMENTS[front].get("dead_zone_inverse_error", 1.0)
+    return dataclasses.replace(req, dead_zone_inverse_error=error)
 
 
 def _pyplot():
@@ -320,7 +326,7 @@ def _pyplot():
     return plt
 
 
-def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path):
+def bode_figure(chosen: dict[str, dict], req: Requirements, stem: Path):
     """Bode plot of the linearised tracking T(jw), 1-40 Hz, inside the tolerance bands: the thesis's
     hardware uncompensated and with (s + 15.71)/(0.8 s), and the chosen designs."""
     from studies.axes import engineering_axis
@@ -332,7 +338,7 @@ def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path)
     curves = [("thesis hardware, not compensated", THESIS_HARDWARE, FeedforwardGain(), "0.5", "--"),
               ("thesis hardware, (s + 15.71)/(0.8 s)", THESIS_HARDWARE, THESIS_COMPENSATOR, "tab:orange", "-")]
     for name, row in chosen.items():
-        sim_h, comp_h = split_values(design_from_row(row), THESIS_HARDWARE, ValveSizeRule())
+        sim_h, comp_h = design_parts(SYSTEM.case(), design_from_row(row))
         curves.append((design_label(name, row), sim_h, comp_h, DESIGN_COLORS[name], "-"))
     fig, (ax_a, ax_p) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
     band = (req.min_frequency_hz, req.max_frequency_hz)
@@ -355,7 +361,7 @@ def bode_figure(chosen: dict[str, dict], req: FlexJointRequirements, stem: Path)
     plt.close(fig)
 
 
-def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_band_pa: float, stem: Path):
+def traces_figure(chosen: dict[str, dict], duty: Duty, dead_band_pa: float, stem: Path):
     """Reference and reproduced acceleration [V] in Table 5.1's window at 5, 10 and 15 Hz: the
     nonlinear loop with the dead zone at ``dead_band_pa``, the thesis's rig and the chosen designs."""
     from studies.axes import engineering_axis
@@ -363,7 +369,7 @@ def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_
 
     plt = _pyplot()
     window = flexjoint_tracking.TABLE_5_1_WINDOW_S
-    req = FlexJointRequirements(max_frequency_hz=15.0, motor_dead_band_pa=dead_band_pa)
+    req = Requirements(max_frequency_hz=15.0, motor_dead_band_pa=dead_band_pa)
     fig, axes = plt.subplots(len(TABLE_5_1_FREQUENCIES_HZ), 1, figsize=(8.0, 7.5), sharex=True)
     for ax, f in zip(axes, TABLE_5_1_FREQUENCIES_HZ):
         gen = FlexJointParams.from_frequency(f, TABLE_5_1_DAMPING)
@@ -372,8 +378,8 @@ def traces_figure(chosen: dict[str, dict], settings: VerificationSettings, dead_
         ax.plot(thesis["t"], thesis["reference_v"], color="k", lw=1.5, label="reference K_con alpha_d")
         ax.plot(thesis["t"], thesis["output_v"], color="tab:orange", lw=1, label="thesis hardware, (s+15.71)/(0.8 s)")
         for name, row in chosen.items():
-            sim_h, comp_h = split_values(design_from_row(row), THESIS_HARDWARE, ValveSizeRule())
-            tr = simulate(gen, sim_h, comp_h, with_inverse(req, name), window[1], settings)
+            sim_h, comp_h = design_parts(SYSTEM.case(), design_from_row(row))
+            tr = simulate(gen, sim_h, comp_h, with_inverse(req, name), window[1], duty.dt_s)
             ax.plot(tr["t"], tr["output_v"], color=DESIGN_COLORS[name], lw=1, label=design_label(name, row))
         ax.set_xlim(*window)
         engineering_axis(ax, "y", label=f"{f:g} Hz [V]")
@@ -475,10 +481,10 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     check_columns = sorted({k for r in rows for k in r if k.startswith("check.")})
     x_columns = sorted({k for r in rows for k in r if k.startswith("x.")})
     write_csv_atomic(out_dir / "pareto.csv", rows, COLUMNS + check_columns + x_columns)
-    settings = VerificationSettings(**(QUICK_SETTINGS if quick else {}))
-    req = FlexJointRequirements()
+    duty = Duty(**(QUICK_SETTINGS if quick else {}))
+    req = Requirements()
     chosen = chosen_rows(rows)
-    table = table_5_1(chosen, req.motor_dead_band_pa, settings)
+    table = table_5_1(chosen, req.motor_dead_band_pa, duty)
     write_csv_atomic(out_dir / "table_5_1.csv", table, TABLE_COLUMNS)
     thesis_edge = thesis_band_edge_hz(req)
     reference = ((thesis_edge, hydraulic_power_w(THESIS_HARDWARE) / 1e3, "thesis rig, (s+15.71)/(0.8 s)")
@@ -486,7 +492,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
     for front in FRONTS:
         front_figure(front, [r for r in rows if r["front"] == front.name], out_dir / f"front_{front.name}", reference)
     bode_figure(chosen, req, out_dir / "bode")
-    traces_figure(chosen, settings, req.motor_dead_band_pa, out_dir / "traces")
+    traces_figure(chosen, duty, req.motor_dead_band_pa, out_dir / "traces")
     write_text_atomic(out_dir / "summary.md", summary(rows, table, chosen, thesis_edge, quick) + calibration_text(calibration))
     bad = [r for r in rows if r["point"] == "failed"]
     print(f"[{NAME}] wrote {out_dir / 'pareto.csv'}, {out_dir / 'table_5_1.csv'}, {len(FRONTS) + 2} figures and "

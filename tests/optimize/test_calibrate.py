@@ -92,18 +92,3 @@ def test_the_parameter_file_is_checked_where_hyde_optimize_reads_it(tmp_path):
         from studies.calibrate_app import run
 
         run(["smsp"])
-
-
-def test_the_flexjoint_parameter_file_keeps_the_noise_floor_out_of_the_model(tmp_path):
-    from optimize.result_file import ResultFileError
-    from studies.flexjoint_app import params_from_file
-
-    good = tmp_path / "flex.toml"
-    good.write_text("[parameters]\nmotor_dead_band_pa = 1.38e5\nnoise_floor_v2 = 0.155\n[calibration]\nsystem = 'flexjoint'\n")
-    base, recorded = params_from_file(good)
-    assert base.motor_dead_band_pa == 1.38e5  # hyde optimize flexjoint --params makes it the requirement's band
-    assert recorded["parameters"]["noise_floor_v2"] == 0.155 and recorded["system"] == "flexjoint"
-    bad = tmp_path / "bad.toml"
-    bad.write_text("[parameters]\nmotor_dead_band_pa = 'large'\n")
-    with pytest.raises(ResultFileError, match=r"parameters.motor_dead_band_pa = 'large' must be a finite number"):
-        params_from_file(bad)

@@ -76,6 +76,23 @@ def test_hyde_calibrate_flexjoint_names_the_missing_physics(tmp_path, capsys):
     assert params["calibration"]["data"] == "shipped: flexjoint_table_5_1.csv"
     assert (tmp_path / "calibration.png").is_file()
     assert "physics is missing" in capsys.readouterr().out
+    # the calibrated rig goes to hyde optimize flexjoint --config: the fitted band is the one to tolerate
+    from design.systems.flexjoint_system import SYSTEM
+    from studies import system_app
+
+    args = system_app.build_parser(SYSTEM, "hyde optimize flexjoint").parse_args(
+        ["--config", str(tmp_path / cal.CONFIG_FILE)])
+    assert system_app.case_from_args(SYSTEM, args).requirements.motor_dead_band_pa == band["estimate"]
+
+
+def test_the_calibrated_config_keeps_the_noise_floor_and_the_valve_out_of_the_model():
+    """The --config file of a calibration: only the dead band is read (as the requirement's band); the
+    noise floor explains the data and the fitted valve is the thesis's, which the co-design replaces."""
+    text = cal.config_toml({"motor_dead_band_pa": 1.38e5, "valve_natural_frequency_hz": 93.0,
+                            "valve_rated_pressure_pa": 356e5, "noise_floor_v2": 0.155},
+                           {"system": "flexjoint", "data": "shipped: flexjoint_table_5_1.csv"})
+    assert tomllib.loads(text) == {"requirements": {"motor_dead_band_pa": 1.38e5}}
+    assert "noise_floor_v2 = 0.155" in text and "shipped: flexjoint_table_5_1.csv" in text
 
 
 def test_bad_rows_are_named(tmp_path):

@@ -246,13 +246,12 @@ def test_cabin_figures_read_flat_fronts_flat(monkeypatch, tmp_path):
 
 
 def test_flexjoint_figures(monkeypatch, tmp_path):
-    from optimize.flexjoint import FlexJointRequirements
-    from optimize.flexjoint_verify import VerificationSettings
+    from design.systems.flexjoint_system import Duty, Requirements
     from studies import flexjoint_study
 
     figures = _captured(monkeypatch)
-    flexjoint_study.bode_figure({}, FlexJointRequirements(), tmp_path / "bode")
-    flexjoint_study.traces_figure({}, VerificationSettings(), 1.3e5, tmp_path / "traces")
+    flexjoint_study.bode_figure({}, Requirements(), tmp_path / "bode")
+    flexjoint_study.traces_figure({}, Duty(), 1.3e5, tmp_path / "traces")
     bode, traces = figures
     for fig in figures:
         _plain(fig)
