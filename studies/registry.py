@@ -7,7 +7,7 @@ line, the calibration app and the tests can all read it without importing each o
 
 SYSTEMS = {
     "smsp": "studies.smsp_app",
-    "flexjoint": "studies.flexjoint_app",
+    "flexjoint": "design.systems.flexjoint_system",
     "cabin": "studies.cabin_app",
     "servo": "design.systems.merritt_servo",
 }
