@@ -68,3 +68,17 @@ def signed_sqrt(z, width):
 def smooth_max(a, b, width):
     """max(a, b)."""
     return b + positive_part(a - b, width)
+
+
+def ks_max(values, sharpness):
+    """Kreisselmeier-Steinhauser max of every entry of ``values``: at least the largest entry and
+    at most log(number of entries) / ``sharpness`` above it (``sharpness`` in 1 / the values'
+    unit); shifted by the largest entry so that exp stays finite."""
+    column = ca.vec(values)
+    top = ca.mmax(column)
+    return top + ca.log(ca.sum1(ca.exp(sharpness * (column - top)))) / sharpness
+
+
+def ks_min(values, sharpness):
+    """Kreisselmeier-Steinhauser min of every entry (:func:`ks_max` of the negated values)."""
+    return -ks_max(-values, sharpness)

@@ -25,7 +25,7 @@ from design.compiled import compiled_options
 from design.components.fluid import hydraulic_power_w
 from design.control.cartesian import AXIS_GAIN_FIELDS, STRUCTURES, WITH_FEEDFORWARD, AxisGains, CartesianGains
 from design.linear import cabs2
-from design.smooth import positive_part
+from design.smooth import ks_max, ks_min, positive_part
 from design.profiles.seastate import SeaStateProfile, sea_state_profile
 from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
@@ -144,6 +144,10 @@ class SMSPDuty:
         duration = explicit or 300.0 * self.time_scale
         return sea_state_profile(self.sea_state, self.ship, self.time_scale, seed=seed, duration_s=duration,
                                  n_components=self.n_components)
+
+    def design_seeds_list(self) -> list[int]:
+        """Seeds of the records the optimiser designs on."""
+        return list(range(self.design_seed, self.design_seed + self.design_records))
 
     def design_profiles(self) -> tuple[SeaStateProfile, ...]:
         """Every record the optimiser designs on."""
@@ -478,9 +482,7 @@ COINCIDENT_PEAK_NOTE = ("Ps(t) >= the record's highest load pressure (heaviest p
 
 def smooth_peak(values_pa, sharpness_per_mpa: float = 20.0):
     """Kreisselmeier-Steinhauser max of a column [Pa], within log(N) / sharpness MPa above the max."""
-    x = values_pa / 1e6
-    top = ca.mmax(x)
-    return (top + ca.log(ca.sum1(ca.exp(sharpness_per_mpa * (x - top)))) / sharpness_per_mpa) * 1e6
+    return ks_max(values_pa / 1e6, sharpness_per_mpa) * 1e6
 
 
 def add_duty_constraints(cons: ConstraintSet, p: SMSPParams, req: SMSPRequirements, duty: DutySamples, dt_s: float,
@@ -571,9 +573,7 @@ def duty_energy_kwh_per_h(p: SMSPParams, req: SMSPRequirements, duty: DutySample
 # --- problem ---------------------------------------------------------------------------
 def _smooth_min(values_mpa):
     """Kreisselmeier-Steinhauser min of a column [MPa], shifted by its min so exp stays finite."""
-    low = ca.mmin(values_mpa)
-    rho = SUPPLY_MIN_SHARPNESS_PER_MPA
-    return low - ca.log(ca.sum1(ca.exp(-rho * (values_mpa - low)))) / rho
+    return ks_min(values_mpa, SUPPLY_MIN_SHARPNESS_PER_MPA)
 
 
 class InfeasibleRequirements(ValueError):
@@ -780,12 +780,7 @@ class SMSPProblem:
             row += n
         e = ca.vertcat(*errors)  # samples x plants
         both = ca.vertcat(e, -e)
-        rho = self.TRACKING_SHARPNESS
-        peaks = []
-        for j in range(both.shape[1]):  # per plant; the shift by the column's max keeps exp finite
-            col = both[:, j]
-            top = ca.mmax(col)
-            peaks.append(top + ca.log(ca.sum1(ca.exp(rho * (col - top)))) / rho)
+        peaks = [ks_max(both[:, j], self.TRACKING_SHARPNESS) for j in range(both.shape[1])]  # per plant
         peak = ca.Function(f"{axis}_peak_error", [re_sym, im_sym], [ca.horzcat(*peaks)], {"jac_penalty": 0})
         return peak(*outer)
 

@@ -28,6 +28,9 @@ def design_from_row(row: dict | None) -> dict | None:
     return values
 
 
+SMSP_MAX_ITERATIONS = 600
+"""The SMSP co-design's iteration limit, the same for hyde optimize smsp and every SMSP study, so
+that a case gives one answer whichever command asks (SLSQP's hardest batch case took 208)."""
 MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed verification
 QUICK_MARGIN_RETRIES = 0  # a study's --quick run is a smoke run: each retry costs a solve and a certification
 
@@ -36,7 +39,7 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
                    objective: str = "pump_power", bounds: dict | None = None, initial: dict | None = None,
                    options: SolverOptions | None = None, run_verification: bool = True,
                    margins: DesignMargins | None = None, margin_retries: int = MARGIN_RETRIES,
-                   records: int | None = None) -> dict:
+                   records: int | None = None, certify_options: dict | None = None, keep_objects: bool = False) -> dict:
     """Solve and certify one design point; never raises for an infeasible or failed design,
     the row says what happened (``status``, ``reason``, ``verified``, ``failed_checks``).
 
@@ -45,22 +48,35 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
     carries the records passed, the bound and the worst record.  A solved design that fails is
     solved again, from itself, with the margins the failed checks of its worst record call for
     (:func:`tightened_margins`), at most ``margin_retries`` times; the row is the last
-    attempt's and ``margin_retries`` / ``margins`` say what was used.
+    attempt's and ``margin_retries`` / ``margins`` say what was used.  A retry is certified on
+    records after those of the certifications before it: a record whose failure shaped the design
+    never counts in the P(pass) that certifies it (``_shaping_seeds`` with ``keep_objects``).
+
+    ``certify_options`` (target, workers, scheduler, progress) go to the certification;
+    ``keep_objects`` keeps the last attempt's ``_outcome`` (the CodesignOutcome) and ``_cert``
+    (the Certification) in the row, for a caller that writes a result file (hyde optimize smsp).
     """
     margins = margins or DesignMargins()
     # a design that can still be solved again is certified on every record: its reserves then
     # answer the worst of them, not the first that failed (at the default target that is one)
+    certify_options = dict(certify_options or {})
     row = _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification, margins,
-                            records, stop_early=margin_retries == 0)
+                            records, stop_early=margin_retries == 0, certify_options=certify_options)
     history = [row.get("failed_checks", "")]
+    shaping = []  # seeds of the certifications whose failure led to a retry
     for attempt in range(1, margin_retries + 1):
         if row["verified"] or not row["solved"] or not run_verification:
             break
         margins = tightened_margins(margins, row["_failed"])
         if margins is None:
             break
+        if certify_options.get("progress"):
+            certify_options["progress"](f"re-solving from this optimum with {describe_margins(margins)}; it is certified "
+                                        f"on records not used so far")
+        shaping += row.get("_cert_seeds", [])
         retry = _solve_and_verify(params, req, duty, structure, objective, bounds, design_from_row(row), options, True,
-                                  margins, records, stop_early=attempt == margin_retries)
+                                  margins, records, stop_early=attempt == margin_retries,
+                                  certify_options=certify_options, verify_offset=len(shaping))
         retry["_wall_time_s"] += row["_wall_time_s"]
         history.append(retry.get("failed_checks", "") if retry["solved"] else f"not solved ({retry['status']})")
         summary = " | ".join(f"attempt {i + 1}: {h or 'verified'}" for i, h in enumerate(history))
@@ -70,6 +86,12 @@ def codesign_point(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, *,
         retry.update(margin_retries=attempt, margin_history=summary)
         row = retry
     row.pop("_failed", None)
+    row.pop("_cert_seeds", None)
+    if keep_objects:
+        row["_shaping_seeds"] = duty.design_seeds_list() + shaping
+    else:
+        row.pop("_outcome", None)
+        row.pop("_cert", None)
     return row
 
 
@@ -177,7 +199,8 @@ def _solve(problem: SMSPProblem, options: SolverOptions, initial: dict | None) -
 
 
 def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, options, run_verification,
-                      margins: DesignMargins, records: int | None = None, stop_early: bool = True) -> dict:
+                      margins: DesignMargins, records: int | None = None, stop_early: bool = True,
+                      certify_options: dict | None = None, verify_offset: int = 0) -> dict:
     options = options or SolverOptions()
     problem = SMSPProblem(params, req, duty, structure, margins=margins, objective=objective,
                           bounds=dict(bounds or {}))
@@ -194,6 +217,7 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
         row["_wall_time_s"] = time.perf_counter() - start
         return row
     outcome, s = solved.outcome, solved.outcome.solve
+    row["_outcome"] = outcome
     row.update(status=s.status, solved=bool(s.success), iterations=s.iterations, _solve_time_s=s.wall_time_s,
                attempts="; ".join(outcome.attempts))
     row["objective"] = s.objective
@@ -224,8 +248,10 @@ def _solve_and_verify(params, req, duty, structure, objective, bounds, initial, 
                               "requirements" if solved.verdict == "" else "; the relaxed problem did not converge either")
     if run_verification:
         # an unsolved design is not solved again with other margins: its first failed record decides
-        cert = certify_design(outcome.params, outcome.gains, structure, req, duty, records,
-                              stop_early=stop_early or not s.success)
+        cert_duty = replace(duty, verify_seed=duty.verify_seed + verify_offset)
+        cert = certify_design(outcome.params, outcome.gains, structure, req, cert_duty, records,
+                              stop_early=stop_early or not s.success, **(certify_options or {}))
+        row["_cert"], row["_cert_seeds"] = cert, list(cert.seeds)
         failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]
         row["verified"] = bool(cert.passed)
         row.update(records=len(cert.seeds), records_passed=cert.every.passed,

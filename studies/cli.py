@@ -177,6 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
                                      "exit 0 if it passes, 1 if it fails, 2 if the file is unusable.")
     ver.add_argument("result", help="path to result.json")
     add_certification_arguments(ver)
+    ver.add_argument("--verify-seed", type=int, default=None, metavar="SEED",
+                     help="certify on the records from SEED on instead of the file's verify_seed (other unseen "
+                          "records); refused where they overlap the records the design was made on")
     _dispatcher(sub, "study", all_studies(), "NAME", "studies", "name", "study_args",
                 f"run a study ({', '.join(all_studies())}); options after the name go to it",
                 "Run a study: many certified co-design solves, stored as they finish (resumable), with tables, "

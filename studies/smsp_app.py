@@ -7,15 +7,17 @@ from pathlib import Path
 
 from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
 from design.profiles.seastate import ship_response
-from optimize.result import load_result, result_dict, write_json_atomic
-from optimize.smsp import InfeasibleRequirements, SMSPDuty, SMSPProblem, design_values, optimize
-from optimize.smsp_point import MARGIN_RETRIES, describe_margins, tightened_margins
+from optimize.smsp_result import load_result, result_dict, write_json_atomic
+from optimize.smsp import SMSPDuty
+from optimize.smsp_point import MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, margin_note
+from optimize.system_run import CANNOT_BE_MET, CERTIFIED, EXIT_CODES, FAILED, NOT_CERTIFIED
 from design.contract.checks import Verification
 from optimize.smsp_certify import certify_design
 from studies.console import (EXIT_FAILED, EXIT_OK, add_certification_arguments, add_margin_retries_argument,
                              add_solver_arguments, certification_target, certification_workers, preflight,
                              print_constraints, print_solve, say, solver_options)
 from studies.console import certify_and_report as console_certify
+from studies.console import print_certification
 from studies.plots import tracking_figure
 from optimize.smsp_config import load_smsp_config
 
@@ -33,7 +35,7 @@ def build_parser(prog: str = "hyde optimize smsp") -> argparse.ArgumentParser:
     opt.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     opt.add_argument("--out", default="results/smsp", help="output directory")
     add_margin_retries_argument(opt, MARGIN_RETRIES)
-    add_solver_arguments(opt)
+    add_solver_arguments(opt, max_iterations=SMSP_MAX_ITERATIONS)
     add_certification_arguments(opt)
     return opt
 
@@ -53,7 +55,10 @@ def _duty_from_args(args, duty: SMSPDuty) -> SMSPDuty:
 
 
 def run_optimize(args) -> int:
-    """hyde optimize smsp: solve, certify on unseen records, write result.json and the worst record's figure."""
+    """hyde optimize smsp: the study point's road (optimize.smsp_point.codesign_point: the solve,
+    the relaxed problem when it fails with requirements violated, the fallback, margin retries
+    certified on records not used so far), then result.json and the worst record's figure; the
+    exit code is the verdict's (optimize.system_run.EXIT_CODES), as for every system."""
     if args.structure not in STRUCTURES:
         raise ValueError(f"structure = {args.structure!r} is not allowed; choose one of: {', '.join(STRUCTURES)}")
     params, req, duty = load_smsp_config(args.config) if args.config else load_smsp_config_defaults()
@@ -61,41 +66,52 @@ def run_optimize(args) -> int:
     duty = replace(duty, ship=ship_response(duty.sea_state, duty.ship).ship.name)  # " Frigate " -> "frigate"
     out = Path(args.out)
     _preflight(args, duty, out)
-    problem = SMSPProblem(params, req, duty, args.structure)
+    records = duty.verify_records if args.records is None else args.records
+    target = certification_target(args, records)
     say(f"hyde: SMSP co-design, sea state {duty.sea_state}, {duty.ship}, time scale {duty.time_scale:g}, "
         f"{args.structure} controller")
-    say(f"  building the problem: {len(req.plants())} plants, design record {problem.profile.duration_s:g} s ...")
-    options = solver_options(args)
-    try:
-        outcome = optimize(problem, options)
-    except InfeasibleRequirements as exc:
-        for line in str(exc).splitlines():
-            say(f"hyde: infeasible requirements: {line}")
-        return EXIT_FAILED
-    cert = _solve_report_certify(outcome, req, duty, args)
-    for _ in range(args.margin_retries):
-        if cert.passed or not outcome.solve.success:
-            break
-        margins = tightened_margins(problem.margins, [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed])
-        if margins is None:
-            say("  no reserve of the formulation answers the failed checks: no re-solve")
-            break
-        say(f"  re-solving from this optimum with {describe_margins(margins)} ...")
-        retry_problem = replace(problem, margins=margins)
-        retry = optimize(retry_problem, options, design_values(outcome.params, outcome.gains))
-        if not retry.solve.success:
-            print_solve(retry.solve, retry.attempts)
-            say("  the tighter problem has no solution: the design above stands")
-            break
-        problem, outcome = retry_problem, retry
-        cert = _solve_report_certify(outcome, req, duty, args)
-    s = outcome.solve
-    data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty,
-                       worst_record_verification(cert), "co-designed optimum", certification=cert)
-    write_json_atomic(out / "result.json", data)
-    figure = worst_record_figure(cert, req, out / "tracking.png", "SMSP optimum")
-    say(f"  wrote {out / 'result.json'}" + (f" and {figure}" if figure else ""))
-    return EXIT_OK if (s.success and cert.passed) else EXIT_FAILED
+    say(f"  building the problem: {len(req.plants())} plants, design record {duty.profile('design').duration_s:g} s; "
+        f"each solve is certified on {records} unseen records (target P(pass) >= {target:g}) ...")
+    row = codesign_point(params, req, duty, structure=args.structure, options=solver_options(args),
+                         margin_retries=args.margin_retries, records=records, keep_objects=True,
+                         certify_options={"target": target, "workers": certification_workers(args),
+                                          "scheduler": args.scheduler, "progress": lambda line: say(f"    {line}")})
+    verdict, reason = point_verdict(row)
+    outcome, cert = row.get("_outcome"), row.get("_cert")
+    if outcome is not None:
+        print_solve(outcome.solve, outcome.attempts)
+        print_design(outcome.params, req)
+        print_constraints(outcome.solve.constraints)
+    if row.get("margin_history"):
+        say(f"  margin retries: {margin_note(row)}")
+    figure = None
+    if cert is not None:
+        print_certification(cert, "  ")
+        data = result_dict(outcome, outcome.params, outcome.gains, args.structure, req, duty,
+                           worst_record_verification(cert), "co-designed optimum", certification=cert)
+        data["verdict"] = {"verdict": verdict, "reason": reason, "shortfalls": {},
+                           "shaping_seeds": row["_shaping_seeds"], "certification_seeds": list(cert.seeds)}
+        write_json_atomic(out / "result.json", data)
+        figure = worst_record_figure(cert, req, out / "tracking.png", "SMSP optimum")
+        say(f"  wrote {out / 'result.json'}" + (f" and {figure}" if figure else ""))
+    else:
+        say("  no design to write: " + reason)
+    say(f"  verdict: {verdict.upper()} (exit {EXIT_CODES[verdict]}): {reason}")
+    return EXIT_CODES[verdict]
+
+
+def point_verdict(row: dict) -> tuple[str, str]:
+    """(verdict, reason) of a study point's row (optimize.smsp_point.codesign_point): "cannot be
+    met" for requirements shown infeasible (before the solve, or by the relaxed problem), "failed"
+    for a solve that failed, else certified or not."""
+    if row["status"] == "infeasible requirements":
+        return CANNOT_BE_MET, row["reason"]
+    if not row["solved"]:
+        return FAILED, row["reason"] or f"the solver ended {row['status']}"
+    if row["verified"]:
+        return CERTIFIED, (f"{row['records_passed']}/{row['records']} unseen records pass every requirement; "
+                           f"P(pass) >= {row['pass_probability_lower_bound']:.3f}")
+    return NOT_CERTIFIED, row["reason"]
 
 
 def _preflight(args, duty, out):
@@ -104,14 +120,6 @@ def _preflight(args, duty, out):
     records = duty.verify_records if args.records is None else args.records
     preflight(out, records, certification_target(args, records))
     certification_workers(args)
-
-
-def _solve_report_certify(outcome, req, duty, args):
-    """Print a solve's verdict, hardware and binding constraints, then certify it."""
-    print_solve(outcome.solve, outcome.attempts)
-    print_design(outcome.params, req)
-    print_constraints(outcome.solve.constraints)
-    return certify_and_report(outcome.params, outcome.gains, args.structure, req, duty, args)
 
 
 def certify_and_report(p, gains, structure, req, duty, args):
@@ -158,9 +166,13 @@ def run_verify(path, args=None) -> int:
     """Certify a stored design again; ``args`` carries --records, --target, --workers, --scheduler."""
     args = args or build_parser().parse_args([])
     p, gains, structure, req, duty, _ = load_result(path)
+    if getattr(args, "verify_seed", None) is not None:
+        duty = replace(duty, verify_seed=args.verify_seed)
     _preflight(args, duty, None)
     say(f"hyde: verifying {path} ({structure} controller, sea state {duty.sea_state}, {duty.ship}, "
         f"time scale {duty.time_scale:g})")
     print_design(p, req)
     cert = certify_and_report(p, gains, structure, req, duty, args)
-    return EXIT_OK if cert.passed else EXIT_FAILED
+    verdict = CERTIFIED if cert.passed else NOT_CERTIFIED
+    say(f"  verdict: {verdict.upper()} (exit {EXIT_CODES[verdict]}): {cert.summary()}")
+    return EXIT_CODES[verdict]

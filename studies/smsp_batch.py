@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 
 from optimize.certify import QUICK_RECORDS
-from optimize.smsp_point import MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, hardware_summary, margin_note
+from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, hardware_summary,
+                                 margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
@@ -59,7 +60,8 @@ COLUMNS = ["ship", "sea_state", "time_scale", "outcome", "pump_power_kw", "accum
 
 
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,
-        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S,
+        max_iterations: int = SMSP_MAX_ITERATIONS) -> int:
     """Run the batch into ``out_dir`` (resuming stored points), write batch.csv, batch.png/.svg and summary.md.
 
     ``quick``: the two quick cases, certified on QUICK_RECORDS records (unless the config sets it);

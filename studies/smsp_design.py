@@ -33,7 +33,8 @@ from optimize.smsp_multistart import starting_point, verdict
 from optimize.smsp_result import result_dict, write_json_atomic
 from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPProblem, split_values
-from optimize.smsp_point import MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary
+from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, design_from_row,
+                                 hardware_summary)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.smsp_verify import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
@@ -101,7 +102,7 @@ def _spec(stage, case, base, **extra):
 
 def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, workers: int = 1,
         scheduler: str | None = None, config: dict | None = None, structure: str = WITH_FEEDFORWARD,
-        max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+        max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = SMSP_MAX_ITERATIONS) -> int:
     """Run the stages into ``out_dir`` (resuming stored points) and write the CSVs, figures, result
     files and summary.md.
 

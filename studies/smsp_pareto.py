@@ -25,8 +25,8 @@ from pathlib import Path
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
-from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, codesign_point, design_from_row, hardware_summary,
-                                 margin_note)
+from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, design_from_row,
+                                 hardware_summary, margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.console import time_limit_s, worker_count
 from studies.reporting import number, write_text_atomic
@@ -202,7 +202,8 @@ COLUMNS = ["front", "epsilon", "x", "y", "point", "objective", "slope", "slope_u
 
 
 def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str | None = None, config: dict | None = None,
-        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S, max_iterations: int = 600) -> int:
+        structure: str = "feedforward", max_time_s: float = SAFETY_WALL_TIME_S,
+        max_iterations: int = SMSP_MAX_ITERATIONS) -> int:
     """Run the three fronts into ``out_dir`` (resuming stored points), write pareto.csv, the figures
     and summary.md.
 

@@ -8,6 +8,7 @@ the command line override the file.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 from optimize.result_file import read_result_file, write_json_atomic
@@ -131,6 +132,8 @@ def run_verify(system: System, path, args) -> int:
     """Certify a stored design again: exit 0 when certified, 1 when not."""
     data, where = read_result_file(path)
     design = load_design(system, data, where)
+    if getattr(args, "verify_seed", None) is not None:
+        design.case = replace(design.case, duty=replace(design.case.duty, verify_seed=args.verify_seed))
     records = args.records if args.records is not None else design.case.duty.verify_records
     target = certification_target(args, records)
     preflight(None, records, target)

@@ -324,3 +324,16 @@ def test_minimum_jerk_move_peaks():
     assert velocity.max() == pytest.approx(PEAK_VELOCITY, rel=1e-6)
     assert np.max(np.abs(np.gradient(velocity, tau))) == pytest.approx(PEAK_ACCELERATION, rel=1e-4)
     assert np.allclose(np.gradient(position, tau), velocity, atol=1e-4)
+
+
+@pytest.mark.parametrize("values, sharpness", [([1.0], 5.0), ([1.0, 3.0, 2.5], 20.0), ([-4.0, -4.0, -4.0, 7.0], 0.5),
+                                               (list(np.linspace(-1e3, 1e3, 40)), 100.0)])
+def test_ks_max_is_above_the_max_by_at_most_log_n_over_the_sharpness_and_ks_min_mirrors_it(values, sharpness):
+    from design.smooth import ks_max, ks_min
+
+    x = ca.DM(values)
+    top, low = float(ks_max(x, sharpness)), float(ks_min(x, sharpness))
+    slack = math.log(len(values)) / sharpness
+    assert max(values) - 1e-9 <= top <= max(values) + slack + 1e-9
+    assert min(values) - slack - 1e-9 <= low <= min(values) + 1e-9
+    assert float(ks_max(ca.DM([[v] for v in values]).T, sharpness)) == top  # a row: every entry, like a column

@@ -98,3 +98,29 @@ def test_a_constraint_group_no_check_re_verifies_is_refused_before_any_solve():
 def test_a_group_whose_check_no_record_reports_is_refused_in_one_line():
     with pytest.raises(ContractError, match=r"no check reports the requirement that re-verifies effect -> effect on a record"):
         design_and_certify(MisnamedToy(), MisnamedToy().case(), records=29)
+
+
+def test_verify_certifies_on_other_seeds_when_asked_and_lists_both_seed_sets(tmp_path, capsys):
+    import json
+
+    from optimize.result_file import write_json_atomic
+    from optimize.system_run import result_data
+    from studies import cli
+
+    design = design_and_certify(TOY, TOY.case(), records=29, retries=3)
+    data = result_data(TOY, design)
+    assert data["verdict"]["verdict"] == CERTIFIED
+    assert data["verdict"]["certification_seeds"] == design.certification.seeds
+    assert set(data["verdict"]["shaping_seeds"]).isdisjoint(data["verdict"]["certification_seeds"])
+    path = tmp_path / "result.json"
+    write_json_atomic(path, json.loads(json.dumps(data)))
+    from unittest import mock
+    from studies import registry
+    with mock.patch.dict(registry.SYSTEMS, {"toy": "tests.optimize.toy_system"}):
+        code = cli.main(["verify", str(path), "--records", "29", "--workers", "1", "--verify-seed", "7001"])
+        out = capsys.readouterr().out
+        assert code in (0, 1) and "verdict:" in out
+        import re
+        assert re.search(r"on record 70[0-2]\d", out)  # the worst of records 7001-7029, not of the file's 1001-
+        assert cli.main(["verify", str(path), "--records", "29", "--workers", "1", "--verify-seed", "1"]) == 2
+        assert "reuses design records" in capsys.readouterr().err
