@@ -538,7 +538,10 @@ def run_study(out_dir: Path, chains: list[Chain], evaluate: Callable[[dict, dict
     _check_arguments(chains, evaluate, workers, scheduler, label, progress)
     out_dir = Path(out_dir).resolve()
     points_dir = out_dir / POINTS_DIR
-    points_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        points_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # bad input, found before any point is computed
+        raise ValueError(f"{out_dir} cannot hold the study's points ({exc.strerror or exc}); give another --out") from None
     say = progress or _say
 
     with _locked(out_dir):

@@ -228,3 +228,13 @@ def test_the_smsp_is_refused_before_its_banner(capsys, tmp_path, extra, message)
     assert code == 2 and captured.out == ""  # nothing built: the banner comes after the checks
     assert captured.err.startswith("hyde: error: " + message.format(blocker=blocker))
     assert len(captured.err.splitlines()) == 1
+
+
+def test_a_study_folder_that_cannot_be_made_is_refused_in_one_line(capsys, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    with pytest.raises(ValueError, match=r"a-file/study cannot hold the study's points \(Not a directory\); give "
+                                         r"another --out$"):
+        run_study(blocker / "study", _chains(), evaluate, progress=lambda line: None)
+    line = _refused(capsys, ["study", "servo", "--quick", "--out", str(blocker / "study")])
+    assert line.startswith("hyde: error: ") and "cannot hold the study's points" in line
