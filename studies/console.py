@@ -18,7 +18,7 @@ MAX_MARGIN_RETRIES = 20
 
 
 def _span(low, high, low_open: bool, high_open: bool, unit: str) -> str:
-    low, high = (None if b is None else format_value(b) for b in (low, high))
+    low, high = (None if b is None else format_value(int(b) if float(b).is_integer() else b) for b in (low, high))
     if low is None:
         text = f"{'<' if high_open else '<='} {high}"
     elif high is None:

@@ -23,22 +23,23 @@ def _tripwire(*args, **kwargs):
 
 @pytest.fixture
 def no_compute(monkeypatch):
-    """The solve, the study's points and the demo's co-design all raise if reached."""
-    import studies.demo
+    """The solve and the study's points raise if reached (and every command prints its banner
+    only after its checks: _refused sees nothing on stdout)."""
     import studies.system_app
     import studies.system_study
 
     monkeypatch.setattr(studies.system_app, "design_and_certify", _tripwire)
     monkeypatch.setattr(studies.system_app, "certify_design", _tripwire)
     monkeypatch.setattr(studies.system_study, "run_study", _tripwire)
-    monkeypatch.setattr(studies.demo, "optimize", _tripwire)
 
 
-def _refused(capsys, argv) -> str:
-    """Run hyde; it must exit 2 with one error line (argparse puts its usage above it)."""
+def _refused(capsys, argv, banner_first: bool = False) -> str:
+    """Run hyde; it must exit 2 with one error line (argparse puts its usage above it), and print
+    nothing before it unless ``banner_first`` (the tripwires still show nothing was computed)."""
     code = main(argv)
     captured = capsys.readouterr()
     assert code == 2, (code, captured.out, captured.err)
+    assert banner_first or captured.out == ""  # refused before the banner: nothing was built
     assert "Traceback" not in captured.err
     lines = captured.err.rstrip("\n").splitlines()
     error = [line for line in lines if ": error: " in line]
@@ -53,17 +54,17 @@ def _refused(capsys, argv) -> str:
     # the issue's four accepted silently, and its three tracebacks
     (["study", "servo", "--quick", "--records", "0"], "argument --records: 0 is out of range; allowed 1 to 100000"),
     (["demo", "--workers", "0"], "argument --workers: 0 is out of range; allowed 1 to 10000"),
-    (["demo", "--max-time", "-5"], "argument --max-time: -5 is out of range; allowed above 0 to 1e+06 s"),
-    (["optimize", "servo", "--max-time", "-1"], "argument --max-time: -1 is out of range; allowed above 0 to 1e+06 s"),
+    (["demo", "--max-time", "-5"], "argument --max-time: -5 is out of range; allowed above 0 to 1000000 s"),
+    (["optimize", "servo", "--max-time", "-1"], "argument --max-time: -1 is out of range; allowed above 0 to 1000000 s"),
     (["optimize", "servo", "--margin-retries", "-1"], "argument --margin-retries: -1 is out of range; allowed 0 to 20"),
     (["optimize", "servo", "--records", "1000000000000"],
      "argument --records: 1000000000000 is out of range; allowed 1 to 100000"),
     (["study", "servo", "--records", "-4"], "argument --records: -4 is out of range; allowed 1 to 100000"),
     # the rest of the family
     (["demo", "--records", "1e12"], "argument --records: 1e12 is out of range; allowed 1 to 100000"),
-    (["demo", "--max-time", "nan"], "argument --max-time: nan is not a finite number; allowed above 0 to 1e+06 s"),
-    (["optimize", "servo", "--max-time", "0"], "argument --max-time: 0 is out of range; allowed above 0 to 1e+06 s"),
-    (["optimize", "servo", "--max-time", "inf"], "argument --max-time: inf is not a finite number; allowed above 0 to 1e+06 s"),
+    (["demo", "--max-time", "nan"], "argument --max-time: nan is not a finite number; allowed above 0 to 1000000 s"),
+    (["optimize", "servo", "--max-time", "0"], "argument --max-time: 0 is out of range; allowed above 0 to 1000000 s"),
+    (["optimize", "servo", "--max-time", "inf"], "argument --max-time: inf is not a finite number; allowed above 0 to 1000000 s"),
     (["optimize", "servo", "--max-iterations", "0"], "argument --max-iterations: 0 is out of range; allowed 1 to 1000000"),
     (["optimize", "servo", "--records", "2.5"], "argument --records: '2.5' is not a whole number; allowed 1 to 100000"),
     (["optimize", "servo", "--workers", "-3"], "argument --workers: -3 is out of range; allowed 1 to 10000"),
@@ -87,7 +88,8 @@ def test_bad_values_are_refused_in_one_line_with_the_range(capsys, no_compute, a
 @pytest.mark.parametrize("argv", [["optimize", "servo", "--workers", "1000"], ["demo", "--workers", "65"],
                                   ["optimize", "servo", "--workers", "65"]])
 def test_more_local_workers_than_allowed_are_refused_without_a_scheduler(capsys, no_compute, tmp_path, argv):
-    line = _refused(capsys, argv + ["--out", str(tmp_path / "out")])
+    # hyde optimize servo checks the worker count as it starts the one path, after its banner
+    line = _refused(capsys, argv + ["--out", str(tmp_path / "out")], banner_first=argv[0] == "optimize")
     assert line == (f"hyde: error: --workers = {argv[-1]} local processes is too many; allowed 1 to 64 (more with "
                     f"--scheduler, on a cluster)")
     assert console.check_workers(65, "tcp://cluster:8786") == 65
