@@ -240,3 +240,23 @@ def test_a_study_folder_that_cannot_be_made_is_refused_in_one_line(capsys, tmp_p
         run_study(blocker / "study", _chains(), evaluate, progress=lambda line: None)
     line = _refused(capsys, ["study", "servo", "--quick", "--out", str(blocker / "study")])
     assert line.startswith("hyde: error: ") and "cannot hold the study's points" in line
+
+
+def test_the_ranges_writing_a_system_gives_are_the_code_s():
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "writing_a_system.md").read_text().split())
+    assert f"`--records` 1 to {console.MAX_RECORDS}," in text
+    assert f"`--workers` 1 to {console.MAX_LOCAL_WORKERS} local processes" in text
+    assert f"`--margin-retries` 0 to {console.MAX_MARGIN_RETRIES}," in text
+    assert _refused_text(["optimize", "servo", "--bandwidth-hz", "-1"]) in text
+
+
+def _refused_text(argv) -> str:
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        assert main(argv) == 2
+    return err.getvalue().splitlines()[-1]
