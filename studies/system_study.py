@@ -17,7 +17,7 @@ from optimize.solve import SolverOptions
 from design.contract.system import System
 from optimize.system_run import design_and_certify, load_system
 from studies.console import (EXIT_FAILED, EXIT_OK, add_target_argument, certification_target, iteration_limit,
-                             record_count, say, worker_count)
+                             preflight, record_count, say, worker_count)
 from studies.reporting import write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 
@@ -77,6 +77,7 @@ def main(system: System, argv=None) -> int:
     values = sweep.quick_values if args.quick else sweep.values
     records = args.records or (QUICK_RECORDS if args.quick else system.Duty().verify_records)
     target = certification_target(args, records)
+    preflight(out, records, target)  # before any point: --out writable, the records able to show the target
     module = type(system).__module__
     chains = [Chain((Point(f"{sweep.requirement}={v:g}", {"module": module, "requirement": sweep.requirement,
                                                           "value": float(v), "records": records, "target": target,

@@ -239,7 +239,7 @@ def test_a_study_folder_that_cannot_be_made_is_refused_in_one_line(capsys, tmp_p
                                          r"another --out$"):
         run_study(blocker / "study", _chains(), evaluate, progress=lambda line: None)
     line = _refused(capsys, ["study", "servo", "--quick", "--out", str(blocker / "study")])
-    assert line.startswith("hyde: error: ") and "cannot hold the study's points" in line
+    assert line == f"hyde: error: --out {blocker / 'study'} is not a writable folder (Not a directory)"  # preflight
 
 
 def test_the_ranges_writing_a_system_gives_are_the_code_s():
@@ -260,3 +260,9 @@ def _refused_text(argv) -> str:
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         assert main(argv) == 2
     return err.getvalue().splitlines()[-1]
+
+
+def test_a_study_with_too_few_records_for_its_target_is_refused_before_any_point(capsys, no_compute, tmp_path):
+    line = _refused(capsys, ["study", "servo", "--records", "10", "--out", str(tmp_path / "study")])
+    assert line == ("hyde: error: records = 10 cannot certify a pass probability of 0.9 at 95% confidence even if "
+                    "all pass; allowed: at least 29 records")
