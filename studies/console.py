@@ -1,9 +1,10 @@
 """What every ``hyde`` command prints and returns, and the solver options every system takes."""
 from __future__ import annotations
 
+import argparse
 import math
 
-from design.contract.schema import format_value
+from design.contract.schema import allowed_values, check_value, format_value
 from design.contract.system import DutyRecords
 from optimize.limits import SAFETY_WALL_TIME_S
 
@@ -48,8 +49,6 @@ def _whole(text: str):
 def bounded(kind, low=None, high=None, *, low_open: bool = False, high_open: bool = False, unit: str = ""):
     """An argparse ``type=``: the text read as ``kind`` (int or float), finite and inside the
     range, else refused at parse time in one line with the allowed range (argparse exits 2)."""
-    import argparse
-
     span = _span(low, high, low_open, high_open, unit)
     noun = "a whole number" if kind is int else "a number"
 
@@ -72,10 +71,6 @@ def bounded(kind, low=None, high=None, *, low_open: bool = False, high_open: boo
 def declared_type(spec):
     """An argparse ``type=`` for a declared field (design.contract.schema.Field): the text read as
     the field's kind and checked against its range or choices at parse time, one line."""
-    import argparse
-
-    from design.contract.schema import allowed_values, check_value
-
     allowed = f"allowed {allowed_values(spec)}"
 
     def parse(text: str):
