@@ -5,6 +5,7 @@ from design.control.cartesian import FEEDBACK_ONLY
 from design.systems.smsp import SMSPParams, paper_style_gains
 from optimize.smsp_result import result_dict, write_json_atomic
 from optimize.smsp import SMSPDuty, SMSPRequirements
+from optimize.system_run import CANNOT_BE_MET, EXIT_CODES
 from studies.cli import main
 from studies.registry import SYSTEMS
 
@@ -51,8 +52,8 @@ def test_corrupt_result(capsys, tmp_path):
 def test_infeasible_sea_state_is_reported_not_raised(capsys, tmp_path):
     """Sea state 6 on a destroyer needs 2.7 m of heave amplitude (Table 1): beyond the travel."""
     code, out, _ = _run(capsys, "optimize", "smsp", "--sea-state", "6", "--out", str(tmp_path))
-    assert code == 1
-    assert "hyde: infeasible requirements: heave travel" in out
+    assert code == EXIT_CODES[CANNOT_BE_MET]
+    assert "verdict: CANNOT BE MET (exit 3): heave travel: the profile moves a mast 2.726 m from mid stroke" in out
 
 
 def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
