@@ -379,7 +379,7 @@ def run_cli(argv):
     """(exit code, stdout, stderr) of ``studies.cli.main(argv)`` with the solver and the
     verification replaced by tripwires."""
     out, err = io.StringIO(), io.StringIO()
-    with mock.patch.object(smsp_app, "optimize", _tripwire), mock.patch.object(smsp_app, "certify_design", _tripwire), \
+    with mock.patch.object(smsp_app, "codesign_point", _tripwire), mock.patch.object(smsp_app, "certify_design", _tripwire), \
             contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             code = cli.main(argv)
@@ -557,7 +557,7 @@ def test_verify_refuses_missing_or_corrupt_result(workdir, case):
 # verification; now each is refused on load, naming the file and the field.
 FIELD_DAMAGE = [
     ("requirements", "payloads_kg", 5, "TypeError in design/systems/smsp.py plant_family: 'int' object is not iterable"),
-    ("requirements", "damping", "x", "TypeError in optimize/verify.py linear_checks: '>=' between float and str"),
+    ("requirements", "damping", "x", "TypeError in optimize/smsp_verify.py linear_checks: '>=' between float and str"),
     ("duty", "time_scale", None, "TypeError in studies/cli.py run_verify: f'{duty.time_scale:g}' of None"),
     ("params", "mast_spacing_m", 0, "ZeroDivisionError in design/systems/smsp.py cartesian_transform"),
     ("params", "viscous_friction_ns_m", "nan", "float('nan') accepted; numpy.roots in verify then gives 'hyde: error: Array must not contain infs or NaNs': exit 2, naming neither file nor field"),
@@ -570,8 +570,8 @@ def test_verify_refuses_damaged_field_values(workdir, section, key, value, befor
     caught.  ``before`` records what happened before load_result checked the tables against
     the TOML schema's ranges.  The simulation is stubbed out (a SimulationError at t = 0), so
     a file that wrongly loaded would cost only the linear checks."""
-    import optimize.verify as verify_module
-    from optimize.simulate import SimulationError
+    import optimize.smsp_verify as verify_module
+    from optimize.smsp_simulate import SimulationError
 
     data = json.loads(_baseline_text())
     data[section][key] = value
