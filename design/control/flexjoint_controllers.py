@@ -9,6 +9,9 @@ and 3.12) and the desired acceleration alpha_d,v itself for the open-loop compen
 3.15).  Signals are in volts (accelerations times K_con, eq. 3.13).  :meth:`FirstOrderLaw.
 coefficients` gives C(s) as polynomial coefficients (CasADi-friendly); :meth:`state_derivative`
 and :meth:`output` are the time-domain law for simulation.
+
+The co-design's compensator, :class:`LeadInverseCompensator`, is sec. 3.3.2's inverse (the same
+first-order law) times a lead, with two states.
 """
 from __future__ import annotations
 

@@ -325,3 +325,22 @@ def test_a_config_file_sets_parameters_and_is_checked(tmp_path):
     args = system_app.build_parser(SYSTEM, "hyde optimize flexjoint").parse_args(["--config", str(bad)])
     with pytest.raises(ConfigError, match="wobble"):
         system_app.case_from_args(SYSTEM, args)
+
+
+def test_the_default_band_with_the_rigs_dead_zone_cannot_be_met_and_says_by_how_much(tmp_path, capsys):
+    """Issue 23, done when: ``hyde optimize flexjoint`` with no options (5-15 Hz, the rig's 1.3 bar
+    dead zone, no inverse) ends "cannot be met" (exit 3), naming the requirement and its shortfall:
+    the 15 Hz, zeta 0.05 joint's peak load pressure, 0.95 + 0.184 of the motor's 69 bar rating
+    (Table 4.2; before the one path it ended Infeasible_Problem_Detected at 1.139).  The README
+    states the same figure."""
+    from pathlib import Path
+
+    assert cli.main(["optimize", "flexjoint", "--out", str(tmp_path)]) == 3
+    verdict = json.loads((tmp_path / "result.json").read_text())["verdict"]
+    assert verdict["verdict"] == "cannot be met"
+    assert list(verdict["shortfalls"]) == ["peak load pressure / motor rating"]
+    short = verdict["shortfalls"]["peak load pressure / motor rating"]["value"]
+    assert short == pytest.approx(0.184, abs=0.005)
+    assert "peak load pressure / motor rating short by" in capsys.readouterr().out
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert f"short by {short:.3f} of the motor's 69 bar rating" in readme
