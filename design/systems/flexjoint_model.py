@@ -46,6 +46,7 @@ from design.components import fluid
 from design.contract.variables import Variable
 from design.control.flexjoint_controllers import LeadInverseCompensator
 from design.integrate import linear_step_matrices
+from design.smooth import ks_max
 from design.systems import flexjoint, flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams, PulsePair, check_range
 from design.systems.flexjoint_sim import EXACT, SimulatorParams, Smoothing
@@ -194,9 +195,7 @@ def response_dt_s(req) -> float:
 
 def smooth_peak(values, sharpness: float = PEAK_SHARPNESS):
     """Kreisselmeier-Steinhauser max of |values| (a row vector): >= the max, by <= log(2n)/sharpness."""
-    both = ca.horzcat(values, -values)
-    top = ca.mmax(both)
-    return top + ca.log(ca.sum2(ca.exp(sharpness * (both - top)))) / sharpness
+    return ks_max(ca.horzcat(values, -values), sharpness)
 
 
 # --- decision variables -----------------------------------------------------------------------
