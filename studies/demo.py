@@ -8,7 +8,8 @@ the probability that a record of this duty passes):
 1. the paper's hardware (90 kW, 114 L, 13.8 MPa, 8.3 cm bore) with eq. 11's feedback, tuned
    the paper's way;
 2. the same hardware with hyde's feedforward controller;
-3. hardware and controller co-designed (optimize.smsp, SLSQP).
+3. hardware and controller co-designed and certified on the study point's road
+   (optimize.smsp_point.codesign_point: SLSQP, the relaxed problem if it fails, margin retries).
 """
 from __future__ import annotations
 
@@ -21,8 +22,9 @@ from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedfor
 from optimize.certify import DEFAULT_RECORDS, default_target, scheduler_map, shared_workers
 from design.contract.checks import Verification
 from optimize.smsp_result import result_dict, write_json_atomic
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, optimize, prefetch_demand
+from optimize.smsp import SMSPDuty, SMSPRequirements, prefetch_demand
 from optimize.smsp_certify import certify_design
+from optimize.smsp_point import SMSP_MAX_ITERATIONS, codesign_point
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.console import check_workers, preflight
 from studies.plots import tracking_figure
@@ -64,17 +66,25 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     with shared_workers(workers) as scheduler:
         say(f"  [1/2] co-designing on {duty.design_records} design record(s) ...")
         prefetch_demand(duty, paper.mast_spacing_m, scheduler_map(scheduler))  # the pump rows' training records
-        outcome = optimize(SMSPProblem(paper, req, duty, WITH_FEEDFORWARD), SolverOptions(max_wall_time_s=max_time_s,
-                                                                                            progress_every=10))
+        options = SolverOptions(max_wall_time_s=max_time_s, max_iterations=SMSP_MAX_ITERATIONS, progress_every=10)
+        row = codesign_point(paper, req, duty, structure=WITH_FEEDFORWARD, options=options, records=records,
+                             keep_objects=True, certify_options={"workers": workers, "scheduler": scheduler})
+        outcome = row.get("_outcome")
+        if outcome is None:  # requirements shown infeasible before any solve
+            say(f"        {row['reason']}")
+            return 1
         s = outcome.solve
         say(f"        {'; '.join(outcome.attempts)}; {s.wall_time_s:.1f} s")
+        if row.get("_cert") is not None:
+            certs["co-designed optimum"] = row["_cert"]
         designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
         say(f"  [2/2] certifying each design on {records} unseen records (seeds {duty.verify_seed}-"
             f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
             f"the optimum runs every record) ...")
         for name, p, gains, structure, oc in designs:
-            certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers, scheduler=scheduler,
-                                         stop_early=oc is None)
+            if name not in certs:  # the optimum was certified on its road, retries included
+                certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers,
+                                             scheduler=scheduler, stop_early=oc is None)
             say(f"        {name}: {certs[name].summary()}")
 
     say("")

@@ -102,13 +102,13 @@ def run_optimize(system: System, args) -> int:
     records = args.records if args.records is not None else case.duty.verify_records
     target = certification_target(args, records)
     preflight(out, records, target)
+    workers = certification_workers(args)
     say(f"hyde: {system.name} co-design: " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                                         for k, v in case.requirements.as_table().items()))
     say(f"  each solve is certified in the nonlinear closed loop on {records} unseen records "
         f"(target P(pass) >= {target:g})")
     design = design_and_certify(system, case, solver_options(args), records=records, target=target,
-                                workers=certification_workers(args), scheduler=args.scheduler,
-                                retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
+                                workers=workers, scheduler=args.scheduler, retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
     print_solve(design.solve, design.attempts)
     if design.verdict == CANNOT_BE_MET:
         say("  cannot be met, the least shortfall of each requirement (relaxed problem, a local optimum):")
@@ -137,11 +137,12 @@ def run_verify(system: System, path, args) -> int:
     records = args.records if args.records is not None else design.case.duty.verify_records
     target = certification_target(args, records)
     preflight(None, records, target)
+    workers = certification_workers(args)
     say(f"hyde: verifying {path} ({system.name})")
     print_design(system, design)
     say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {target:g})")
     design.certification = certify_design(system, design.case, design.values, records, target=target,
-                                          workers=certification_workers(args), scheduler=args.scheduler,
+                                          workers=workers, scheduler=args.scheduler,
                                           progress=lambda line: say(f"    {line}"))
     report_certification(system, design, None)
     cert = design.certification
