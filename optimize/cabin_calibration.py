@@ -1,7 +1,7 @@
 """The cabin rig's model fitted to its measured roll damping, seeds/003 sec. 4.2 (hyde calibrate cabin).
 
 The prediction is the optimiser's own linear estimate 1 - |H| of the roll transmissibility
-(design/systems/cabin_linear.py) of the thesis's controller (``optimize.cabin.thesis_design``:
+(design/systems/cabin_linear.py) of the thesis's controller (``design.systems.cabin_design.thesis_design``:
 P velocity loops with slow integral action, no delay compensation), the controller the rig ran
 when its damping was measured.  Fitted: the command delay and the two valve gains, with priors
 from the thesis's own identification (delay 80 +- 10 ms, sec. 3.2.3; valve gains 1.1 and 0.9 of
@@ -20,8 +20,8 @@ import numpy as np
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_linear as lin
 from design.systems.cabin import CabinParams
-from optimize.cabin import PADE_ORDER, CabinDesign, thesis_design
-from optimize.calibrate import DataError, FitParameter, read_measurements
+from design.systems.cabin_design import PADE_ORDER, CabinDesign, thesis_design
+from optimize.calibrate import FitParameter, Limits, read_measurements
 
 NAME = "cabin"
 COLUMNS = {"frequency": "Hz", "amplitude": "rad", "damping": "-", "sigma": "-"}  # the SI units they are read into
@@ -38,15 +38,21 @@ def shipped_data_path():
     return resources.files("design.systems.data").joinpath(SHIPPED_DATA)
 
 
+LIMITS = {
+    "frequency": Limits(0.05, 5.0, why="the rig's roll tests"),
+    "amplitude": Limits(0.0, np.radians(30.0), low_open=True,
+                        why="a roll test's amplitude; the rig's are 2-6 deg, the roll model is linearised"),
+    "damping": Limits(-1.0, 1.0, why="1 - upper / lower peak-to-peak roll rate is at most 100 %; below -100 % the "
+                                     "cabin more than doubles the roll, an unstable loop, not a damping"),
+    "sigma": Limits(0.0, low_open=True, why="the damping's standard uncertainty"),
+}
+"""Each column's physical range (SI: rad, fractions), checked row by row as the file is read."""
+
+
 def load(path) -> dict:
     """The measurements of ``path``: frequencies [Hz], amplitudes [deg -> rad], damping and sigma
-    [fractions]; DataError for a frequency outside 0.05-5 Hz or a sigma that is not positive."""
-    data = read_measurements(path, COLUMNS)
-    if np.any((data["frequency"] < 0.05) | (data["frequency"] > 5.0)):
-        raise DataError(f"{path}: column 'frequency' must lie in 0.05 to 5 Hz (the rig's roll tests)")
-    if np.any(data["sigma"] <= 0.0):
-        raise DataError(f"{path}: column 'sigma' must be positive (the damping's measurement uncertainty)")
-    return data
+    [fractions], each within its LIMITS (DataError naming the file, the line and the column)."""
+    return read_measurements(path, COLUMNS, LIMITS)
 
 
 def rig_design(values: dict, base: CabinParams | None = None) -> CabinDesign:
@@ -90,3 +96,17 @@ def observations(data: dict):
 
 
 DISPLAY = ("roll damping", "%", 100.0)  # what the report and the figure show, in percent
+
+
+CONFIG_FILE = "calibrated_config.toml"
+
+
+def config_toml(estimates: dict, calibration: dict) -> str:
+    """The calibrated rig as a ``hyde optimize cabin --config`` file (hyde calibrate writes it as
+    CONFIG_FILE): the fitted delay and valve gains are the cabin System's [parameters] (the delay
+    is designed for in whole milliseconds, design.systems.cabin_system.nominal_delay_s); where the
+    fit came from is kept as a comment."""
+    lines = ["# written by hyde calibrate cabin; read by hyde optimize cabin --config FILE",
+             "# " + ", ".join(f"{k} = {v}" for k, v in calibration.items()),
+             "[parameters]"] + [f"{k} = {float(v)!r}" for k, v in estimates.items()]
+    return "\n".join(lines) + "\n"

@@ -5,7 +5,7 @@
 
 Source: seeds/003_151758862a67d8c1.txt (Uzunoglu, KTH MSc thesis MMK 2016:13), "the thesis".
 
-(a) ``reproduction.csv``: hyde's model of the thesis's rig and controller (optimize.cabin.thesis_design)
+(a) ``reproduction.csv``: hyde's model of the thesis's rig and controller (design.systems.cabin_design.thesis_design)
     on the four roll tests of sec. 4.2 (6/4/2/2 deg at 0.5/1/1.5/2 Hz) with the 80 ms delay and with
     40 ms, beside the thesis's measured damping (63/48/19/-6 %, sec. 5), its own simulation's
     80 ms -> 40 ms effect (sec. 5) and the pure-delay cap 1 - sin(w tau) (REFERENCE.md);
@@ -21,7 +21,9 @@ Source: seeds/003_151758862a67d8c1.txt (Uzunoglu, KTH MSc thesis MMK 2016:13), "
     damping, ``hyde calibrate cabin``), both fronts, roll-rate traces; ``summary.md``.
 
 Every solve and simulation is a point of ``studies.runner.run_study``: stored as it finishes, so an
-interrupted study resumes and gives the same CSV.
+interrupted study resumes and gives the same CSV.  Each solve is the cabin System's
+(design.systems.cabin_system) co-design through the one path's solve
+(optimize.system_run.codesign), checked at the nominal amplitudes and the point's delay.
 """
 from __future__ import annotations
 
@@ -29,7 +31,6 @@ from optimize.limits import SAFETY_WALL_TIME_S
 import argparse
 import math
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -68,11 +69,19 @@ FRONT_COLUMNS = ["front", "compensator", "epsilon", "x", "y", "point", "reason",
 
 
 # --------------------------------------------------------------------------- point evaluation
-def _requirements(spec: dict):
-    from optimize.cabin import CabinRequirements
+def _case(spec: dict):
+    """The cabin System's case of a point: its delay, its damping targets, compensator and
+    objective, and no delay spread (the thesis's tests at exactly the point's delay)."""
+    from design.systems.cabin import CabinParams
+    from design.systems.cabin_design import ROLL_TESTS
+    from design.systems.cabin_system import SYSTEM
 
-    return replace(CabinRequirements(), min_damping=tuple(spec["min_damping"]),
-                   command_delay_s=round(spec["delay_ms"] * 1e-3, 9))
+    targets = {name: float(t) for (_, _, name), t in zip(ROLL_TESTS, spec["min_damping"])}
+    objective = "hydraulic_power" if spec["objective"] == "thesis" else spec["objective"]
+    requirements = SYSTEM.Requirements(**targets, compensator=spec["compensator"], objective=objective,
+                                       objective_frequency_hz=float(spec.get("objective_frequency_hz", 1.0)))
+    return SYSTEM.case(CabinParams(command_delay_s=round(spec["delay_ms"] * 1e-3, 9)), requirements,
+                       SYSTEM.Duty(delay_spread_ms=0))
 
 
 def _trace(run) -> dict:
@@ -90,8 +99,8 @@ def evaluate_reproduction(spec: dict) -> dict:
     """
     from design.control import cabin_controllers as ctl
     from design.systems import cabin_sim as sim
-    from optimize.cabin import thesis_design
-    from optimize.cabin_verify import at_delay, linear_damping
+    from design.systems.cabin_checks import at_delay, linear_damping
+    from design.systems.cabin_design import thesis_design
 
     d = at_delay(thesis_design(), spec["delay_ms"] * 1e-3)
     f, a = spec["frequency_hz"], spec["amplitude_deg"]
@@ -100,19 +109,19 @@ def evaluate_reproduction(spec: dict) -> dict:
             "pure_delay_bound": 1.0 - math.sin(min(2 * math.pi * f * spec["delay_ms"] * 1e-3, math.pi / 2))}
 
 
-def _design_row(design, req, verification, linear) -> dict:
+def _design_row(design, verification, linear) -> dict:
     from design.control import cabin_controllers as ctl
     from design.systems.cabin import LPM
-    from optimize.cabin import design_values
+    from design.systems.cabin_design import design_values
 
     sim_d = {}
     for c in verification.checks:
-        for f in req.frequencies_hz:
+        for f in FREQUENCIES_HZ:
             if c.requirement.startswith(f"roll damping at {f:g} Hz"):
                 sim_d[f] = c.measured / 100.0
     p = design.params
-    row = {f"damping_{f:g}_hz": sim_d.get(f) for f in req.frequencies_hz}
-    row.update({f"linear_{f:g}_hz": float(v) for f, v in zip(req.frequencies_hz, linear)})
+    row = {f"damping_{f:g}_hz": sim_d.get(f) for f in FREQUENCIES_HZ}
+    row.update({f"linear_{f:g}_hz": float(v) for f, v in zip(FREQUENCIES_HZ, linear)})
     row.update(verified=verification.passed, failed_checks="; ".join(c.requirement for c in verification.failed),
                bore_mm=p.bore_m * 1e3, rod_mm=p.rod_m * 1e3, valve_rated_flow_l_min=p.valve_rated_flow_m3_s / LPM,
                supply_pressure_mpa=design.supply_pressure_pa / 1e6, hydraulic_power_kw=design.hydraulic_power_w / 1e3,
@@ -123,35 +132,35 @@ def _design_row(design, req, verification, linear) -> dict:
 
 
 def evaluate_design(spec: dict, previous: dict | None) -> dict:
-    """One co-design (or the thesis's design), verified at its delay."""
-    from design.systems.cabin import CabinParams
-    from optimize.cabin import CabinProblem, optimize, thesis_design
-    from optimize.cabin_verify import linear_damping, verify
+    """One co-design (or the thesis's design), checked at its delay."""
+    from design.systems.cabin_checks import linear_damping, verify
+    from design.systems.cabin_design import thesis_design
+    from design.systems.cabin_system import SYSTEM, case_delays, design_of, rig
     from optimize.solve import SolverOptions
+    from optimize.system_run import codesign
 
-    req = _requirements(spec)
+    case = _case(spec)
+    req = case.requirements
     if spec["objective"] == "thesis":
-        design = thesis_design(CabinParams(command_delay_s=req.command_delay_s))
-        v = verify(design, req)
+        design = thesis_design(rig(case))
+        v = verify(design, req, case_delays(case))
         row = {"status": "not optimised", "solved": True, "iterations": 0}
     else:
-        problem = CabinProblem(CabinParams(command_delay_s=req.command_delay_s), req, spec["compensator"],
-                               spec["objective"], objective_frequency_hz=spec.get("objective_frequency_hz", 1.0))
         source = (previous or {}).get("anchor") if spec.get("start") == "anchor" else previous
         initial = None
         if source and source.get("solved") and source.get("compensator") == spec["compensator"]:
             initial = source["values"]
         options = SolverOptions(max_iterations=spec["max_iterations"], max_wall_time_s=spec["max_time_s"])
-        outcome = optimize(problem, options, initial=initial, fallback_exact=spec["exact_retry"])
-        design = outcome.design
-        v = verify(design, req)
-        s = outcome.solve
+        solved = codesign(SYSTEM, case, options, initial=initial, fallback=spec["exact_retry"])
+        design = design_of(case, solved.values)
+        v = verify(design, req, case_delays(case))
+        s = solved.solve
         row = {"status": s.status, "solved": bool(s.success), "iterations": s.iterations,
-               "violated": "; ".join(outcome.infeasible)}
+               "violated": "; ".join(c.name for c in s.constraints if c.violated)}
         eps = spec.get("epsilon_constraint")
         if eps:
             row["slope"] = _multiplier(s, eps)
-    row.update(_design_row(design, req, v, linear_damping(design, req.frequencies_hz)))
+    row.update(_design_row(design, v, linear_damping(design, FREQUENCIES_HZ)))
     row.update(design=spec.get("name", ""), compensator=spec["compensator"], objective=spec["objective"])
     # the continuation's anchor travels with the rows: an "anchor" point hands its own optimum on
     if spec.get("anchor"):
@@ -159,7 +168,7 @@ def evaluate_design(spec: dict, previous: dict | None) -> dict:
     else:
         row["anchor"] = (previous or {}).get("anchor")
     if spec.get("trace_hz"):
-        key = (round(req.command_delay_s, 6), spec["trace_hz"])
+        key = (case_delays(case)[0], spec["trace_hz"])
         row["trace"] = _trace(v.traces[key])
     return row
 
@@ -292,21 +301,19 @@ def design_slug(spec: dict) -> str:
 
 
 def write_design_files(out: Path, rows: list[dict], specs: list[dict]):
-    """designs/<slug>/result.json of every design point (``hyde verify`` re-checks them)."""
-    from design.systems.cabin import CabinParams
-    from optimize.cabin import split_values
+    """designs/<slug>/result.json of every design point, the cabin System's result file (``hyde
+    verify`` certifies it again), with the checks at the nominal amplitudes and the point's delay."""
     from design.contract.checks import Check, Verification
+    from design.systems.cabin_system import SYSTEM
     from optimize.result_file import write_json_atomic
-    from studies.cabin_app import result_data
+    from optimize.system_run import Design, result_data
 
     for spec, row in zip(specs, rows):
         if spec.get("task") != "design" or spec.get("front"):
             continue
-        req = _requirements(spec)
-        base = CabinParams(command_delay_s=req.command_delay_s)
-        design = split_values(row["values"], base, req, spec["compensator"])
-        v = Verification([Check(**c) for c in row["checks"]])
-        data = result_data(design, req, base, spec["name"], None, v, spec["objective"])
+        case = _case(spec)
+        data = result_data(SYSTEM, Design(SYSTEM.name, case, dict(row["values"])), spec["name"])
+        data["verification"] = Verification([Check(**c) for c in row["checks"]]).as_dict()
         data["solver"] = {"status": row.get("status"), "success": row.get("solved"), "iterations": row.get("iterations")}
         write_json_atomic(out / "designs" / design_slug(spec) / "result.json", data)
 

@@ -8,7 +8,7 @@ line, the calibration app and the tests can all read it without importing each o
 SYSTEMS = {
     "smsp": "studies.smsp_app",
     "flexjoint": "design.systems.flexjoint_system",
-    "cabin": "studies.cabin_app",
+    "cabin": "design.systems.cabin_system",
     "servo": "design.systems.merritt_servo",
 }
 CALIBRATIONS = {"cabin": "optimize.cabin_calibration", "flexjoint": "optimize.flexjoint_calibration"}

@@ -31,6 +31,7 @@ from functools import lru_cache
 import casadi as ca
 
 from design.components.fluid import Fluid
+from design.contract.system import Declared, quantity
 from design.smooth import step
 from design.systems import cabin_geometry as geo
 from design.systems import cabin_hydraulics as hyd
@@ -53,71 +54,77 @@ _STROKE_M = 0.2
 
 
 @dataclass(frozen=True)
-class CabinParams(VectorForm):
-    """Hardware of the cabin damping rig in SI units (thesis values where it gives one)."""
+class CabinParams(VectorForm, Declared):
+    """Hardware of the cabin damping rig in SI units (thesis values where it gives one).
 
-    stroke_m: float = _STROKE_M
+    Each field is a declared quantity (design.contract.system): its unit, its plausible range (a
+    value outside is a typo or a unit slip, not a design) and its meaning, so that the table is
+    also the cabin system's ``Parameters``.  Fields may hold CasADi symbols (the co-design's
+    rig); those are checked where they get a value.
+    """
+
+    stroke_m: float = quantity(_STROKE_M, "m", 0.02, 1.0, "cylinder stroke (sec. 2.3)")
     """0.2 m per cylinder (sec. 2.3)."""
-    frame_width_m: float = _STROKE_M / math.sin(math.radians(11.0))
+    frame_width_m: float = quantity(_STROKE_M / math.sin(math.radians(11.0)), "m", 0.3, 3.0, "width between the cylinder axes, the roll lever")
     """w between cylinder axes (roll lever).  Not in the text: chosen so that one side fully out
     and the other fully in gives the thesis's 11 deg maximum roll (sec. 3.2.4, eq. 19):
     w = 0.2 / sin(11 deg) = 1.048 m, a plausible forwarder cab-mount spacing."""
-    frame_length_m: float = _STROKE_M / math.sin(math.radians(6.0))
+    frame_length_m: float = quantity(_STROKE_M / math.sin(math.radians(6.0)), "m", 0.3, 4.0, "length between the cylinder axes, the pitch lever")
     """l between cylinder axes (pitch lever), from the 6 deg maximum pitch the same way
     (sec. 3.2.4, eq. 20): 0.2 / sin(6 deg) = 1.913 m."""
-    cog_height_m: float = 0.7
+    cog_height_m: float = quantity(0.7, "m", 0.0, 2.0, "cabin centre of gravity above the upper frame (sec. 6)")
     """Cabin centre of gravity above the upper frame: "approximately 70 cm" (sec. 6)."""
-    cabin_mass_kg: float = 1300.0
+    cabin_mass_kg: float = quantity(1300.0, "kg", 50.0, 5000.0, "cabin and upper frame")
     """Cabin and upper frame; not in the text (the rig carried a seat undercarriage, sec. 6).
     A forwarder cab weighs about 1000-1500 kg; the middle is taken."""
-    roll_gyration_m: float = 0.6
+    roll_gyration_m: float = quantity(0.6, "m", 0.05, 2.0, "roll radius of gyration about the centre of gravity")
     """Roll radius of gyration about the centre of gravity: a 1.6 m wide, 1.8 m tall box has
     sqrt((1.6^2 + 1.8^2) / 12) = 0.7 m; a little less for a cab whose glass is light."""
-    pitch_gyration_m: float = 0.65
+    pitch_gyration_m: float = quantity(0.65, "m", 0.05, 2.0, "pitch radius of gyration about the centre of gravity")
     """Pitch radius of gyration about the centre of gravity (a 1.9 m long cab, same reasoning)."""
-    bore_m: float = 0.080
+    bore_m: float = quantity(0.080, "m", 0.01, 0.3, "the rig's piston diameter (a design variable of the co-design)")
     """Piston diameter (A_a = 50.3 cm^2).  Not in the text (appendix A's drawing is lost): an
     ISO 3320 bore that makes the 90 L/min spool (x 1.1, eq. 10) extend at 0.33 m/s, so that
     fig. 12's 0.3 m/s fits and the 1 Hz test at 6 deg (0.35 m/s) would be "out of the range
     that the cylinders can reach with the current flow limitations" (sec. 4.2)."""
-    rod_m: float = 0.045
+    rod_m: float = quantity(0.045, "m", 0.005, 0.25, "the rig's rod diameter (a design variable of the co-design)")
     """Rod diameter (A_b = 34.4 cm^2, alpha = A_b / A_a = 0.68), an ISO 3320 rod for the bore."""
-    line_volume_m3: float = 0.4e-3
+    line_volume_m3: float = quantity(0.4e-3, "m^3", 0.0, 0.02, "oil between valve and each port")
     """Oil between valve and each port: 2 m of 16 mm hose."""
-    bulk_modulus_pa: float = Fluid().bulk_modulus_pa
+    bulk_modulus_pa: float = quantity(Fluid().bulk_modulus_pa, "Pa", 1e7, 2.5e9, "effective bulk modulus, hose compliance included")
     """Effective bulk modulus with hose compliance (hyde's default oil, design/components/fluid.py)."""
-    meter_out_conductance_m3_s_pa: float = 4.0e-10
+    meter_out_conductance_m3_s_pa: float = quantity(4.0e-10, "m^3/(s Pa)", 1e-13, 1e-7, "dQ/dp of the drained chamber's meter-out orifice")
     """K_out = dQ/dp of the drained chamber's meter-out orifice: 45 L/min (half the rating) at a
     1 MPa drop, linearised (Q / (2 dp)).  It damps the oil column: about 0.1-0.25 of critical
     on the roll mode (not in the thesis; typical of a compensated mobile valve)."""
-    valve_rated_flow_m3_s: float = 90.0 * LPM
+    valve_rated_flow_m3_s: float = quantity(90.0 * LPM, "m^3/s", 1.0 * LPM, 1000.0 * LPM, "the rig's spool rating, the command limit (sec. 4.1.2)")
     """Spool rating 90 L/min (sec. 4.1.2), used as the command limit."""
-    valve_extend_gain: float = 1.1
+    valve_extend_gain: float = quantity(1.1, "1", 0.1, 10.0, "valve gain k of G_ve, extending (eq. 10)")
     """k of G_ve = 1.1 / (0.09 s + 1), eq. 10 (four-cylinder rig, mean of the four valves)."""
-    valve_extend_time_constant_s: float = 0.09
-    valve_retract_gain: float = 0.9
+    valve_extend_time_constant_s: float = quantity(0.09, "s", 1e-3, 5.0, "valve time constant of G_ve, extending (eq. 10)")
+    valve_retract_gain: float = quantity(0.9, "1", 0.1, 10.0, "valve gain k of G_vr, retracting (eq. 11)")
     """k of G_vr = 0.9 / (0.08 s + 1), eq. 11."""
-    valve_retract_time_constant_s: float = 0.08
-    command_delay_s: float = 0.08
+    valve_retract_time_constant_s: float = quantity(0.08, "s", 1e-3, 5.0, "valve time constant of G_vr, retracting (eq. 11)")
+    command_delay_s: float = quantity(0.08, "s", 0.0, 1.0, "nominal command-to-motion delay (sec. 3.2.3), used in whole ms")
     """Command-to-motion delay, 80 +- 10 ms (sec. 3.2.3): CAN bus, spool start and dead band."""
-    low_flow_threshold_m3_s: float = 2.5 * LPM
+    low_flow_threshold_m3_s: float = quantity(2.5 * LPM, "m^3/s", 1e-3 * LPM, 100.0 * LPM, "command below which the flow accuracy suffers (sec. 4.1.2)")
     """Below about 2.5 L/min "the flow accuracy suffered" (sec. 4.1.2)."""
-    low_flow_deadband_m3_s: float = 1.0 * LPM
+    low_flow_deadband_m3_s: float = quantity(1.0 * LPM, "m^3/s", 0.0, 100.0 * LPM, "commands below this move nothing on average")
     """Commands below this move nothing on average; not in the text: fig. 20's 0.84 L/min
     command gave an oscillation, not a motion, and 2.04 L/min a poor one."""
-    leakage_drift_m_s: float = 0.015 / 55.0
+    leakage_drift_m_s: float = quantity(0.015 / 55.0, "m/s", -0.01, 0.01, "rise of a cylinder behind a closed valve (sec. 5)")
     """A closed valve lets each cylinder rise about 15 mm in 55 s (sec. 5)."""
-    friction_extend_viscous_ns_m: float = 5000.0
+    friction_extend_viscous_ns_m: float = quantity(5000.0, "N s/m", 0.0, 1e6, "viscous friction sigma of eq. 31, extending")
     """sigma of eq. 31.  The fitted values of fig. 21 are lost from the text; its axes span
     +-2 kN at +-0.15 m/s.  The defaults give 0.8 kN at breakaway and 1.2 kN at 0.15 m/s."""
-    friction_extend_coulomb_n: float = 400.0
-    friction_extend_static_n: float = 400.0
+    friction_extend_coulomb_n: float = quantity(400.0, "N", 0.0, 1e5, "Coulomb friction F_c0 of eq. 31, extending")
+    friction_extend_static_n: float = quantity(400.0, "N", 0.0, 1e5, "static friction F_s0 of eq. 31, extending")
     """F_s0 extend is "almost twice" F_s0 retract (sec. 4.1.3)."""
-    friction_extend_stribeck_m_s: float = 0.02
-    friction_retract_viscous_ns_m: float = 5000.0
-    friction_retract_coulomb_n: float = 400.0
-    friction_retract_static_n: float = 200.0
-    friction_retract_stribeck_m_s: float = 0.02
+    friction_extend_stribeck_m_s: float = quantity(0.02, "m/s", 1e-5, 1.0, "Stribeck velocity of eq. 31, extending")
+    friction_retract_viscous_ns_m: float = quantity(5000.0, "N s/m", 0.0, 1e6, "viscous friction sigma of eq. 31, retracting")
+    friction_retract_coulomb_n: float = quantity(400.0, "N", 0.0, 1e5, "Coulomb friction F_c0 of eq. 31, retracting")
+    friction_retract_static_n: float = quantity(200.0, "N", 0.0, 1e5, "static friction F_s0 of eq. 31, retracting")
+    friction_retract_stribeck_m_s: float = quantity(0.02, "m/s", 1e-5, 1.0, "Stribeck velocity of eq. 31, retracting")
 
     def __post_init__(self):
         check(self)
@@ -154,24 +161,6 @@ class CabinParams(VectorForm):
         return m, m * (self.roll_gyration_m**2 + h**2), m * (self.pitch_gyration_m**2 + h**2)
 
 
-# Plausible ranges for the check; a value outside is a typo or a unit slip, not a design.
-BOUNDS = {
-    "stroke_m": (0.02, 1.0), "frame_width_m": (0.3, 3.0), "frame_length_m": (0.3, 4.0),
-    "cog_height_m": (0.0, 2.0), "cabin_mass_kg": (50.0, 5000.0), "roll_gyration_m": (0.05, 2.0),
-    "pitch_gyration_m": (0.05, 2.0), "bore_m": (0.01, 0.3), "rod_m": (0.005, 0.25),
-    "line_volume_m3": (0.0, 0.02), "bulk_modulus_pa": (1e7, 2.5e9),
-    "meter_out_conductance_m3_s_pa": (1e-13, 1e-7), "valve_rated_flow_m3_s": (1.0 * LPM, 1000.0 * LPM),
-    "valve_extend_gain": (0.1, 10.0), "valve_extend_time_constant_s": (1e-3, 5.0),
-    "valve_retract_gain": (0.1, 10.0), "valve_retract_time_constant_s": (1e-3, 5.0),
-    "command_delay_s": (0.0, 1.0), "low_flow_threshold_m3_s": (1e-3 * LPM, 100.0 * LPM),
-    "low_flow_deadband_m3_s": (0.0, 100.0 * LPM), "leakage_drift_m_s": (-0.01, 0.01),
-    "friction_extend_viscous_ns_m": (0.0, 1e6), "friction_extend_coulomb_n": (0.0, 1e5),
-    "friction_extend_static_n": (0.0, 1e5), "friction_extend_stribeck_m_s": (1e-5, 1.0),
-    "friction_retract_viscous_ns_m": (0.0, 1e6), "friction_retract_coulomb_n": (0.0, 1e5),
-    "friction_retract_static_n": (0.0, 1e5), "friction_retract_stribeck_m_s": (1e-5, 1.0),
-}
-
-
 def _number(value):
     """float(value), or None for a CasADi symbol (checked where it gets a value)."""
     if isinstance(value, (ca.SX, ca.MX)) and not value.is_constant():
@@ -182,10 +171,10 @@ def _number(value):
 def check(p: CabinParams):
     """Raise ValueError naming the field, its value and the allowed range (numbers only)."""
     values = {name: _number(getattr(p, name)) for name in p.names()}
-    for name, (lo, hi) in BOUNDS.items():
+    for name, spec in CabinParams.fields().items():
         v = values[name]
-        if v is not None and not lo <= v <= hi:
-            raise ValueError(f"CabinParams.{name} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        if v is not None and not spec.low <= v <= spec.high:
+            raise ValueError(f"CabinParams.{name} = {v!r} is outside the allowed range [{spec.low:g}, {spec.high:g}]")
     if None not in (values["rod_m"], values["bore_m"]) and values["rod_m"] >= values["bore_m"]:
         raise ValueError(f"CabinParams.rod_m = {values['rod_m']!r} must be smaller than bore_m = {values['bore_m']!r}")
     q_d, q_t = values["low_flow_deadband_m3_s"], values["low_flow_threshold_m3_s"]

@@ -289,7 +289,7 @@ def roll_design_function(frequencies_hz, sensitivity_hz, pade_order: int = 3,
     * ``relative``: |H - 1| = |relative roll rate / lower roll rate| [-] (mean branch);
     * ``asymmetry``: |H_extend - H_retract| [-], the difference of the two branches' relative
       roll rates per lower roll rate: what the direction switching rectifies into a drift of
-      the cylinders (``optimize.cabin`` bounds the offset it leaves against the integral action);
+      the cylinders (``design.systems.cabin_design`` bounds the offset it leaves against the integral action);
     * ``sensitivity_extend``, ``sensitivity_retract``: |S|^2 at each of ``sensitivity_hz``.
     """
     ctl.check_compensator_kind(kind)

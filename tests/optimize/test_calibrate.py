@@ -73,21 +73,29 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     assert (tmp_path / "calibration.png").is_file()
     out = capsys.readouterr().out
     assert "the fitted model reproduces every point within 5 %" in out
+    config = tomllib.loads((tmp_path / "calibrated_config.toml").read_text())  # hyde optimize cabin --config
+    assert config == {"parameters": params["parameters"]}
 
 
-def test_the_parameter_file_is_checked_where_hyde_optimize_reads_it(tmp_path):
-    from optimize.result_file import ResultFileError
-    from studies.cabin_app import params_from_file
+def test_the_calibrated_config_is_checked_where_hyde_optimize_cabin_reads_it(tmp_path):
+    """``hyde optimize cabin --config calibrated_config.toml`` (written by hyde calibrate cabin) takes
+    the calibrated [parameters], the cabin System's Parameters table; the delay is designed for
+    in whole milliseconds (the simulation's step)."""
+    from design.contract.schema import ConfigError
+    from design.systems.cabin_system import SYSTEM, case_delays
+    from optimize import cabin_calibration
+    from studies import system_app
 
-    good = tmp_path / "good.toml"
-    good.write_text("[parameters]\ncommand_delay_s = 0.0635\nvalve_extend_gain = 0.65\n[calibration]\nsystem = 'cabin'\n")
-    base, recorded = params_from_file(good)
-    assert base.command_delay_s == 0.064 and base.valve_extend_gain == 0.65  # whole ms: the simulation's step
-    assert recorded["system"] == "cabin" and len(recorded["params_sha256"]) == 64
+    parser = system_app.build_parser(SYSTEM, "hyde optimize cabin")
+    good = tmp_path / cabin_calibration.CONFIG_FILE
+    good.write_text(cabin_calibration.config_toml({"command_delay_s": 0.0635, "valve_extend_gain": 0.65},
+                                                  {"system": "cabin", "data": "shipped"}))
+    case = system_app.case_from_args(SYSTEM, parser.parse_args(["--config", str(good)]))
+    assert case.parameters.valve_extend_gain == 0.65 and case_delays(case) == (0.054, 0.064, 0.074)
     bad = tmp_path / "bad.toml"
     bad.write_text("[parameters]\nvalve_gain = 0.65\n")
-    with pytest.raises(ResultFileError, match="parameters.valve_gain is not a field of CabinParams"):
-        params_from_file(bad)
+    with pytest.raises(ConfigError, match="valve_gain"):
+        system_app.case_from_args(SYSTEM, parser.parse_args(["--config", str(bad)]))
     with pytest.raises(ValueError, match="name = 'smsp' has no calibration; choose one of: cabin"):
         from studies.calibrate_app import run
 

@@ -101,12 +101,12 @@ def test_fronts_mark_every_point(results):
 
 
 def test_stored_design_verifies_from_the_cli(results, capsys):
-    """``hyde verify`` re-checks a study design and certifies it (5 records and a 0.5 target here,
-    for time: test_cabin_certify.py tests the certification)."""
+    """``hyde verify`` certifies a study design again through the cabin System (5 records and a 0.5
+    target here, for time: test_cabin_certify.py tests the certification)."""
     path = results / "cabin" / "designs" / "feedforward-hydraulic-power" / "result.json"
     assert cli.main(["verify", str(path), "--records", "5", "--target", "0.5", "--workers", "1"]) == 0
     out = capsys.readouterr().out
-    assert "verification: PASSED" in out and "CERTIFIED: 5/5 unseen records" in out
+    assert "CERTIFIED: 5/5 unseen records" in out and "disturbance feedforward" in out
 
 
 def test_resume_gives_identical_csv(results, capsys):

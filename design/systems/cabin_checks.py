@@ -1,33 +1,24 @@
-"""Verification of a cabin design: the nonlinear closed loop on the thesis's roll tests, and the
+"""The checks of a cabin design: the nonlinear closed loop on the thesis's roll tests, and the
 exact closed-loop linearisation's poles and sensitivity.  Pass or fail per requirement.
 
 The simulation (:func:`design.systems.cabin_sim.roll_test`) is the one model with nothing left
-out: the exact command delay buffer at the nominal 80 ms and at +-10 ms (sec. 3.2.3), the
-direction-dependent valve lags (eqs. 10-11), the low-flow dead band and ramp (sec. 4.1.2), the
-command limit, the leakage (sec. 5), the oil column and Stribeck friction (eq. 31), unsmoothed.
-Damping is the thesis's peak-to-peak measure (sec. 4.2) over the last two periods.
+out: the exact command delay buffer (80 +- 10 ms, sec. 3.2.3), the direction-dependent valve
+lags (eqs. 10-11), the low-flow dead band and ramp (sec. 4.1.2), the command limit, the leakage
+(sec. 5), the oil column and Stribeck friction (eq. 31), unsmoothed.  Damping is the thesis's
+peak-to-peak measure (sec. 4.2) over the last two periods.
 """
 from __future__ import annotations
 
 import math
-from functools import partial
 
 import numpy as np
 
+from design.contract.checks import Check, Verification
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_linear as lin
 from design.systems import cabin_sim as sim
-from design.systems.cabin import FORCE, GRAVITY_M_S2
-from optimize.cabin import (
-    PADE_ORDER,
-    CabinDesign,
-    CabinRequirements,
-    damping_label,
-    lower_rate_amplitude_rad_s,
-    rig_params,
-)
-from optimize.certify import DEFAULT_RECORDS, certify
-from design.contract.checks import Check, Verification
+from design.systems.cabin import FORCE
+from design.systems.cabin_design import PADE_ORDER, ROD_TO_BORE, ROLL_TESTS, CabinDesign, damping_label, test_points
 
 VERIFY_GRID_HZ = tuple(float(f) for f in np.logspace(np.log10(0.05), np.log10(50.0), 600))
 """1.2 % steps up to 50 Hz: the sharp oil-column peaks of small bores sit at 10-15 Hz."""
@@ -44,7 +35,7 @@ def at_delay(design: CabinDesign, delay_s: float) -> CabinDesign:
                        design.supply_pressure_pa)
 
 
-def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, suffix: str | None = None) -> list[Check]:
+def linear_checks(design: CabinDesign, req, delay_s: float, suffix: str | None = None) -> list[Check]:
     """Closed-loop stability (largest real part of the full linearisation's non-conserved
     eigenvalues, both branches) and the peak input sensitivity on a fine grid; ``suffix`` ends
     the checks' names (default: the delay)."""
@@ -52,7 +43,7 @@ def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, s
     where = f"delay {1e3 * delay_s:.0f} ms"
     suffix = f" ({where})" if suffix is None else suffix
     fn = lin.loop_linearization_function(PADE_ORDER, d.compensator.kind)
-    worst_pole, peak = -math.inf, 0.0
+    worst_pole = -math.inf
     for branch in (1.0, 0.0):
         a = np.array(fn(d.params.to_list(), d.gains.to_list(), d.compensator.to_list(), branch)[0])
         lam = np.linalg.eigvals(a)
@@ -65,21 +56,8 @@ def linear_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, s
             Check(f"loop sensitivity peak |S|{suffix}", peak, req.max_sensitivity, "-", peak <= req.max_sensitivity, where)]
 
 
-def simulation_checks(design: CabinDesign, req: CabinRequirements, delay_s: float, traces: dict) -> list[Check]:
-    """Each roll test in the nonlinear simulation at ``delay_s`` (names carry the delay and the test)."""
-    d = at_delay(design, delay_s)
-    checks = []
-    where = f"delay {1e3 * delay_s:.0f} ms"
-    for f, a, target in req.test_points():
-        label = f"{f:g} Hz, {a:g} deg, {where}"
-        test_checks, traces[(round(delay_s, 6), f)] = roll_test_checks(d, req, (f, a, target), label, f" ({where})",
-                                                                       f" ({label})")
-        checks += test_checks
-    return checks
-
-
-def roll_test_checks(d: CabinDesign, req: CabinRequirements, test: tuple[float, float, float], label: str,
-                     damping_suffix: str, suffix: str):
+def roll_test_checks(d: CabinDesign, req, test: tuple[float, float, float], label: str, damping_suffix: str,
+                     suffix: str):
     """(checks, run) of one roll test (frequency [Hz], amplitude [deg], damping target) in the
     nonlinear simulation: damping against its target, the flow command within the valve rating,
     the cylinders within their stroke, the frames within their roll and pitch limits, the supply
@@ -97,10 +75,10 @@ def roll_test_checks(d: CabinDesign, req: CabinRequirements, test: tuple[float, 
     force = float(np.max(run.states[window, FORCE]))
     pressure = force / p.piston_area_m2 + req.compensator_margin_pa
     return [
-        Check(f"{damping_label(f, target)}{damping_suffix}", 100 * damping, 100 * target, "%", damping >= target, label),
+        Check(f"{damping_label(f)}{damping_suffix}", 100 * damping, 100 * target, "%", damping >= target, label),
         Check(f"valve flow within rating{suffix}", command / 1e-3 * 60, p.valve_rated_flow_m3_s / 1e-3 * 60, "L/min",
               command <= p.valve_rated_flow_m3_s, label),
-        Check(f"stroke{suffix}", stroke * 1e3, req.stroke_m / 2 * 1e3, "mm", stroke <= req.stroke_m / 2, label),
+        Check(f"stroke{suffix}", stroke * 1e3, p.stroke_m / 2 * 1e3, "mm", stroke <= p.stroke_m / 2, label),
         Check(f"relative roll within {req.max_roll_deg:g} deg{suffix}", math.degrees(rel_roll), req.max_roll_deg,
               "deg", math.degrees(rel_roll) <= req.max_roll_deg, label),
         Check(f"relative pitch within {req.max_pitch_deg:g} deg{suffix}", math.degrees(rel_pitch),
@@ -110,52 +88,53 @@ def roll_test_checks(d: CabinDesign, req: CabinRequirements, test: tuple[float, 
     ], run
 
 
-UNSEEN_SEED = 3001  # the first unseen record; the verification's delays are the spread's nominal and ends
-AMPLITUDE_SPREAD = 0.2
-"""An unseen record's roll tests have amplitudes within +-20 % of the thesis's 6 / 4 / 2 / 2 deg
-(sec. 4.2): the terrain does not repeat the rig's amplitudes, and the valve rating, the low-flow
-map and the friction make the damping depend on the amplitude."""
-
-
-def unseen_record(req: CabinRequirements, seed: int) -> tuple[float, tuple[float, ...]]:
-    """(command delay [s], each roll test's amplitude [deg]) of record ``seed``: the delay uniform
-    over the whole milliseconds of the requirement's spread (80 +- 10 ms, sec. 3.2.3; the nominal
-    when the spread is 0; the simulation's delay buffer holds whole 1 ms steps), each amplitude
-    uniform within +-AMPLITUDE_SPREAD of its test's."""
-    rng = np.random.default_rng(seed)
-    low, high = (round(1e3 * (req.command_delay_s + s * req.delay_spread_s)) for s in (-1, 1))
-    delay = int(rng.integers(low, high + 1)) * 1e-3
-    amplitudes = tuple(float(a * rng.uniform(1.0 - AMPLITUDE_SPREAD, 1.0 + AMPLITUDE_SPREAD))
-                       for _, a, _ in req.test_points())
-    return delay, amplitudes
-
-
-def record_checks(design: CabinDesign, req: CabinRequirements, seed: int) -> list[Check]:
-    """Record ``seed`` (:func:`unseen_record`): the closed loop's stability and |S| at its delay, and
-    the four roll tests at its amplitudes, in the nonlinear simulation; names independent of the
-    seed, so that optimize.certify can count them over records."""
-    delay, amplitudes = unseen_record(req, seed)
-    d = at_delay(design, delay)
-    where = f"delay {1e3 * delay:.0f} ms"
-    checks = linear_checks(design, req, delay, " (unseen record)")
-    for (f, _, target), a in zip(req.test_points(), amplitudes):
-        checks += roll_test_checks(d, req, (f, a, target), f"{f:g} Hz, {a:.2f} deg, {where}", " (unseen record)",
-                                   f" ({f:g} Hz, unseen record)")[0]
+def simulation_checks(design: CabinDesign, req, delay_s: float, traces: dict) -> list[Check]:
+    """Each roll test at its nominal amplitude in the nonlinear simulation at ``delay_s`` (names
+    carry the delay and the test); each run in ``traces``, keyed (delay [s], frequency [Hz])."""
+    d = at_delay(design, delay_s)
+    checks = []
+    where = f"delay {1e3 * delay_s:.0f} ms"
+    for f, a, target in test_points(req):
+        label = f"{f:g} Hz, {a:g} deg, {where}"
+        test_checks, traces[(round(delay_s, 6), f)] = roll_test_checks(d, req, (f, a, target), label, f" ({where})",
+                                                                       f" ({label})")
+        checks += test_checks
     return checks
 
 
-def certify_design(design: CabinDesign, req: CabinRequirements, records: int = DEFAULT_RECORDS, *,
-                   target: float | None = None, workers: int = 1, scheduler: str | None = None, progress=None):
-    """The design certified on ``records`` unseen records (optimize.certify: records passed, the
-    worst record, the Clopper-Pearson bound): the design rules once, then each record's checks."""
-    return certify(design_checks(design, req), partial(record_checks, design, req),
-                   range(UNSEEN_SEED, UNSEEN_SEED + records), target=target, workers=workers, scheduler=scheduler,
-                   progress=progress)
+def unseen_record(nominal_delay_s: float, spread_s: float, amplitude_spread: float, seed: int
+                  ) -> tuple[float, tuple[float, ...]]:
+    """(command delay [s], each roll test's amplitude [deg]) of record ``seed``: the delay uniform
+    over the whole milliseconds of nominal +- spread (80 +- 10 ms, sec. 3.2.3; the nominal when
+    the spread is 0; the simulation's delay buffer holds whole 1 ms steps), each amplitude uniform
+    within +-amplitude_spread of its test's (the terrain does not repeat the rig's amplitudes, and
+    the valve rating, the low-flow map and the friction make the damping depend on it)."""
+    rng = np.random.default_rng(seed)
+    low, high = (round(1e3 * (nominal_delay_s + s * spread_s)) for s in (-1, 1))
+    delay = int(rng.integers(low, high + 1)) * 1e-3
+    amplitudes = tuple(float(a * rng.uniform(1.0 - amplitude_spread, 1.0 + amplitude_spread))
+                       for _, a, _ in ROLL_TESTS)
+    return delay, amplitudes
 
 
-def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
+def record_checks(design: CabinDesign, req, delay_s: float, amplitudes: tuple) -> tuple[list[Check], dict]:
+    """(checks, {frequency [Hz]: run}) of one record (:func:`unseen_record`): the closed loop's
+    stability and |S| at its delay, and the four roll tests at its amplitudes in the nonlinear
+    simulation; names independent of the record, so that a certification can count them over
+    records."""
+    d = at_delay(design, delay_s)
+    where = f"delay {1e3 * delay_s:.0f} ms"
+    checks, runs = linear_checks(design, req, delay_s, " (unseen record)"), {}
+    for (f, _, target), a in zip(test_points(req), amplitudes):
+        test, runs[f] = roll_test_checks(d, req, (f, a, target), f"{f:g} Hz, {a:.2f} deg, {where}", " (unseen record)",
+                                         f" ({f:g} Hz, unseen record)")
+        checks += test
+    return checks, runs
+
+
+def design_checks(design: CabinDesign, req) -> list[Check]:
     """Checks on the design itself, no simulation: valve rating and supply pressure within their
-    limits and, for the feedforward predictor, its noise gain."""
+    limits, the ISO rod-to-bore ratio and, for the feedforward predictor, its noise gain."""
     checks = []
     comp = design.compensator
     if comp.kind == ctl.FEEDFORWARD:
@@ -165,26 +144,33 @@ def design_checks(design: CabinDesign, req: CabinRequirements) -> list[Check]:
     checks.append(Check("valve rating within the allowed valve", design.params.valve_rated_flow_m3_s * 6e4, q_max * 6e4,
                         "L/min", design.params.valve_rated_flow_m3_s <= q_max * (1 + BOUND_TOLERANCE)))
     checks.append(Check("supply pressure within its rating", design.supply_pressure_pa / 1e6,
-                        req.max_supply_pressure_pa / 1e6, "MPa", design.supply_pressure_pa <= req.max_supply_pressure_pa * (1 + BOUND_TOLERANCE)))
+                        req.max_supply_pressure_pa / 1e6, "MPa",
+                        design.supply_pressure_pa <= req.max_supply_pressure_pa * (1 + BOUND_TOLERANCE)))
+    ratio = design.params.rod_m / design.params.bore_m
+    low, high = ROD_TO_BORE
+    nearer = high if ratio > 0.5 * (low + high) else low  # the bound the ratio is measured against
+    checks.append(Check("rod to bore ratio within ISO 6020/2 (area ratio 1.25 to 2)", ratio, nearer,
+                        "-", low * (1 - BOUND_TOLERANCE) <= ratio <= high * (1 + BOUND_TOLERANCE)))
     return checks
 
 
-def verify(design: CabinDesign, req: CabinRequirements, delays_s=None) -> Verification:
-    """Every requirement, measured, at each delay of the family (default: nominal and +-spread).
-    ``traces`` holds each simulation run, keyed (delay [s], frequency [Hz])."""
+def verify(design: CabinDesign, req, delays_s) -> Verification:
+    """Every requirement, measured at the nominal amplitudes, at each of ``delays_s``: the design
+    checks, the linear loop's and each roll test's.  ``traces`` holds each simulation run, keyed
+    (delay [s], frequency [Hz])."""
     checks = design_checks(design, req)
     traces: dict = {}
-    for delay in delays_s or req.delays_s():
+    for delay in delays_s:
         checks += linear_checks(design, req, delay)
         checks += simulation_checks(design, req, delay, traces)
     return Verification(checks, traces)
 
 
-def simulated_damping(design: CabinDesign, req: CabinRequirements, delay_s: float | None = None) -> list[float]:
-    """Simulated damping at each test (nominal delay unless given) [-]."""
-    d = at_delay(design, req.command_delay_s if delay_s is None else delay_s)
+def simulated_damping(design: CabinDesign, req, delay_s: float | None = None) -> list[float]:
+    """Simulated damping at each test at its nominal amplitude (the design's delay unless given) [-]."""
+    d = design if delay_s is None else at_delay(design, delay_s)
     return [ctl.roll_rate_damping(sim.roll_test(d.params, d.gains, a, f, compensator=d.compensator))
-            for f, a, _ in req.test_points()]
+            for f, a, _ in test_points(req)]
 
 
 def linear_damping(design: CabinDesign, frequencies_hz, delay_s: float | None = None) -> np.ndarray:
@@ -192,15 +178,3 @@ def linear_damping(design: CabinDesign, frequencies_hz, delay_s: float | None = 
     d = design if delay_s is None else at_delay(design, delay_s)
     fn = lin.roll_design_function(tuple(frequencies_hz), (1.0,), PADE_ORDER, d.compensator.kind)
     return np.array(fn(d.params.to_list(), d.gains.to_list(), d.compensator.to_list())[0]).ravel()
-
-
-__all__ = [
-    "GRAVITY_M_S2",
-    "at_delay",
-    "certify_design",
-    "linear_damping",
-    "lower_rate_amplitude_rad_s",
-    "rig_params",
-    "simulated_damping",
-    "verify",
-]

@@ -1,0 +1,205 @@
+"""The forwarder cabin's active damping rig on the system contract (``hyde optimize cabin``).
+
+Source: seeds/003_151758862a67d8c1.txt (Uzunoglu, KTH MSc thesis MMK 2016:13), "the thesis".
+The rig (design.systems.cabin), its co-design rows (design.systems.cabin_design) and its
+checks (design.systems.cabin_checks) are declared here once: the rig's parameters
+(:class:`design.systems.cabin.CabinParams`), the damping targets of issue 4 with the compensator
+and the objective as choices, and the duty, whose records are the thesis's four roll tests
+(sec. 4.2: 6 / 4 / 2 / 2 deg at 0.5 / 1 / 1.5 / 2 Hz) with the command delay drawn from the
+spread (sec. 3.2.3: 80 +- 10 ms, whole milliseconds) and each amplitude within +-20 %.
+
+When the damping targets cannot all be met, the relaxed problem gives each damping target the
+least shortfall it needs, the 0.5 and 1 Hz targets first (:meth:`CabinSystem.relaxed_groups`),
+and the best compromise is the least-power design for the targets it reached
+(:meth:`CabinSystem.compromise_case`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from design.contract.checks import shortfall
+from design.contract.system import Declared, DutyRecords, Model, Objective, System, Trace, quantity
+from design.control import cabin_controllers as ctl
+from design.systems import cabin_checks as chk
+from design.systems import cabin_design as cd
+from design.systems.cabin import LPM, CabinParams
+
+DESCRIPTION = ("forwarder cabin active damping rig: cylinders, valves, supply, velocity loops, delay "
+               "compensator (seeds/003)")
+TARGET_PRIORITY = 10.0
+"""Weight of the damping targets (> 0: the rig's main task, 0.5 and 1 Hz) against the no-amplification
+targets (= 0, weight 1) in the relaxed problem: a shortfall goes where it costs the rig least."""
+COMPROMISE_ALLOWANCE = 0.005
+"""A compromise target sits this far below the relaxed optimum's damping, so that the re-solve
+for least power starts feasible (half a point)."""
+
+
+@dataclass(frozen=True)
+class Requirements(Declared):
+    """What the rig must do: issue 4's damping targets at the thesis's roll tests (the thesis
+    measured 63 / 48 / 19 / -6 %, sec. 5), the frames' limits, the hardware's ratings, the
+    loops' robustness; and the structure of the design (compensator) and what it minimises."""
+
+    damping_0_5_hz: float = quantity(0.70, "1", -1.0, 0.99, "least roll damping at the 0.5 Hz, 6 deg test (issue 4)")
+    damping_1_hz: float = quantity(0.55, "1", -1.0, 0.99, "least roll damping at the 1 Hz, 4 deg test (issue 4)")
+    damping_1_5_hz: float = quantity(0.0, "1", -1.0, 0.99, "least roll damping at the 1.5 Hz, 2 deg test: no amplification")
+    damping_2_hz: float = quantity(0.0, "1", -1.0, 0.99, "least roll damping at the 2 Hz, 2 deg test: no amplification")
+    compensator: str = quantity(ctl.FEEDFORWARD, "", kind=str, choices=ctl.COMPENSATORS,
+                                description="delay compensator added to the velocity loops (none: the thesis's loops)")
+    objective: str = quantity("hydraulic_power", "", kind=str, choices=cd.OBJECTIVES,
+                              description="minimised: installed power 4 Ps Q, valve flow, or 1 - damping at "
+                                          "objective_frequency_hz")
+    objective_frequency_hz: float = quantity(1.0, "Hz", choices=cd.FREQUENCIES_HZ,
+                                             description="the test whose damping the damping objective maximises")
+    max_roll_deg: float = quantity(11.0, "deg", 0.5, 30.0, "relative roll the frames allow (sec. 3.2.4)")
+    max_pitch_deg: float = quantity(6.0, "deg", 0.5, 30.0, "relative pitch the frames allow (sec. 3.2.4)")
+    max_valve_rated_flow_m3_s: float = quantity(90.0 * LPM, "m^3/s", 5.0 * LPM, 500.0 * LPM,
+                                                "largest valve rating: the rig's 90 L/min spool (sec. 4.1.2)")
+    command_fraction: float = quantity(0.9, "1", 0.3, 1.0, "share of the rating the first-harmonic command may use")
+    max_supply_pressure_pa: float = quantity(21e6, "Pa", 3e6, 42e6, "largest supply setting (a common mobile rating)")
+    compensator_margin_pa: float = quantity(2e6, "Pa", 0.0, 5e6, "pressure the valves' compensators need above the load")
+    max_sensitivity: float = quantity(2.0, "1", 1.1, 10.0, "peak |S| of the cylinder loops (2: GM >= 6 dB, PM >= 29 deg)")
+    max_noise_gain: float = quantity(4.0, "1", 1.0, 100.0, "high-frequency gain allowed to the feedforward predictor")
+    damping_reserve: float = quantity(0.03, "1", 0.0, 0.2, "the optimiser designs to each target + this")
+    sensitivity_reserve: float = quantity(0.1, "1", 0.0, 1.0, "the optimiser keeps |S| below max_sensitivity - this")
+    stroke_reserve_m: float = quantity(0.02, "m", 0.0, 0.1, "stroke kept free for the transient")
+    harmonic_factor: float = quantity(1.4, "1", 1.0, 3.0, "peak over first-harmonic amplitude of command and force")
+
+
+@dataclass(frozen=True)
+class Duty(DutyRecords):
+    """The records: the four roll tests, the delay drawn from the spread, the amplitudes within
+    +-amplitude_spread.  The optimiser designs on the plant family (the nominal delay and its
+    ends at the nominal amplitudes), not on drawn records."""
+
+    design_records: int = quantity(1, "1", 1, 1000, "records the optimiser designs on (none are drawn: it holds the "
+                                                   "plant family at nominal - spread, nominal, nominal + spread)", kind=int)
+    verify_seed: int = quantity(3001, "1", 0, 10**9, "first unseen record of the certification", kind=int)
+    delay_spread_ms: int = quantity(10, "ms", 0, 50, "the delay is nominal +- this, whole ms (sec. 3.2.3: 80 +- 10)",
+                                    kind=int)
+    amplitude_spread: float = quantity(0.2, "1", 0.0, 0.5, "each roll test's amplitude within +- this share of its own")
+
+
+def nominal_delay_s(p: CabinParams) -> float:
+    """The rig's nominal command delay in whole milliseconds (the simulation's 1 ms step): a
+    calibrated 63.5 ms is designed for as 64 ms."""
+    return round(float(p.command_delay_s), 3)
+
+
+def rig(case) -> CabinParams:
+    """The case's rig at its nominal delay."""
+    return case.parameters.with_values(command_delay_s=nominal_delay_s(case.parameters))
+
+
+def case_delays(case) -> tuple[float, ...]:
+    """The plant family's delays [s]: nominal - spread, nominal, nominal + spread."""
+    return cd.delays_s(nominal_delay_s(case.parameters), case.duty.delay_spread_ms * 1e-3)
+
+
+def design_of(case, values: dict) -> cd.CabinDesign:
+    """The design ``values`` describe on the case's rig."""
+    return cd.split_values(values, rig(case), case.requirements.compensator)
+
+
+def check_case(case):
+    """ValueError, one line naming the field, the value and what is allowed, for a case no design meets."""
+    problems = cd.test_problems(case.requirements)
+    spread, delay = case.duty.delay_spread_ms, 1e3 * nominal_delay_s(case.parameters)
+    if spread > 0 and spread >= delay:
+        problems.append(f"duty.delay_spread_ms = {spread} must be below the nominal delay parameters.command_delay_s "
+                        f"= {delay:g} ms")
+    if problems:
+        raise ValueError(problems[0])
+
+
+class CabinSystem(System):
+    """The contract's methods for the cabin rig; see the module docstring."""
+
+    name = "cabin"
+    description = DESCRIPTION
+    Parameters, Requirements, Duty = CabinParams, Requirements, Duty
+    objective = Objective("installed hydraulic power 4 Ps Q_rated", "W", "kW", 1e-3)
+
+    def variables(self, case):
+        check_case(case)
+        return cd.decision_variables(case.requirements, case.requirements.compensator)
+
+    def model(self, case, x):
+        check_case(case)
+        rows = cd.build(rig(case), case.requirements, case.requirements.compensator, case_delays(case), x)
+        return Model(rows.objective, rows.constraints, rows.outputs)
+
+    def initial_guess(self, case):
+        return cd.initial_guess(rig(case), case.requirements, case.requirements.compensator)
+
+    def static_checks(self, case, design):
+        return chk.design_checks(design_of(case, design), case.requirements)
+
+    def record(self, case, seed: int):
+        """(delay [s], amplitudes [deg]) of record ``seed``."""
+        return chk.unseen_record(nominal_delay_s(case.parameters), case.duty.delay_spread_ms * 1e-3,
+                                 case.duty.amplitude_spread, seed)
+
+    def record_checks(self, case, design, seed):
+        return chk.record_checks(design_of(case, design), case.requirements, *self.record(case, seed))[0]
+
+    def record_trace(self, case, design, seed):
+        """The record's roll test with the least damping margin [points]: roll rates and flow commands."""
+        delay, amplitudes = self.record(case, seed)
+        checks, runs = chk.record_checks(design_of(case, design), case.requirements, delay, amplitudes)
+        damping = {f: c for f, c in zip(cd.FREQUENCIES_HZ, [c for c in checks if c.requirement.startswith("roll damping")])}
+        f = min(damping, key=lambda k: shortfall(damping[k]))
+        run, amplitude = runs[f], amplitudes[cd.FREQUENCIES_HZ.index(f)]
+        rating = design_of(case, design).params.valve_rated_flow_m3_s / LPM
+        title = f"{f:g} Hz, {amplitude:.2f} deg roll test, delay {1e3 * delay:.0f} ms"
+        return Trace(run.t_s, [
+            (f"roll rate, {title} [rad/s]", [("upper frame (cabin)", run.upper_roll_rate_rad_s),
+                                              ("lower frame (disturbance)", run.lower_roll_rate_rad_s)], []),
+            ("flow command [L/min]", [(f"cylinder {i + 1}", run.command_m3_s[:, i] / LPM) for i in range(4)],
+             [("valve rating", rating), ("valve rating", -rating)])])
+
+    def design_lines(self, case, design):
+        d = design_of(case, design)
+        p, g, comp = d.params, d.gains, d.compensator
+        lines = [f"bore {p.bore_m * 1e3:.1f} mm, rod {p.rod_m * 1e3:.1f} mm | valve {p.valve_rated_flow_m3_s / LPM:.1f} "
+                 f"L/min | supply {d.supply_pressure_pa / 1e6:.2f} MPa | installed {d.hydraulic_power_w / 1e3:.1f} kW",
+                 f"loops: extend t0 {g.extend_t0_m2 * 1e4:.2f} cm^2, s0 {g.extend_s0_m2 * 1e4:.2f} cm^2; retract t0 "
+                 f"{g.retract_t0_m2 * 1e4:.2f} cm^2, s0 {g.retract_s0_m2 * 1e4:.2f} cm^2; ki {g.extend_ki_m2_s * 1e4:.3f} cm^2/s"]
+        if comp.kind == ctl.FEEDFORWARD:
+            lines.append(f"compensator: disturbance feedforward, horizon {comp.prediction_horizon_s * 1e3:.1f} ms, filter "
+                         f"{comp.prediction_filter_s * 1e3:.1f} ms (noise gain {comp.noise_gain:.2f})")
+        elif comp.kind == ctl.SMITH:
+            lines.append(f"compensator: Smith predictor, model delay {comp.model_delay_s * 1e3:.0f} ms")
+        else:
+            lines.append("compensator: none (the thesis's loops)")
+        return lines
+
+    # --- the one path's hooks ---------------------------------------------------------------
+    def damping_groups(self, case) -> dict:
+        """{constraint group: Requirements field} of the damping targets."""
+        return {cd.damping_label(f): name for f, _, name in cd.ROLL_TESTS}
+
+    def relaxed_groups(self, case, violated):
+        """A violated damping target relaxes every damping target, the 0.5 and 1 Hz ones (> 0)
+        TARGET_PRIORITY times dearer than the no-amplification ones; everything else stays hard.
+        Without a damping target among ``violated``, the contract's default."""
+        groups = self.damping_groups(case)
+        if not any(name in groups for name in violated):
+            return super().relaxed_groups(case, violated)
+        return {group: TARGET_PRIORITY if getattr(case.requirements, name) > 0 else 1.0 for group, name in groups.items()}
+
+    def compromise_case(self, case, shortfalls):
+        """``case`` with each damping target the relaxed problem could not meet lowered to what it
+        reached, less COMPROMISE_ALLOWANCE; the others unchanged.  None when no damping target is
+        short (the shortfall is elsewhere: nothing to compromise on)."""
+        changes = {}
+        for group, name in self.damping_groups(case).items():
+            short = shortfalls.get(group, 0.0)
+            if short > 1e-6:
+                changes[name] = round(getattr(case.requirements, name) - short - COMPROMISE_ALLOWANCE, 4)
+        if not changes:
+            return None
+        return replace(case, requirements=replace(case.requirements, **changes))
+
+
+SYSTEM = CabinSystem()
