@@ -25,7 +25,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-UNITS = {"Hz": ("frequency", 1.0), "%": ("ratio", 0.01), "-": ("ratio", 1.0), "": ("ratio", 1.0),
+from design.contract.schema import DIMENSIONLESS, Field
+
+UNITS = {"Hz": ("frequency", 1.0), "%": ("ratio", 0.01), "-": ("ratio", 1.0),
          "s": ("time", 1.0), "ms": ("time", 1e-3), "Pa": ("pressure", 1.0), "kPa": ("pressure", 1e3),
          "MPa": ("pressure", 1e6), "bar": ("pressure", 1e5), "m": ("length", 1.0), "mm": ("length", 1e-3),
          "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180.0), "V": ("voltage", 1.0), "V^2": ("voltage^2", 1.0),
@@ -53,47 +55,128 @@ class FitParameter:
     prior_sd: float | None = None
 
 
-def read_measurements(path, columns: dict) -> dict:
-    """{column: SI values} from a CSV whose header names each of ``columns`` ({name: SI unit}) as
-    ``name [unit]``; DataError for a missing file or column, a unit it cannot convert, a cell that
-    is not a finite number."""
+@dataclass(frozen=True)
+class Limits:
+    """The physical range of a data column, in the column's SI unit; ``why`` says where it comes from."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+    why: str = ""
+
+    def holds(self, value: float) -> bool:
+        """Whether ``value`` (SI) lies in the range."""
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def text(self, factor: float, unit: str) -> str:
+        """The range in a file's unit (``factor``: the file's unit per SI unit)."""
+        parts = []
+        if math.isfinite(self.low):
+            parts.append(f"{'above' if self.low_open else 'at least'} {self.low * factor:g}")
+        if math.isfinite(self.high):
+            parts.append(f"{'below' if self.high_open else 'at most'} {self.high * factor:g}")
+        return " and ".join(parts) + (f" {unit}" if unit not in ("-", "") else "")
+
+
+def _decode(path: Path) -> str:
+    """The file's text; DataError naming the line and the column of the first byte that is not UTF-8."""
+    raw = path.read_bytes()
+    try:
+        return raw.decode("utf-8-sig")  # a spreadsheet's byte-order mark is UTF-8 too
+    except UnicodeDecodeError as exc:
+        start = raw.rfind(b"\n", 0, exc.start) + 1
+        line, column = raw[:exc.start].count(b"\n") + 1, raw[start:exc.start].count(b",") + 1
+        raise DataError(f"{path}: line {line}, column {column}: byte 0x{raw[exc.start]:02x} is not UTF-8 text; "
+                        f"save the file as UTF-8") from None
+
+
+def _header(path: Path, line: int, cells: list) -> dict:
+    """{name: (index, unit)} of a header line; every column named once, with its unit in brackets."""
+    header = {}
+    for index, raw in enumerate(cells):
+        cell = raw.strip()
+        name, bracket, unit = cell.partition("[")
+        name, unit = name.strip(), unit.strip()
+        if not name:
+            raise DataError(f"{path}: line {line}, column {index + 1}: the header cell {cell!r} names no column")
+        if not bracket or not unit.endswith("]") or not unit[:-1].strip():
+            raise DataError(f"{path}: line {line}, column '{name}': no unit in brackets; write '{name} [unit]', "
+                            f"and '[-]' or '[%]' for a dimensionless column")
+        if name in header:
+            raise DataError(f"{path}: line {line}, column '{name}': named twice (columns {header[name][0] + 1} "
+                            f"and {index + 1}); each column once")
+        header[name] = (index, unit[:-1].strip())
+    return header
+
+
+def read_measurements(path, columns: dict, limits: dict | None = None) -> dict:
+    """{column: SI values} from a UTF-8 CSV whose header names every column with its unit in
+    brackets (``name [unit]``; ``[-]`` or ``[%]`` for a dimensionless one) and includes each of
+    ``columns`` ({name: SI unit}); ``limits`` ({name: Limits}) the physical range of a column.
+    DataError, one line naming the file, the line and the column, for: a missing file, a byte
+    that is not UTF-8, a header cell with no name or no unit, a column named twice, a missing
+    column, a unit it cannot convert, no data rows, a row with more or fewer cells than the
+    header, a cell that is not a finite number or is outside its column's limits."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such file")
-    with path.open(newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    reader = csv.reader(_decode(path).splitlines())
+    rows = [(reader.line_num, r) for r in reader if any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
     if not rows:
         raise DataError(f"{path}: no header line")
-    header = {}
-    for index, cell in enumerate(rows[0]):
-        name, _, unit = cell.strip().partition("[")
-        header[name.strip()] = (index, unit.rstrip("]").strip())
-    out = {}
+    (head_line, head), rows = rows[0], rows[1:]
+    header = _header(path, head_line, head)
     for name, si_unit in columns.items():
         if name not in header:
-            raise DataError(f"{path}: missing column '{name} [{si_unit}]'; the header has: {', '.join(rows[0])}")
-        index, unit = header[name]
+            raise DataError(f"{path}: line {head_line}: missing column '{name} [{si_unit}]'; the header has: "
+                            f"{', '.join(c.strip() for c in head)}")
+        unit = header[name][1]
         if unit not in UNITS or UNITS[unit][0] != UNITS[si_unit][0]:
-            same = [u for u, (q, _) in UNITS.items() if u and q == UNITS[si_unit][0]]
-            raise DataError(f"{path}: column '{name}' has unit [{unit}], which does not parse as a "
+            same = [u for u, (q, _) in UNITS.items() if q == UNITS[si_unit][0]]
+            raise DataError(f"{path}: line {head_line}, column '{name}': unit [{unit}] does not parse as a "
                             f"{UNITS[si_unit][0]}; allowed: {', '.join(same)}")
+    if not rows:
+        raise DataError(f"{path}: line {head_line}: the header has no data rows below it")
+    for line, row in rows:
+        if len(row) != len(head):
+            raise DataError(f"{path}: line {line}, column {min(len(row), len(head)) + 1}: {len(row)} cells, "
+                            f"the header has {len(head)}")
+    out = {}
+    for name, si_unit in columns.items():
+        index, unit = header[name]
+        factor = UNITS[unit][1] / UNITS[si_unit][1]
+        limit = (limits or {}).get(name)
         values = []
-        for line, row in enumerate(rows[1:], start=2):
+        for line, row in rows:
             try:
                 value = float(row[index])
-            except (IndexError, ValueError):
-                raise DataError(f"{path}: line {line}, column '{name}': {row[index] if index < len(row) else ''!r} "
-                                f"is not a number") from None
+            except ValueError:
+                raise DataError(f"{path}: line {line}, column '{name}': {row[index]!r} is not a number") from None
             if not math.isfinite(value):
                 raise DataError(f"{path}: line {line}, column '{name}': {value} is not a finite number")
-            values.append(value * UNITS[unit][1] / UNITS[si_unit][1])
+            if limit is not None and not limit.holds(value * factor):
+                raise DataError(f"{path}: line {line}, column '{name}': {row[index].strip()} [{unit}] is out of "
+                                f"range; allowed: {limit.text(1.0 / factor, unit)} ({limit.why})")
+            values.append(value * factor)
         out[name] = np.array(values)
     return out
 
 
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""Ipopt's statuses of a fit that converged (tol 1e-10, or its acceptable level 1e-6 held for 15 iterations)."""
+P_MISSING = 0.01
+"""The chi-square test's threshold: a fit whose chi-square is exceeded by chance less often than this
+(p < 0.01) is judged "physics is missing"; data made by the model at its stated sigma is judged
+so 1 % of the time."""
+
+
 @dataclass
 class Fit:
-    """The fitted parameters, their approximate 95 % intervals and correlation, each point's residual."""
+    """The fitted parameters, their approximate 95 % intervals and correlation, each point's residual,
+    whether the fit converged off its bounds and the chi-square test of its residuals against the sigmas."""
 
     parameters: list
     estimates: dict
@@ -106,6 +189,7 @@ class Fit:
     status: str
     starts: int
     cost: float
+    prior_cost: float = 0.0
     data_sha256: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -114,37 +198,96 @@ class Fit:
         """Predicted - measured, in the measurement's unit."""
         return self.predicted - self.measured
 
+    @property
+    def n_priors(self) -> int:
+        return sum(p.prior_mean is not None for p in self.parameters)
+
+    @property
+    def chi2(self) -> float:
+        """Twice the cost: the sum of squared normalised residuals, the priors' included."""
+        return 2.0 * self.cost
+
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom: points + priors - fitted parameters (a prior is one more measurement
+        of its parameter, so it adds a residual and a degree of freedom)."""
+        return len(self.measured) + self.n_priors - len(self.parameters)
+
+    @property
+    def p_value(self) -> float:
+        """P(chi2 >= the fit's) for data the model made at the stated sigmas and priors."""
+        from scipy.stats import chi2
+
+        return float(chi2.sf(self.chi2, self.dof)) if self.dof > 0 else float("nan")
+
+    @property
+    def explains_data(self) -> bool:
+        """The chi-square test passes: p >= P_MISSING."""
+        return self.p_value >= P_MISSING
+
+    @property
+    def on_bound(self) -> list:
+        """The parameters whose estimate ends on a bound (within 1e-6 of the range)."""
+        return [p for p in self.parameters
+                if min(self.estimates[p.name] - p.lower, p.upper - self.estimates[p.name]) <= 1e-6 * (p.upper - p.lower)]
+
+    @property
+    def failure(self) -> str | None:
+        """Why the estimates are not usable (the solver stopped short, or a parameter is on a bound), or None."""
+        if self.status not in CONVERGED:
+            return f"the fit did not converge (Ipopt: {self.status})"
+        if self.on_bound:
+            p = self.on_bound[0]
+            return (f"{p.name} = {self.estimates[p.name]:.4g} {p.unit} ends on a bound of its range "
+                    f"{p.lower:g} to {p.upper:g} {p.unit}: the data ask for a value the model does not allow")
+        return None
+
+    @property
+    def verdict(self) -> str:
+        """The chi-square test's verdict: "the model explains the data" or "physics is missing (p = ...)"."""
+        return (f"the model explains the data (p = {self.p_value:.2g} >= {P_MISSING:g})" if self.explains_data
+                else f"physics is missing (p = {self.p_value:.2g} < {P_MISSING:g})")
+
+    def goodness(self) -> str:
+        """The chi-square test in one line, with its verdict."""
+        data = self.chi2 - 2.0 * self.prior_cost
+        return (f"chi2 = {self.chi2:.3g} on {self.dof} degrees of freedom ({len(self.measured)} points + {self.n_priors} "
+                f"priors - {len(self.parameters)} parameters; data {data:.3g}, priors {2.0 * self.prior_cost:.3g}), "
+                f"reduced {self.chi2 / max(self.dof, 1):.3g}: {self.verdict}")
+
     def lines(self, unit: str = "", factor: float = 1.0) -> list[str]:
-        """The report: each estimate with its interval, the correlation, each point's residual."""
+        """The report: each estimate with its interval, the correlation, each point's residual, the chi-square test."""
         out = [f"fit: {self.status}, best of {self.starts} starts, cost {self.cost:.4g}"]
+        bound = {p.name for p in self.on_bound}
         for p in self.parameters:
             est, hw = self.estimates[p.name], self.half_widths[p.name]
             prior = f" (prior {p.prior_mean:.4g} +- {p.prior_sd:.3g})" if p.prior_mean is not None else ""
-            bound = " AT A BOUND" if min(est - p.lower, p.upper - est) <= 1e-6 * max(1.0, abs(est)) else ""
-            out.append(f"  {p.name} = {est:.4g} +- {hw:.2g} {p.unit} (95 %){prior}{bound}")
+            out.append(f"  {p.name} = {est:.4g} +- {hw:.2g} {p.unit} (95 %){prior}{' AT A BOUND' if p.name in bound else ''}")
         if len(self.parameters) > 1:
             names = [p.name for p in self.parameters]
             out.append("  correlation: " + "; ".join(f"{names[i]} / {names[j]} {self.correlation[i, j]:+.2f}"
                                                     for i in range(len(names)) for j in range(i + 1, len(names))))
-        for label, m, r in zip(self.labels, self.measured, self.residuals):
+        for label, m, r, s in zip(self.labels, self.measured, self.residuals, self.sigma):
             out.append(f"  {label}: measured {m * factor:.4g} {unit}, fitted {(m + r) * factor:.4g} {unit}, "
-                       f"residual {r * factor:+.3g} {unit}")
+                       f"residual {r * factor:+.3g} {unit} ({r / s:+.2f} sigma)")
+        out.append(f"  {self.goodness()}")
         return out
 
 
 def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0,
-        hessian: str = "exact") -> Fit:
+        hessian: str = "exact", max_iterations: int = 3000) -> Fit:
     """Fit ``parameters`` so that ``predict(theta)`` (theta: name -> MX, SI) meets ``measured``
     (weights 1 / ``sigma``); ``starts`` starts (the priors' means or the bounds' midpoints first,
     then uniform draws of ``seed``); the lowest cost wins.  ``hessian`` "exact" or
     "limited-memory" (Ipopt's quasi-Newton, for predictions whose second derivatives are costly,
-    e.g. long simulations; the gradients and the intervals' Jacobian stay exact)."""
+    e.g. long simulations; the gradients and the intervals' Jacobian stay exact); ``max_iterations``
+    Ipopt's limit per start (a start stopped by it is a fit that did not converge)."""
     if hessian not in ("exact", "limited-memory"):
         raise ValueError(f"hessian = {hessian!r} is not allowed; choose one of: exact, limited-memory")
     n = len(parameters)
-    if len(measured) + sum(p.prior_mean is not None for p in parameters) < n:
-        raise DataError(f"{len(measured)} measured points cannot fit {n} parameters without priors; "
-                        f"allowed: at least {n} points, or priors")
+    if len(measured) < n + 1:
+        raise DataError(f"{len(measured)} measured points cannot fit {n} parameters; allowed: at least {n + 1} "
+                        f"points (one more than the parameters, so that the scatter can be judged)")
     y = ca.MX.sym("theta", n)
     theta = {p.name: y[i] * p.nominal for i, p in enumerate(parameters)}
     residual = (predict(theta) - ca.DM(measured)) / ca.DM(sigma)
@@ -152,7 +295,7 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     rows = ca.vertcat(residual, *priors)
     solver = ca.nlpsol("hyde_calibrate", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)},
                        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
-                        "ipopt.hessian_approximation": hessian})
+                        "ipopt.hessian_approximation": hessian, "ipopt.max_iter": int(max_iterations)})
     lower = np.array([p.lower / p.nominal for p in parameters])
     upper = np.array([p.upper / p.nominal for p in parameters])
     first = np.array([(p.prior_mean if p.prior_mean is not None else 0.5 * (p.lower + p.upper)) / p.nominal
@@ -168,6 +311,8 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     x = np.array(sol["x"]).ravel()
     jac = np.array(ca.Function("fit_jacobian", [y], [ca.jacobian(rows, y)])(x))
     values = np.array(ca.Function("fit_prediction", [y], [predict(theta)])(x)).ravel()
+    prior_cost = 0.5 * sum((x[i] * p.nominal - p.prior_mean) ** 2 / p.prior_sd ** 2
+                           for i, p in enumerate(parameters) if p.prior_mean is not None)
     dof = max(len(measured) + len(priors) - n, 1)
     scale = max(1.0, 2.0 * float(sol["f"]) / dof)  # reduced chi^2: the fit's own scatter if it exceeds sigma
     cov = np.linalg.pinv(jac.T @ jac) * scale
@@ -177,15 +322,21 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     return Fit(list(parameters), {p.name: float(x[i] * p.nominal) for i, p in enumerate(parameters)},
                {p.name: float(Z95 * sd[i] * p.nominal) for i, p in enumerate(parameters)}, corr, values,
                np.asarray(measured, dtype=float), np.asarray(sigma, dtype=float), list(labels), status, starts,
-               float(sol["f"]), extra={"nominal": nominal.tolist()})
+               float(sol["f"]), float(prior_cost), extra={"nominal": nominal.tolist()})
 
 
 def calibrate(model, path=None, *, starts: int = 6):
     """(data, fit, simulated) of a calibration model (optimize.cabin_calibration,
     optimize.flexjoint_calibration) on the CSV at ``path`` (default: its shipped data): the fit of
-    its PARAMETERS to its observations, and its nonlinear cross-check at the estimates."""
-    data = model.load(Path(path) if path is not None else Path(str(model.shipped_data_path())))
+    its PARAMETERS to its observations, and its nonlinear cross-check at the estimates.  DataError
+    naming the file for fewer rows than the parameters + 1."""
+    path = Path(path) if path is not None else Path(str(model.shipped_data_path()))
+    data = model.load(path)
     measured, sigma = model.observations(data)
+    k = len(model.PARAMETERS)
+    if len(measured) < k + 1:
+        raise DataError(f"{path}: {len(measured)} data row{'s' if len(measured) != 1 else ''}; calibrating "
+                        f"{model.NAME} fits {k} parameters and needs at least {k + 1} rows")
     result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=starts,
                  hessian=getattr(model, "HESSIAN", "exact"))
     return data, result, np.asarray(model.simulated(data, result.estimates))
@@ -196,45 +347,70 @@ def file_sha256(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return repr(float(v)) if isinstance(v, float) else repr(v)
+
+
 def params_toml(table: dict, calibration: dict) -> str:
-    """A parameter file: ``[parameters]`` (what ``hyde optimize --params`` reads) and ``[calibration]``
-    (where the values came from)."""
-    def fmt(v):
-        return f'"{v}"' if isinstance(v, str) else repr(float(v)) if isinstance(v, float) else repr(v)
-
-    lines = ["# written by hyde calibrate; [parameters] is read by hyde optimize --params", "[parameters]"]
-    lines += [f"{k} = {fmt(v)}" for k, v in table.items()]
-    lines += ["", "[calibration]"] + [f"{k} = {fmt(v)}" for k, v in calibration.items()]
-    return "\n".join(lines) + "\n"
+    """The calibration's record: ``[parameters]`` (the estimates, SI) and ``[calibration]`` (where the
+    values came from, and the converged marker)."""
+    lines = ["# written by hyde calibrate: the estimates and where they came from", "[parameters]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+    lines += ["", calibration_toml(calibration)]
+    return "\n".join(lines)
 
 
-def read_params_file(path, fields: set, *, owner: str, measurement_only: tuple = ()) -> tuple[dict, dict]:
-    """(the numbers of ``[parameters]``, what result.json records of the file: its path, SHA-256,
-    ``[parameters]`` and ``[calibration]``) of a parameter file (``hyde optimize NAME --params``).
+MARKER = ("system", "data", "data_sha256", "status", "converged", "p_value", "model_explains_data")
+"""The keys of a calibration's ``[calibration]`` table in the ``--config`` file it writes."""
+MARKER_SCHEMA = {"calibration": {
+    "system": Field("system", "", str, description="the system calibrated"),
+    "data": Field("data", "", str, description="the data file as given"),
+    "data_sha256": Field("data_sha256", "", str, description="the SHA-256 of the data file"),
+    "status": Field("status", "", str, description="Ipopt's status of the fit"),
+    "converged": Field("converged", "", bool, description="the fit converged, no parameter on a bound"),
+    "p_value": Field("p_value", DIMENSIONLESS, float, 0.0, 1.0, description="the chi-square test's p-value"),
+    "model_explains_data": Field("model_explains_data", "", bool, description=f"p >= {P_MISSING:g}"),
+}}
+"""The ``[calibration]`` table a ``--config`` file may carry (validated with the System's tables)."""
 
-    Every key must name one of ``fields`` (of the dataclass ``owner``) or one of
-    ``measurement_only`` (fitted to explain the data, not a model parameter: recorded, not
-    returned); anything else, a value that is not a number or a file that is not TOML raises
-    ResultFileError naming the file and the key."""
-    from optimize.result_file import ResultFileError
-    from design.contract.schema import tomllib
 
-    where = str(path)
-    try:
-        table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ResultFileError(f"{where}: cannot read a TOML parameter file ({exc})") from None
-    values = table.get("parameters")
-    if not isinstance(values, dict):
-        raise ResultFileError(f"{where}: missing table [parameters]")
-    out = {}
-    for key, value in values.items():
-        if key not in fields and key not in measurement_only:
-            raise ResultFileError(f"{where}: parameters.{key} is not a field of {owner}; allowed: {', '.join(sorted(fields))}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ResultFileError(f"{where}: parameters.{key} = {value!r} must be a finite number")
-        if key in fields:
-            out[key] = float(value)
-    recorded = {"params_file": where, "params_sha256": file_sha256(path), "parameters": values,
-                **dict(table.get("calibration", {}))}
-    return out, recorded
+def calibration_toml(calibration: dict) -> str:
+    """The ``[calibration]`` table of ``calibration`` (a dict holding at least MARKER's keys)."""
+    return "\n".join(["[calibration]"] + [f"{k} = {_toml_value(v)}" for k, v in calibration.items()]) + "\n"
+
+
+def marker_toml(calibration: dict) -> str:
+    """The ``[calibration]`` table of a ``--config`` file: MARKER's keys of ``calibration``."""
+    return calibration_toml({k: calibration[k] for k in MARKER})
+
+
+def config_text(model, estimates: dict, calibration: dict) -> str:
+    """A calibration model's ``--config`` file (its ``config_toml``) with the [calibration] marker."""
+    return model.config_toml(estimates, calibration) + "\n" + marker_toml(calibration)
+
+
+def require_converged(tables: dict, path) -> None:
+    """Refuse, with one line (ConfigError), a ``--config`` file at ``path`` that comes from a calibration
+    (it has a ``[calibration]`` table, or it starts as hyde calibrate's files do) unless its
+    ``[calibration]`` says the fit converged.  Pops the table from ``tables`` (load_config's, read
+    with MARKER_SCHEMA): it describes the file, not the case."""
+    from design.contract.schema import ConfigError
+
+    table = tables.pop("calibration", None)
+    if table is None:
+        with open(path, "rb") as fh:
+            written_by_calibrate = fh.read(64).startswith(b"# written by hyde calibrate")
+        if written_by_calibrate:
+            raise ConfigError(f"{path}: written by hyde calibrate without [calibration] converged = true; "
+                              f"run hyde calibrate again to make a usable file")
+        return
+    if "converged" not in table:
+        raise ConfigError(f"{path}: [calibration] has no converged marker; only a fit that converged off its "
+                          f"bounds makes a usable file (run hyde calibrate again)")
+    if table["converged"] is not True:
+        raise ConfigError(f"{path}: calibration.converged = false (Ipopt: {table.get('status', 'unknown')}); a fit "
+                          f"that did not converge, or ended on a bound, is not usable")

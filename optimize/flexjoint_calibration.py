@@ -58,7 +58,7 @@ from design.systems import flexjoint_sim, flexjoint_tracking
 from design.systems.flexjoint import FlexJointParams
 from design.systems.flexjoint_sim import SMOOTH, SimulatorParams
 from design.systems.flexjoint_model import THESIS_HARDWARE
-from optimize.calibrate import DataError, FitParameter, read_measurements
+from optimize.calibrate import FitParameter, Limits, read_measurements
 
 NAME = "flexjoint"
 COLUMNS = {"frequency": "Hz", "damping": "-", "compensator_zero": "1/s", "mse": "V^2", "sigma": "V^2"}
@@ -81,8 +81,6 @@ HESSIAN = "limited-memory"
 """Second derivatives through 12 x 2000 RK4 steps are costly: exact, 27 s a start with 2 of the
 parameters; limited-memory, 13 s a start with all 4 (measured).  Gradients and the intervals'
 Jacobian stay exact."""
-AGREEMENT = 0.03
-"""A fitted point "agrees" within 0.03 V^2: twice the assumed sigma of the data file."""
 
 
 def shipped_data_path():
@@ -90,20 +88,21 @@ def shipped_data_path():
     return resources.files("design.systems.data").joinpath(SHIPPED_DATA)
 
 
+LIMITS = {
+    "frequency": Limits(1.0, 30.0, why="the generator's joints, sec. 1.3"),
+    "damping": Limits(0.0, 1.0, low_open=True, high_open=True, why="the generator's damping ratio, underdamped"),
+    "compensator_zero": Limits(0.0, why="0 = not compensated, else the zero z of (s + z)/(0.8 s)"),
+    "mse": Limits(0.0, low_open=True, why="a mean squared error"),
+    "sigma": Limits(0.0, low_open=True, why="the MSE's standard uncertainty"),
+}
+"""Each column's physical range (SI), checked row by row as the file is read."""
+
+
 def load(path) -> dict:
     """The measurements of ``path``: generator frequency [Hz] and damping, the compensator's zero
-    z of (s + z)/(0.8 s) [read as 1/s; 0 = not compensated], MSE and sigma [V^2]; DataError for a
-    frequency outside 1-30 Hz, a negative zero, or an MSE or sigma that is not positive."""
-    data = read_measurements(path, COLUMNS)
-    if np.any((data["frequency"] < 1.0) | (data["frequency"] > 30.0)):
-        raise DataError(f"{path}: column 'frequency' must lie in 1 to 30 Hz (the generator's joints, sec. 1.3)")
-    if np.any(data["damping"] <= 0.0) or np.any(data["damping"] >= 1.0):
-        raise DataError(f"{path}: column 'damping' must lie in (0, 1)")
-    if np.any(data["compensator_zero"] < 0.0):
-        raise DataError(f"{path}: column 'compensator_zero' must be 0 (not compensated) or positive")
-    if np.any(data["mse"] <= 0.0) or np.any(data["sigma"] <= 0.0):
-        raise DataError(f"{path}: columns 'mse' and 'sigma' must be positive")
-    return data
+    z of (s + z)/(0.8 s) [read as 1/s; 0 = not compensated], MSE and sigma [V^2], each within its
+    LIMITS (DataError naming the file, the line and the column)."""
+    return read_measurements(path, COLUMNS, LIMITS)
 
 
 def controller(zero_1_s: float):

@@ -1,8 +1,12 @@
 """hyde calibrate NAME [DATA]: fit a system's model parameters to measurements (optimize/calibrate.py).
 
-Writes ``--out``/calibrated_params.toml (read by ``hyde optimize NAME --params``), calibration.json
-(estimates, 95 % intervals, correlation, residuals, the nonlinear simulation's check) and
-calibration.png (measured against fitted).
+Writes ``--out``/calibration.json (estimates, 95 % intervals, correlation, residuals, the
+chi-square test, the nonlinear simulation's check) and calibration.png (measured against
+fitted), and, when the fit converged with no parameter on a bound, calibrated_params.toml (the
+estimates and where they came from) and the model's CONFIG_FILE, calibrated_config.toml (read by
+``hyde optimize NAME --config``, with the [calibration] table that marks the fit converged).
+Exit 0 when the model explains the data (the chi-square test, optimize.calibrate.P_MISSING), 1
+when physics is missing, 2 for bad data (nothing written), 4 when the fit failed (no parameter file).
 """
 from __future__ import annotations
 
@@ -12,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from optimize.calibrate import calibrate, file_sha256, params_toml
+from optimize.calibrate import MARKER, calibrate, config_text, file_sha256, params_toml
 from optimize.result_file import write_json_atomic
+from optimize.system_run import EXIT_CODES, FAILED
 from studies.registry import CALIBRATIONS
 from studies.console import EXIT_FAILED, EXIT_OK, say
 from studies.reporting import save_figure_atomic, write_text_atomic
 
-AGREEMENT = 0.05  # a calibrated model "reproduces" a point within 5 points (issue: calibrate the rigs)
+PARAMS_FILE = "calibrated_params.toml"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,8 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run(argv=None) -> int:
-    """Fit, report, write the parameter file, the report and the figure; exit 0 when every point
-    agrees within the model's AGREEMENT (default AGREEMENT) in the fitted model."""
+    """Fit, report, write the report and the figure, and the parameter files of a fit that converged
+    off its bounds; exit 0 when the chi-square test finds that the model explains the data, 1 when
+    physics is missing, 4 when the fit failed."""
     args = build_parser().parse_args(argv)
     if args.name not in CALIBRATIONS:
         raise ValueError(f"name = {args.name!r} has no calibration; choose one of: {', '.join(CALIBRATIONS)}")
@@ -43,7 +49,6 @@ def run(argv=None) -> int:
     path = Path(args.data) if args.data else Path(str(model.shipped_data_path()))
     out = Path(args.out or f"results/calibrate-{args.name}")
     quantity, unit, factor = model.DISPLAY
-    agreement = getattr(model, "AGREEMENT", AGREEMENT)  # in the measurement's SI unit
     data, result, after = calibrate(model, path, starts=args.starts)
     measured, sigma = result.measured, result.sigma
     say(f"hyde: calibrating {args.name} to {path} ({len(measured)} points, {len(model.PARAMETERS)} parameters: "
@@ -56,27 +61,39 @@ def run(argv=None) -> int:
         f"{lab}: {m * factor:.3g} -> {a * factor:.3g} {unit}" for lab, m, a in zip(result.labels, measured, after)))
     worst = float(np.max(np.abs(result.residuals)))
     worst_sim = float(np.max(np.abs(after - measured)))
-    verdict = (f"the fitted model reproduces every point within {agreement * factor:g} {unit} (worst {worst * factor:.2g})"
-               if worst <= agreement else f"the fit misses by up to {worst * factor:.3g} {unit}: physics is missing")
-    say(f"  {verdict}; the nonlinear simulation's worst is {worst_sim * factor:.3g} {unit}")
+    say(f"  worst residual {worst * factor:.3g} {unit} (the fitted model), {worst_sim * factor:.3g} {unit} "
+        f"(the nonlinear simulation)")
     shown = args.data if args.data else f"shipped: {path.name}"  # no machine's absolute path in the file
+    failure = result.failure
     calibration = {"system": args.name, "data": shown, "data_sha256": file_sha256(path), "status": result.status,
-                   "cost": result.cost, "worst_residual": worst, "worst_simulated_residual": worst_sim}
-    write_text_atomic(out / "calibrated_params.toml", params_toml(result.estimates, calibration))
-    if hasattr(model, "config_toml"):  # a contract system reads its calibration through --config
-        write_text_atomic(out / model.CONFIG_FILE, model.config_toml(result.estimates, calibration))
+                   "converged": failure is None, "p_value": result.p_value,
+                   "model_explains_data": result.explains_data, "cost": result.cost, "chi2": result.chi2,
+                   "dof": result.dof, "worst_residual": worst, "worst_simulated_residual": worst_sim}
+    assert set(MARKER) <= set(calibration)
     write_json_atomic(out / "calibration.json", {
-        **calibration, "parameters": {p.name: {"estimate": result.estimates[p.name], "half_width_95": result.half_widths[p.name],
-                                               "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
-                                               "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
+        **calibration, "failure": failure,
+        "parameters": {p.name: {"estimate": result.estimates[p.name], "half_width_95": result.half_widths[p.name],
+                                "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
+                                "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
         "correlation": result.correlation.tolist(),
         "points": [{"label": lab, "measured": m, "sigma": s, "fitted": f, "simulated": a,
                     "simulated_before": None if before is None else b}
                    for lab, m, s, f, a, b in zip(result.labels, measured, sigma, result.predicted, after,
                                                  before if before is not None else [None] * len(after))]})
     figure(result, after, before, quantity, unit, factor, out / "calibration", f"{args.name}: measured against fitted")
-    say(f"  wrote {out / 'calibrated_params.toml'}, calibration.json and calibration.png")
-    return EXIT_OK if worst <= agreement else EXIT_FAILED
+    files = [out / PARAMS_FILE] + ([out / model.CONFIG_FILE] if hasattr(model, "config_toml") else [])
+    if failure is not None:
+        for stale in files:  # an earlier run's files in --out would read as this fit's
+            stale.unlink(missing_ok=True)
+        say(f"  wrote {out / 'calibration.json'} and calibration.png")
+        say(f"hyde: calibration failed: {failure}; no parameter file written")
+        return EXIT_CODES[FAILED]
+    write_text_atomic(out / PARAMS_FILE, params_toml(result.estimates, calibration))
+    if hasattr(model, "config_toml"):  # a contract system reads its calibration through --config
+        write_text_atomic(out / model.CONFIG_FILE, config_text(model, result.estimates, calibration))
+    say(f"  wrote {', '.join(str(f) for f in files)}, calibration.json and calibration.png")
+    say(f"hyde: {result.verdict}")
+    return EXIT_OK if result.explains_data else EXIT_FAILED
 
 
 def figure(result, simulated, before, quantity, unit, factor, stem, title):

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from optimize.result_file import read_result_file, write_json_atomic
 from design.contract.schema import load_config
+from optimize.calibrate import MARKER_SCHEMA, require_converged
 from design.contract.system import System
 from optimize.system_run import (CANNOT_BE_MET, CERTIFIED, NOT_CERTIFIED, Design, certify_design, design_and_certify,
                                  load_design, result_data)
@@ -63,7 +64,9 @@ def case_from_args(system: System, args):
     """The Case of the command line: defaults, then --config, then the options given."""
     schema = {"parameters": system.Parameters.fields(), "requirements": system.Requirements.fields(),
               "duty": system.Duty.fields()}
-    tables = load_config(args.config, schema) if args.config else {}
+    tables = load_config(args.config, {**schema, **MARKER_SCHEMA}) if args.config else {}
+    if args.config:  # a calibration's file is used only if its fit converged (optimize/calibrate.py)
+        require_converged(tables, args.config)
     for key, value in vars(args).items():
         section, _, name = key.partition(".")
         if section in SECTIONS and name and value is not None:

@@ -23,7 +23,7 @@ def test_measurements_are_read_in_si_and_bad_files_are_named(tmp_path):
     assert np.allclose(data["x"], [0.01, 0.02]) and np.allclose(data["y"], [0.5, 0.25])
     with pytest.raises(DataError, match=r"missing column 'y \[-\]'"):
         read_measurements(write(tmp_path, "x [s]\n1\n"), COLUMNS)
-    with pytest.raises(DataError, match=r"column 'x' has unit \[furlong\], which does not parse as a time; allowed: s, ms"):
+    with pytest.raises(DataError, match=r"column 'x': unit \[furlong\] does not parse as a time; allowed: s, ms"):
         read_measurements(write(tmp_path, "x [furlong],y [-]\n1,2\n"), COLUMNS)
     with pytest.raises(DataError, match=r"line 3, column 'y': nan is not a finite number"):
         read_measurements(write(tmp_path, "x [s],y [-]\n1,2\n2,nan\n"), COLUMNS)
@@ -47,7 +47,7 @@ def test_the_fit_recovers_known_parameters_and_states_their_uncertainty():
 
 def test_too_few_points_for_the_parameters_is_one_line():
     params = [FitParameter(n, "", 0, 1, 0.5, n) for n in "abc"]
-    with pytest.raises(DataError, match="2 measured points cannot fit 3 parameters without priors"):
+    with pytest.raises(DataError, match="2 measured points cannot fit 3 parameters; allowed: at least 4 points"):
         fit(params, lambda th: ca.vertcat(th["a"], th["b"] + th["c"]), np.array([0.1, 0.2]), np.ones(2), ["1", "2"])
 
 
@@ -72,9 +72,9 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     assert params["calibration"]["data"] == "shipped: cabin_roll_damping_measured.csv"
     assert (tmp_path / "calibration.png").is_file()
     out = capsys.readouterr().out
-    assert "the fitted model reproduces every point within 5 %" in out
+    assert "hyde: the model explains the data (p = 0.017 >= 0.01)" in out  # chi2 12.1 on 4 degrees of freedom
     config = tomllib.loads((tmp_path / "calibrated_config.toml").read_text())  # hyde optimize cabin --config
-    assert config == {"parameters": params["parameters"]}
+    assert config["parameters"] == params["parameters"] and config["calibration"]["converged"] is True
 
 
 def test_the_calibrated_config_is_checked_where_hyde_optimize_cabin_reads_it(tmp_path):
@@ -84,12 +84,14 @@ def test_the_calibrated_config_is_checked_where_hyde_optimize_cabin_reads_it(tmp
     from design.contract.schema import ConfigError
     from design.systems.cabin_system import SYSTEM, case_delays
     from optimize import cabin_calibration
+    from optimize.calibrate import config_text
     from studies import system_app
 
     parser = system_app.build_parser(SYSTEM, "hyde optimize cabin")
     good = tmp_path / cabin_calibration.CONFIG_FILE
-    good.write_text(cabin_calibration.config_toml({"command_delay_s": 0.0635, "valve_extend_gain": 0.65},
-                                                  {"system": "cabin", "data": "shipped"}))
+    converged = {"system": "cabin", "data": "shipped", "data_sha256": "0" * 64, "status": "Solve_Succeeded",
+                 "converged": True, "p_value": 0.5, "model_explains_data": True}
+    good.write_text(config_text(cabin_calibration, {"command_delay_s": 0.0635, "valve_extend_gain": 0.65}, converged))
     case = system_app.case_from_args(SYSTEM, parser.parse_args(["--config", str(good)]))
     assert case.parameters.valve_extend_gain == 0.65 and case_delays(case) == (0.054, 0.064, 0.074)
     bad = tmp_path / "bad.toml"

@@ -61,8 +61,10 @@ def test_the_rig_lags_the_model_at_low_frequency(data):
 
 
 def test_hyde_calibrate_flexjoint_names_the_missing_physics(tmp_path, capsys):
-    """The fit (2 starts, about 30 s) keeps the model's direction at every frequency and misses by
-    more than twice sigma: exit 1, "physics is missing"; the parameter file is written anyway."""
+    """The fit (2 starts, about 30 s) converges but keeps the model's direction at every frequency and
+    misses by more than four sigma: chi2 270 on 11 degrees of freedom (12 points + 3 priors - 4
+    parameters), p far below 0.01, exit 1, "physics is missing"; the fit converged off its bounds, so
+    the parameter files are written, marked converged."""
     assert cli.main(["calibrate", "flexjoint", "--starts", "2", "--out", str(tmp_path)]) == 1
     report = json.loads((tmp_path / "calibration.json").read_text())
     fitted = np.array([p["fitted"] for p in report["points"]]).reshape(3, 4)
@@ -75,7 +77,8 @@ def test_hyde_calibrate_flexjoint_names_the_missing_physics(tmp_path, capsys):
     assert set(params["parameters"]) == {p.name for p in cal.PARAMETERS}
     assert params["calibration"]["data"] == "shipped: flexjoint_table_5_1.csv"
     assert (tmp_path / "calibration.png").is_file()
-    assert "physics is missing" in capsys.readouterr().out
+    assert "hyde: physics is missing (p = " in capsys.readouterr().out
+    assert report["converged"] is True and report["dof"] == 11 and report["p_value"] < 1e-30
     # the calibrated rig goes to hyde optimize flexjoint --config: the fitted band is the one to tolerate
     from design.systems.flexjoint_system import SYSTEM
     from studies import system_app
@@ -99,5 +102,5 @@ def test_bad_rows_are_named(tmp_path):
     """A negative compensator zero is refused with the column named."""
     path = tmp_path / "t.csv"
     path.write_text("frequency [Hz],damping [-],compensator_zero [1/s],mse [V^2],sigma [V^2]\n5,0.1,-4,0.2,0.01\n")
-    with pytest.raises(DataError, match="compensator_zero' must be 0"):
+    with pytest.raises(DataError, match=r"line 2, column 'compensator_zero': -4 \[1/s\] is out of range; allowed: at least 0"):
         cal.load(path)
