@@ -29,6 +29,9 @@ DESCRIPTION = ("forwarder cabin active damping rig: cylinders, valves, supply, v
 TARGET_PRIORITY = 10.0
 """Weight of the damping targets (> 0: the rig's main task, 0.5 and 1 Hz) against the no-amplification
 targets (= 0, weight 1) in the relaxed problem: a shortfall goes where it costs the rig least."""
+LIMIT_PRIORITY = 100.0
+"""Weight of a violated limit of the rig (valve rating, stroke, |S|, ...) in the relaxed problem
+when no damping target was violated: dearer than every target."""
 COMPROMISE_ALLOWANCE = 0.005
 """A compromise target sits this far below the relaxed optimum's damping, so that the re-solve
 for least power starts feasible (half a point)."""
@@ -180,13 +183,17 @@ class CabinSystem(System):
         return {cd.damping_label(f): name for f, _, name in cd.ROLL_TESTS}
 
     def relaxed_groups(self, case, violated):
-        """A violated damping target relaxes every damping target, the 0.5 and 1 Hz ones (> 0)
-        TARGET_PRIORITY times dearer than the no-amplification ones; everything else stays hard.
-        Without a damping target among ``violated``, the contract's default."""
+        """Every damping target, the 0.5 and 1 Hz ones (> 0) TARGET_PRIORITY times dearer than the
+        no-amplification ones: the targets are what a compromise gives up.  When no damping target
+        is among ``violated`` (the solve stopped against one of the rig's limits), the violated
+        groups are relaxed too, LIMIT_PRIORITY times dearer: a limit is given up only when no
+        lower target makes it hold."""
         groups = self.damping_groups(case)
+        relaxed = {group: TARGET_PRIORITY if getattr(case.requirements, name) > 0 else 1.0
+                   for group, name in groups.items()}
         if not any(name in groups for name in violated):
-            return super().relaxed_groups(case, violated)
-        return {group: TARGET_PRIORITY if getattr(case.requirements, name) > 0 else 1.0 for group, name in groups.items()}
+            relaxed.update({name: LIMIT_PRIORITY for name in violated})
+        return relaxed
 
     def compromise_case(self, case, shortfalls):
         """``case`` with each damping target the relaxed problem could not meet lowered to what it

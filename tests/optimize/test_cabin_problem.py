@@ -16,7 +16,8 @@ from design.control import cabin_controllers as ctl
 from design.systems.cabin import LPM, CabinParams
 from design.systems.cabin_checks import verify
 from design.systems.cabin_design import CabinDesign, damping_label, design_values, thesis_design
-from design.systems.cabin_system import COMPROMISE_ALLOWANCE, SYSTEM, TARGET_PRIORITY, case_delays, design_of
+from design.systems.cabin_system import (COMPROMISE_ALLOWANCE, LIMIT_PRIORITY, SYSTEM, TARGET_PRIORITY, case_delays,
+                                         design_of)
 from optimize.solve import SolverOptions
 from optimize.system_run import CANNOT_BE_MET, Design, check_contract, codesign, result_data
 from studies import cli
@@ -180,10 +181,13 @@ def test_the_delay_is_designed_for_in_whole_milliseconds():
 
 
 def test_the_relaxed_problem_puts_the_0_5_and_1_hz_targets_first():
-    groups = SYSTEM.relaxed_groups(SYSTEM.case(), ["roll damping at 2 Hz", "stroke"])
-    assert groups == {damping_label(0.5): TARGET_PRIORITY, damping_label(1.0): TARGET_PRIORITY,
-                      damping_label(1.5): 1.0, damping_label(2.0): 1.0}
-    assert SYSTEM.relaxed_groups(SYSTEM.case(), ["stroke"]) == {"stroke": 1.0}  # no target violated
+    targets = {damping_label(0.5): TARGET_PRIORITY, damping_label(1.0): TARGET_PRIORITY,
+               damping_label(1.5): 1.0, damping_label(2.0): 1.0}
+    assert SYSTEM.relaxed_groups(SYSTEM.case(), [damping_label(2.0), "stroke"]) == targets
+    # a solve that stopped against a limit (the calibrated rig's first solve: the extend valve flow)
+    # relaxes the targets first and the limit only when no lower target makes it hold
+    limit = SYSTEM.relaxed_groups(SYSTEM.case(), ["valve flow within rating (extend)"])
+    assert limit == {**targets, "valve flow within rating (extend)": LIMIT_PRIORITY} and LIMIT_PRIORITY > TARGET_PRIORITY
 
 
 def test_a_compromise_lowers_only_the_targets_the_relaxed_problem_missed():
