@@ -217,6 +217,9 @@ def test_the_default_80_plus_minus_10_ms_gives_a_certified_best_compromise(tmp_p
     data = json.loads((tmp_path / "result.json").read_text())
     assert data["verdict"]["verdict"] == CANNOT_BE_MET
     assert list(data["verdict"]["shortfalls"]) == ["roll damping at 2 Hz"]
+    # README: short by 0.2455 of target + reserve (21.6 points below 0 in the linear estimate at 90 ms)
+    assert data["verdict"]["shortfalls"]["roll damping at 2 Hz"]["value"] == pytest.approx(0.2455, abs=0.005)
+    assert data["requirements"]["damping_2_hz"] == pytest.approx(-0.2505, abs=0.005)  # the compromise's target
     assert data["certification"]["passed"] and data["certification"]["records"] == 50
     tallies = {t["requirement"]: t for t in data["certification"]["requirements"]}
     assert tallies["roll damping at 0.5 Hz (unseen record)"]["worst_value"] >= 70.0
