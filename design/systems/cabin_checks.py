@@ -166,13 +166,6 @@ def verify(design: CabinDesign, req, delays_s) -> Verification:
     return Verification(checks, traces)
 
 
-def simulated_damping(design: CabinDesign, req, delay_s: float | None = None) -> list[float]:
-    """Simulated damping at each test at its nominal amplitude (the design's delay unless given) [-]."""
-    d = design if delay_s is None else at_delay(design, delay_s)
-    return [ctl.roll_rate_damping(sim.roll_test(d.params, d.gains, a, f, compensator=d.compensator))
-            for f, a, _ in test_points(req)]
-
-
 def linear_damping(design: CabinDesign, frequencies_hz, delay_s: float | None = None) -> np.ndarray:
     """The linear estimate 1 - |H| at ``frequencies_hz`` (the optimiser's model) [-]."""
     d = design if delay_s is None else at_delay(design, delay_s)
