@@ -272,10 +272,12 @@ def _not_certified_reason(cert: Certification) -> str:
 
 def design_and_certify(system: System, case: Case, options: SolverOptions = SolverOptions(), *, records=None,
                        target: float | None = None, workers: int = 1, scheduler=None, retries: int = 2,
-                       progress=None) -> Design:
+                       progress=None, initial: dict | None = None) -> Design:
     """The one path (the module docstring): a Design with its verdict, certified against the
     user's ``case``; ``Design.reserves`` keeps what the retries added, ``Design.shaping_seeds`` the
-    records that shaped it (the design records and those whose failure led to a retry)."""
+    records that shaped it (the design records and those whose failure led to a retry).
+    ``initial`` ({name: SI value}) starts the first solve instead of ``System.initial_guess``
+    (a warm start along a study's chain); the relaxed problem still tries the system's own too."""
     if not (isinstance(retries, int) and retries >= 0):
         raise ValueError(f"retries = {retries!r} must be a whole number, 0 or more")
     groups = check_contract(system, case)
@@ -283,7 +285,7 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
     unseen_seeds(case, records, shaping)  # refuses a bad record count before any compute
     design_case, kept = case, None
     for attempt in range(retries + 1):
-        design = solve_to_verdict(system, design_case, options, kept.values if kept else None, progress)
+        design = solve_to_verdict(system, design_case, options, kept.values if kept else initial, progress)
         if kept is not None and design.verdict in (FAILED, CANNOT_BE_MET):
             kept.reason += f"; the retry with tighter reserves: {design.verdict} ({design.reason}), so the design " \
                            f"before it stands"

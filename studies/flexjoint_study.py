@@ -125,7 +125,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     anchor = (previous or {}).get("_anchor")
     initial = {"cold": None, "previous": design_from_row(previous), "anchor": anchor}[spec["start"]]
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
-    design = design_and_certify(SYSTEM.starting_from(initial), case, options, records=spec["records"])
+    design = design_and_certify(SYSTEM, case, options, records=spec["records"], initial=initial)
     s, cert = design.solve, design.certification
     sim, comp = design_parts(case, design.values)
     static = list(cert.static) if cert else []

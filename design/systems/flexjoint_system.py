@@ -223,13 +223,6 @@ class FlexJointSystem(System):
                 **{name: "peak_fraction" for name, *_ in PEAK_ROWS}}
     """A failed check (named by its :func:`_prefix`) -> the Requirements field a retry tightens."""
 
-    def __init__(self, start: dict | None = None):
-        self.start = start
-
-    def starting_from(self, values: dict | None) -> "FlexJointSystem":
-        """The same system, solving from ``values`` (a warm start; None: :meth:`initial_guess`'s own)."""
-        return FlexJointSystem(dict(values) if values else None)
-
     def variables(self, case):
         return flexjoint_model.decision_variables(case.requirements)
 
@@ -243,10 +236,8 @@ class FlexJointSystem(System):
                                          "compensator_high_frequency_gain": comp.high_frequency_gain})
 
     def initial_guess(self, case):
-        """The warm start given, else the thesis's hardware (Tables 4.1-4.2, 86.25 bar) and sec.
-        5.4.3's full inverse of 0.4 s / (s + 15.71), the lead off."""
-        if self.start:
-            return dict(self.start)
+        """The thesis's hardware (Tables 4.1-4.2, 86.25 bar) and sec. 5.4.3's full inverse of
+        0.4 s / (s + 15.71), the lead off."""
         sim = case.parameters.simulator().with_values(**{k: getattr(THESIS_HARDWARE, k) for k in HARDWARE_VARIABLES})
         lead = max(LeadInverseCompensator().lead_filter_s, case.requirements.min_lead_filter_s)
         comp = replace(LeadInverseCompensator.thesis_inverse(), lead_time_constant_s=lead, lead_filter_s=lead)
