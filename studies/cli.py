@@ -142,6 +142,13 @@ def run_calibrate(args) -> int:
     return run([args.name, *args.calibrate_args])
 
 
+def run_check(args) -> int:
+    """hyde check BASELINE.json: a stored baseline against today's model (studies.check_app)."""
+    from studies.check_app import run
+
+    return run(args)
+
+
 def run_demo(args) -> int:
     """hyde demo: the paper's SMSP design against the co-designed optimum."""
     from studies.demo import main as demo_main
@@ -188,6 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
                 f"fit a system's model parameters to measurements ({', '.join(CALIBRATIONS)})",
                 "Fit a system's model parameters to measured data: estimates with 95 % intervals, correlation, "
                 "residuals, a figure, and a parameter file for hyde optimize NAME --params.")
+    from studies.check_app import DESCRIPTION as CHECK_DESCRIPTION, add_arguments as add_check_arguments
+
+    add_check_arguments(sub.add_parser("check", help="check a stored baseline: does it still hold, has the optimum moved",
+                                       description=CHECK_DESCRIPTION))
     demo = sub.add_parser("demo", help="the paper's SMSP design against the co-designed optimum",
                           description="The SMSP paper's design (seeds/000) verified beside hyde's co-designed optimum, "
                                       "sea state 5, destroyer, time scale 0.5.")
@@ -203,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMANDS = {"optimize": run_optimize, "verify": run_verify, "study": run_study_command, "demo": run_demo,
-            "calibrate": run_calibrate}
+            "calibrate": run_calibrate, "check": run_check}
 
 
 def main(argv=None) -> int:

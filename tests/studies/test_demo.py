@@ -46,3 +46,14 @@ def test_the_demos_optimum_is_certified_on_all_50_records(demo):
     optimum = {d["design"]: d for d in json.loads((out_dir / "summary.json").read_text())["designs"]}["co-designed optimum"]
     assert optimum["certified"] and optimum["records_passed"] == 50, out
     assert "co-designed optimum: certified (50/50 records, P(pass) >= 0.942" in out
+
+
+def test_the_demos_stored_optimum_passes_hyde_check(demo):
+    """The project's regression test of the demo optimum on the API a user's baseline test uses
+    (optimize.baseline.check, hyde check): its result file, checked as a baseline, still holds
+    on its 50 records and the case solved again lands on it."""
+    from optimize.baseline import check
+
+    _, _, out_dir = demo
+    result = check(out_dir / "co-designed_optimum_feedforward.json", workers=2)
+    assert result.ok, result.report

@@ -1,0 +1,189 @@
+"""optimize.baseline.check on the servo's stored optimum (a solve and 29 records: seconds): the
+stored optimum passes, an edited design or a tightened requirement fails naming what moved, bad
+input is exit 2 with one line; on the SMSP demo's optimum in the slow suite."""
+import json
+
+import pytest
+
+from design.systems.merritt_servo import SYSTEM
+from optimize.baseline import EXIT_BAD_INPUT, EXIT_DRIFT, EXIT_OK, load_tolerances, parse_tolerance, BaselineError
+from optimize.result_file import write_json_atomic
+from optimize.system_run import design_and_certify, result_data
+
+RECORDS = 29  # the fewest records that can show the quick target 0.9 (optimize.certify.QUICK_RECORDS)
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    """The servo's default optimum, certified on 29 records, stored as result.json."""
+    design = design_and_certify(SYSTEM, SYSTEM.case(), records=RECORDS)
+    assert design.verdict == "certified", design.reason
+    path = tmp_path_factory.mktemp("servo") / "result.json"
+    write_json_atomic(path, result_data(SYSTEM, design))
+    return path
+
+
+def _edited(baseline, tmp_path, edit):
+    data = json.loads(baseline.read_text())
+    edit(data)
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_the_stored_optimum_passes_in_three_lines(baseline):
+    from optimize.baseline import check
+    result = check(baseline)
+    assert result.ok, result.report
+    assert result.exit_code == EXIT_OK and result.report.splitlines()[-1].startswith("check: PASSED")
+    drifts = {d.name: d for d in result.drifts}
+    # the solve is deterministic: the same inputs give the same optimum, and the same records the same tallies
+    assert abs(drifts["objective"].percent) < 1e-6 and drifts["objective"].tolerance == 1.0
+    assert drifts["pump_flow_m3_s"].unit == "L/min" and drifts["pump_flow_m3_s"].tolerance == 2.0
+    assert drifts["verdict"].new == "certified" and drifts["verdict of the re-solve"].new == "certified"
+    assert drifts["tracking error: records passed"].stored == drifts["tracking error: records passed"].new == RECORDS
+    assert drifts["records passed"].new == RECORDS
+
+
+def test_a_pump_flow_edited_by_5_percent_fails_naming_the_pump(baseline, tmp_path):
+    from optimize.baseline import check
+
+    def more_pump(data):
+        data["design"]["pump_flow_m3_s"]["value"] *= 1.05
+
+    result = check(_edited(baseline, tmp_path, more_pump))
+    assert not result.ok and result.exit_code == EXIT_DRIFT
+    assert [d.name for d in result.failed] == ["pump_flow_m3_s"], result.report
+    # the re-solve finds the optimum again: the drift is new against the edited value
+    assert result.failed[0].percent == pytest.approx(100 * (1 / 1.05 - 1), rel=1e-6)
+    assert "pump_flow_m3_s (moved by -4.76 %)" in result.report.splitlines()[-1]
+
+
+def test_a_tightened_requirement_fails_naming_the_requirement(baseline, tmp_path):
+    """The stored design's worst record leaves about 15.5 mm of the 20 mm allowed; at 12 mm some
+    of the same records fail it: the stored design's verdict is lost."""
+    from optimize.baseline import check
+
+    def tighter(data):
+        data["requirements"]["tracking_error_m"] = 0.012
+
+    result = check(_edited(baseline, tmp_path, tighter))
+    failed = {d.name: d for d in result.failed}
+    assert result.exit_code == EXIT_DRIFT
+    assert "tracking error: records passed" in failed and "verdict" in failed, result.report
+    assert "tracking error" in failed["verdict"].note
+    worst = next(d for d in result.drifts if d.name == "tracking error: worst")
+    assert "limit 0.02 -> 0.012" in worst.note
+    assert "spool command: records passed" not in failed
+
+
+@pytest.mark.parametrize("text, line", [
+    ('{"format": "hyde-result/1", "system": "servo", "design": {', "not valid JSON"),
+    ('{"name": "my rig", "values": [1, 2]}', "missing field 'format': not a hyde result file"),
+    ("[1, 2]", "must hold a JSON object"),
+])
+def test_a_truncated_or_foreign_json_is_one_line(tmp_path, text, line):
+    from optimize.baseline import check
+
+    path = tmp_path / "baseline.json"
+    path.write_text(text)
+    result = check(path)
+    assert result.exit_code == EXIT_BAD_INPUT and not result.ok and result.drifts == []
+    assert len(result.report.splitlines()) == 1 and line in result.report and str(path) in result.report
+
+
+def test_the_truncated_baseline_itself_is_one_line(baseline, tmp_path):
+    from optimize.baseline import check
+
+    path = tmp_path / "cut.json"
+    path.write_text(baseline.read_text()[:len(baseline.read_text()) // 2])
+    result = check(path)
+    assert result.exit_code == EXIT_BAD_INPUT and result.report.startswith(f"{path}: not valid JSON")
+
+
+@pytest.mark.parametrize("edit, line", [
+    (lambda d: d.pop("certification"), "missing field 'certification' (written before hyde certified designs"),
+    (lambda d: d.pop("format"), "missing field 'format' (written by a hyde before result files carried"),
+    (lambda d: d["certification"].pop("seeds"), "missing field 'certification.seeds'"),
+    (lambda d: d["duty"].pop("dt_s"), "[duty] lacks dt_s"),
+])
+def test_an_older_baseline_names_the_missing_field_and_the_refresh(baseline, tmp_path, edit, line):
+    from optimize.baseline import check
+
+    result = check(_edited(baseline, tmp_path, edit))
+    assert result.exit_code == EXIT_BAD_INPUT and len(result.report.splitlines()) == 1
+    assert line in result.report
+    assert result.report.endswith("rerun hyde optimize servo --config FILE --out DIR")
+
+
+def test_a_baseline_without_the_verdict_section_loads(baseline, tmp_path):
+    """The demo's result files have no verdict section: the certification's pass is the verdict.
+    Loading is all that is asked here: an unknown tolerance is refused before any compute."""
+    from optimize.baseline import check
+
+    result = check(_edited(baseline, tmp_path, lambda d: d.pop("verdict")), tolerances={"pump_flow": 3})
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.report == "tolerance 'pump_flow' is not a quantity of this baseline; did you mean 'pump_flow_m3_s'?"
+
+
+@pytest.mark.parametrize("tolerances, line", [
+    ({"verdict": 1}, "tolerance 'verdict': a verdict takes no tolerance (it is kept or lost)"),
+    ({"objective": -1}, "tolerance 'objective' = -1 is out of range; allowed 0 to 1000 (percent)"),
+    ({"objective": float("nan")}, "tolerance 'objective' = nan is out of range; allowed 0 to 1000 (percent)"),
+])
+def test_bad_tolerances_are_refused_before_any_compute(baseline, tolerances, line):
+    from optimize.baseline import check
+
+    result = check(baseline, tolerances=tolerances)
+    assert result.exit_code == EXIT_BAD_INPUT and result.report == line
+
+
+def test_too_few_records_for_the_target_are_refused(baseline):
+    from optimize.baseline import check
+
+    result = check(baseline, records=5)
+    assert result.exit_code == EXIT_BAD_INPUT and "at least 29 records" in result.report
+
+
+def test_tolerances_from_the_command_line_and_a_toml_file(tmp_path):
+    assert parse_tolerance("tracking error: worst=5") == ("tracking error: worst", 5.0)
+    assert parse_tolerance("objective = 0.5 %") == ("objective", 0.5)
+    with pytest.raises(BaselineError, match="must be NAME=PERCENT"):
+        parse_tolerance("objective")
+    toml = tmp_path / "tolerances.toml"
+    toml.write_text('[tolerances]\nobjective = 0.5\n"tracking error: worst" = 10\n')
+    assert load_tolerances(toml) == {"objective": 0.5, "tracking error: worst": 10.0}
+    toml.write_text('[tolerance]\nobjective = 0.5\n')
+    with pytest.raises(BaselineError, match="unknown table or key 'tolerance'; the file holds one"):
+        load_tolerances(toml)
+    toml.write_text('[tolerances]\nobjective = "small"\n')
+    with pytest.raises(BaselineError, match="'objective' = 'small' is not a number"):
+        load_tolerances(toml)
+
+
+@pytest.mark.slow  # make demo's solve and certifications, then three checks: each a solve and two certifications
+def test_the_demos_optimum_passes_and_its_edits_fail(tmp_path):
+    """The issue's end: the demo's optimum stored as a baseline passes; its pump power edited by
+    5 % fails naming the pump; its heave tolerance tightened to 4.5 mm (its worst record leaves about
+    5.1 mm of the 6.4 allowed, README) fails naming the heave tracking error.  The edits are
+    checked on the first 29 of its 50 records (target 0.9), which is enough to show them."""
+    from optimize.baseline import check
+    from studies.demo import main as demo
+
+    assert demo(tmp_path / "demo", workers=2) == 0
+    path = tmp_path / "demo" / "co-designed_optimum_feedforward.json"
+    result = check(path, workers=2)
+    assert result.ok, result.report
+
+    def more_pump(data):
+        data["design"]["pump_power_w"]["value"] *= 1.05
+
+    result = check(_edited(path, tmp_path, more_pump), records=29, workers=2)
+    assert [d.name for d in result.failed] == ["pump_power_w"], result.report
+
+    def tighter(data):
+        data["requirements"]["heave_tolerance_m"] = 0.0045
+
+    result = check(_edited(path, tmp_path, tighter), records=29, workers=2)
+    failed = [d.name for d in result.failed]
+    assert "verdict" in failed and any(name.startswith("heave tracking error") for name in failed), result.report
