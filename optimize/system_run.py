@@ -116,6 +116,7 @@ class Design:
     reason: str = ""  # why: the failed requirements, the shortfalls, the limit reached or the solver's status
     shortfalls: dict = field(default_factory=dict)  # "cannot be met": group -> (least shortfall, unit)
     shaping_seeds: list = field(default_factory=list)  # records that shaped the design: never certify it
+    refined_case: Case | None = None  # the case of the last refined solve (System.refined_case), if any
 
     @property
     def solved(self) -> bool:
@@ -151,7 +152,7 @@ def solve_to_verdict(system: System, case: Case, options: SolverOptions = Solver
     say = progress or (lambda line: None)
     design = codesign(system, case, options, initial, fallback=False)
     if design.solved:
-        return design
+        return refined(system, design, options, say)
     if design.solve.status in WALL_TIME_STATUSES:
         return _failed(design, f"stopped by the wall-time limit ({options.max_wall_time_s:g} s, --max-time)")
     relaxed, relaxed_note = False, "the relaxed problem was not asked (no requirement violated)"
@@ -179,13 +180,35 @@ def solve_to_verdict(system: System, case: Case, options: SolverOptions = Solver
         retry.attempts = list(design.attempts) + list(retry.attempts)
         design = retry
         if design.solved:
-            return design
+            return refined(system, design, options, say)
         if design.solve.status in WALL_TIME_STATUSES:
             return _failed(design, f"stopped by the wall-time limit ({options.max_wall_time_s:g} s, --max-time)")
     violated = "; ".join(f"{c.name} by {-c.worst_margin:.4g}{' ' + c.unit if c.unit else ''}"
                          for c in design.solve.violated)
     return _failed(design, f"the solver ended {design.solve.status}" + (f" with {violated} violated" if violated else "")
                    + f"; {relaxed_note}")
+
+
+def refined(system: System, design: Design, options: SolverOptions, say) -> Design:
+    """A solved design re-solved warm on ``System.refined_case`` while the system names one, at
+    most ``System.refinements`` times; a refined solve that fails leaves the design before it
+    (its certification then names what the coarse samples missed).  Iterations and wall time are
+    summed; ``design.case`` stays the case asked for."""
+    asked = design.case
+    for _ in range(system.refinements):
+        finer = system.refined_case(design.case, design.values)
+        if finer is None:
+            break
+        say("the optimum falls short between the model's samples: solving again on finer ones ...")
+        again = codesign(system, finer, options, design.values, fallback=False)
+        design.attempts = list(design.attempts) + ["refined samples"] + list(again.attempts)
+        if not again.solved:
+            break
+        again.solve = after_retry(design.solve, again.solve)
+        again.attempts = design.attempts
+        design = again
+    design.refined_case, design.case = design.case, asked
+    return design
 
 
 def _failed(design: Design, reason: str) -> Design:
@@ -286,6 +309,8 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
     design_case, kept = case, None
     for attempt in range(retries + 1):
         design = solve_to_verdict(system, design_case, options, kept.values if kept else initial, progress)
+        if design.refined_case is not None:  # the finer samples stay for the retries
+            design_case = design.refined_case
         if kept is not None and design.verdict in (FAILED, CANNOT_BE_MET):
             kept.reason += f"; the retry with tighter reserves: {design.verdict} ({design.reason}), so the design " \
                            f"before it stands"
@@ -297,7 +322,8 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
         certify_case = design.case if compromise else case
         design.case = certify_case
         design.reserves = {k: getattr(design_case.requirements, k) - v for k, v in case.requirements.as_table().items()
-                           if getattr(design_case.requirements, k) != v}
+                           if isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and getattr(design_case.requirements, k) != v}
         seeds = unseen_seeds(case, records, shaping)
         last = attempt == retries or compromise
         design.certification = certify_design(system, certify_case, design.values, target=target, workers=workers,

@@ -223,6 +223,15 @@ class System:
         requirements first (a larger weight is given up last)."""
         return {name: 1.0 for name in violated}
 
+    refinements: ClassVar[int] = 2  # at most this many refined re-solves after a solve (refined_case)
+
+    def refined_case(self, case: Case, design: dict) -> Case | None:
+        """After a successful solve: a case whose model samples the design's requirements more
+        finely where the optimum falls short between the samples (e.g. a frequency grid refined
+        where the exact margin dips), to be solved again warm from ``design``; None (the
+        default) when the samples suffice."""
+        return None
+
     def compromise_case(self, case: Case, shortfalls: dict) -> Case | None:
         """After "cannot be met": the case of the best compromise to solve and certify instead
         ({group: least shortfall in its unit}), e.g. each unmet target loosened by its

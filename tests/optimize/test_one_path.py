@@ -124,3 +124,24 @@ def test_verify_certifies_on_other_seeds_when_asked_and_lists_both_seed_sets(tmp
         assert re.search(r"on record 70[0-2]\d", out)  # the worst of records 7001-7029, not of the file's 1001-
         assert cli.main(["verify", str(path), "--records", "29", "--workers", "1", "--verify-seed", "1"]) == 2
         assert "reuses design records" in capsys.readouterr().err
+
+
+def test_a_solve_is_refined_where_the_system_asks_and_the_finer_case_stays_for_the_retries():
+    class Refining(ToySystem):
+        refinements = 3
+        calls = []
+
+        def refined_case(self, case, design):
+            self.calls.append(design["gain_n"])
+            if len(self.calls) > 1:
+                return None
+            return case.__class__(case.parameters, type(case.requirements)(min_effect=case.requirements.min_effect + 0.5),
+                                  case.duty)
+
+    system = Refining()
+    design = design_and_certify(system, system.case(), records=29, retries=3)
+    assert design.verdict == CERTIFIED
+    assert "refined samples" in design.attempts
+    assert system.calls[0] == pytest.approx(1.0, rel=1e-6) and system.calls[1] == pytest.approx(1.5, rel=1e-6)
+    assert design.case == system.case()  # certified against the case asked for
+    assert design.values["gain_n"] >= 1.5 - 1e-6  # the refined solve's design, and the retries built on it
