@@ -165,8 +165,9 @@ def read_measurements(path, columns: dict, limits: dict | None = None) -> dict:
     return out
 
 
-CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-"""Ipopt's statuses of a fit that converged (tol 1e-10, or its acceptable level 1e-6 held for 15 iterations)."""
+STEP_TOLERANCE = 1e-3
+"""A fit has converged when the Gauss-Newton step from its end, in the metric of the estimates'
+covariance (J'J)^-1, is shorter than this: the estimates would move by less than 0.001 sd."""
 P_MISSING = 0.01
 """The chi-square test's threshold: a fit whose chi-square is exceeded by chance less often than this
 (p < 0.01) is judged "physics is missing"; data made by the model at its stated sigma is judged
@@ -190,6 +191,7 @@ class Fit:
     starts: int
     cost: float
     prior_cost: float = 0.0
+    step_sd: float = 0.0
     data_sha256: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -232,14 +234,24 @@ class Fit:
                 if min(self.estimates[p.name] - p.lower, p.upper - self.estimates[p.name]) <= 1e-6 * (p.upper - p.lower)]
 
     @property
+    def converged(self) -> bool:
+        """One more Gauss-Newton step from where Ipopt stopped would move the estimates by less than
+        STEP_TOLERANCE of their standard deviations.  Ipopt's own test is on the gradient, whose
+        scale is 1 / sigma^2: a model whose cost is noisy at 1e-7 (the cabin's) stalls its line
+        search short of any fixed tol when the sigmas are small, at estimates that are converged."""
+        return self.step_sd <= STEP_TOLERANCE
+
+    @property
     def failure(self) -> str | None:
         """Why the estimates are not usable (the solver stopped short, or a parameter is on a bound), or None."""
-        if self.status not in CONVERGED:
-            return f"the fit did not converge (Ipopt: {self.status})"
         if self.on_bound:
             p = self.on_bound[0]
-            return (f"{p.name} = {self.estimates[p.name]:.4g} {p.unit} ends on a bound of its range "
-                    f"{p.lower:g} to {p.upper:g} {p.unit}: the data ask for a value the model does not allow")
+            unit = f" {p.unit}" if p.unit else ""
+            return (f"{p.name} = {self.estimates[p.name]:.4g}{unit} ends on a bound of its range "
+                    f"{p.lower:g} to {p.upper:g}{unit}: the data ask for a value the model does not allow")
+        if not self.converged:
+            return (f"the fit did not converge (Ipopt: {self.status}; the Gauss-Newton step from its end is "
+                    f"{self.step_sd:.2g} standard deviations, above {STEP_TOLERANCE:g})")
         return None
 
     @property
@@ -257,7 +269,8 @@ class Fit:
 
     def lines(self, unit: str = "", factor: float = 1.0) -> list[str]:
         """The report: each estimate with its interval, the correlation, each point's residual, the chi-square test."""
-        out = [f"fit: {self.status}, best of {self.starts} starts, cost {self.cost:.4g}"]
+        out = [f"fit: {self.status}, best of {self.starts} starts, cost {self.cost:.4g}, Gauss-Newton step from "
+               f"the end {self.step_sd:.2g} sd ({'converged' if self.converged else 'NOT CONVERGED'})"]
         bound = {p.name for p in self.on_bound}
         for p in self.parameters:
             est, hw = self.estimates[p.name], self.half_widths[p.name]
@@ -275,7 +288,7 @@ class Fit:
 
 
 def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0,
-        hessian: str = "exact", max_iterations: int = 3000) -> Fit:
+        hessian: str = "exact", max_iterations: int = 300) -> Fit:
     """Fit ``parameters`` so that ``predict(theta)`` (theta: name -> MX, SI) meets ``measured``
     (weights 1 / ``sigma``); ``starts`` starts (the priors' means or the bounds' midpoints first,
     then uniform draws of ``seed``); the lowest cost wins.  ``hessian`` "exact" or
@@ -295,6 +308,7 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     rows = ca.vertcat(residual, *priors)
     solver = ca.nlpsol("hyde_calibrate", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)},
                        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
+                        "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,  # convergence: STEP_TOLERANCE
                         "ipopt.hessian_approximation": hessian, "ipopt.max_iter": int(max_iterations)})
     lower = np.array([p.lower / p.nominal for p in parameters])
     upper = np.array([p.upper / p.nominal for p in parameters])
@@ -306,10 +320,12 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
         x0 = first if k == 0 else rng.uniform(lower, upper)
         sol = solver(x0=x0, lbx=lower, ubx=upper)
         if best is None or float(sol["f"]) < float(best[0]["f"]):
-            best = (sol, str(solver.stats()["return_status"]))
-    sol, status = best
+            best = (sol, str(solver.stats()["return_status"]), int(solver.stats()["iter_count"]))
+    sol, status, iterations = best
     x = np.array(sol["x"]).ravel()
-    jac = np.array(ca.Function("fit_jacobian", [y], [ca.jacobian(rows, y)])(x))
+    jac, r = (np.array(v) for v in ca.Function("fit_rows", [y], [ca.jacobian(rows, y), rows])(x))
+    step = np.linalg.lstsq(jac, -r.ravel(), rcond=None)[0]  # the Gauss-Newton step from the end
+    step_sd = float(np.linalg.norm(jac @ step)) if np.all(np.isfinite(step)) else math.inf
     values = np.array(ca.Function("fit_prediction", [y], [predict(theta)])(x)).ravel()
     prior_cost = 0.5 * sum((x[i] * p.nominal - p.prior_mean) ** 2 / p.prior_sd ** 2
                            for i, p in enumerate(parameters) if p.prior_mean is not None)
@@ -322,7 +338,7 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     return Fit(list(parameters), {p.name: float(x[i] * p.nominal) for i, p in enumerate(parameters)},
                {p.name: float(Z95 * sd[i] * p.nominal) for i, p in enumerate(parameters)}, corr, values,
                np.asarray(measured, dtype=float), np.asarray(sigma, dtype=float), list(labels), status, starts,
-               float(sol["f"]), float(prior_cost), extra={"nominal": nominal.tolist()})
+               float(sol["f"]), float(prior_cost), step_sd, extra={"nominal": nominal.tolist(), "iterations": iterations})
 
 
 def calibrate(model, path=None, *, starts: int = 6):
