@@ -9,7 +9,7 @@ import pytest
 
 from design import compiled
 from design.systems.smsp import N_PARAMS, SMSPParams
-from optimize.smsp import _accumulator_record
+from design.systems.smsp_design import _accumulator_record
 
 
 @pytest.fixture

@@ -570,8 +570,8 @@ def test_verify_refuses_damaged_field_values(workdir, section, key, value, befor
     caught.  ``before`` records what happened before load_result checked the tables against
     the TOML schema's ranges.  The simulation is stubbed out (a SimulationError at t = 0), so
     a file that wrongly loaded would cost only the linear checks."""
-    import optimize.smsp_verify as verify_module
-    from optimize.smsp_simulate import SimulationError
+    import design.systems.smsp_checks as verify_module
+    from design.systems.smsp_simulate import SimulationError
 
     data = json.loads(_baseline_text())
     data[section][key] = value
