@@ -77,6 +77,18 @@ def test_a_tightened_requirement_fails_naming_the_requirement(baseline, tmp_path
     assert "spool command: records passed" not in failed
 
 
+def test_one_record_more_than_the_baseline_is_compared_as_a_share(baseline):
+    """--records 30: the 29 stored seeds and the next one; each requirement's records passed is
+    compared as the share of records, 29/29 against 30/30."""
+    from optimize.baseline import check
+
+    result = check(baseline, records=30)
+    assert result.ok, result.report
+    row = next(d for d in result.drifts if d.name == "tracking error: records passed")
+    assert row.unit == "share" and row.stored == row.new == 1.0 and row.note == "29/29 -> 30/30"
+    assert "the stored design certified again on 30 records" in result.report.splitlines()[0]
+
+
 @pytest.mark.parametrize("text, line", [
     ('{"format": "hyde-result/1", "system": "servo", "design": {', "not valid JSON"),
     ('{"name": "my rig", "values": [1, 2]}', "missing field 'format': not a hyde result file"),
@@ -114,6 +126,21 @@ def test_an_older_baseline_names_the_missing_field_and_the_refresh(baseline, tmp
     assert result.exit_code == EXIT_BAD_INPUT and len(result.report.splitlines()) == 1
     assert line in result.report
     assert result.report.endswith("rerun hyde optimize servo --config FILE --out DIR")
+
+
+def test_the_smsp_baseline_of_an_older_hyde_names_its_missing_certification():
+    """tests/data/smsp_ss5_baseline.json was written at b8a73f6, before designs were certified on
+    unseen records: one line, the field and how to refresh the file (nothing is solved)."""
+    from pathlib import Path
+
+    from optimize.baseline import check
+
+    path = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
+    result = check(path)
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.report == (f"{path}: missing field 'certification' (written before hyde certified designs on unseen "
+                             f"records); refresh it: put the file's params, requirements and duty tables in a TOML "
+                             f"file and rerun hyde optimize smsp --config FILE --out DIR")
 
 
 def test_a_baseline_without_the_verdict_section_loads(baseline, tmp_path):
