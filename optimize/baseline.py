@@ -4,10 +4,12 @@ A baseline is a result file that was reviewed and signed off.  From the file's o
 parameters, requirements, duty and seeds) :func:`check` does two things:
 
 1. it certifies the stored design again, on the records that certified it (the
-   certification's seeds): does the design still hold under today's model?
+   certification's seeds, stopping where it stopped): does the design still hold under today's
+   model?
 2. it solves the case again on the road ``hyde optimize`` takes (the one path,
    optimize.system_run.design_and_certify, for a contract system; the study point's road,
-   optimize.smsp_point.codesign_point, for the SMSP): has the optimum moved?
+   optimize.smsp_point.codesign_point, for the SMSP): has the optimum moved?  A design hyde did
+   not solve (no ``solver`` section: the demo's paper designs) is only certified again.
 
 It compares, side by side, the objective (default tolerance 1 %), every design variable (2 %)
 and every certification figure: each requirement's records passed and worst value, each static
@@ -164,11 +166,11 @@ class _Contract:
         self.objective_factor = system.objective.display_factor
         self.excluded = set(self.design.case.duty.design_seeds())
 
-    def recertify(self, seeds, target, workers, scheduler, progress):
+    def recertify(self, seeds, target, workers, scheduler, progress, stop_early):
         from optimize.system_run import certify_design
 
         return certify_design(self.system, self.design.case, self.design.values, target=target, workers=workers,
-                              scheduler=scheduler, progress=progress, stop_early=False, seeds=seeds)
+                              scheduler=scheduler, progress=progress, stop_early=stop_early, seeds=seeds)
 
     def resolve(self, records, target, workers, scheduler, progress) -> _Solved:
         from optimize.solve import SolverOptions
@@ -198,12 +200,12 @@ class _SMSP:
         self.values = design_values(self.p, self.gains)
         self.excluded = set(self.duty.design_seeds_list()) | set(self.duty.demand_seeds())
 
-    def recertify(self, seeds, target, workers, scheduler, progress):
+    def recertify(self, seeds, target, workers, scheduler, progress, stop_early):
         from optimize.smsp_certify import certify_design
 
         duty = replace(self.duty, verify_seed=seeds[0])
         return certify_design(self.p, self.gains, self.structure, self.req, duty, len(seeds), target=target,
-                              workers=workers, scheduler=scheduler, progress=progress, stop_early=False)
+                              workers=workers, scheduler=scheduler, progress=progress, stop_early=stop_early)
 
     def resolve(self, records, target, workers, scheduler, progress) -> _Solved:
         from design.systems.smsp import SMSPParams
@@ -268,12 +270,13 @@ class _Baseline:
 
     kind: object
     where: str
-    objective: float
+    objective: float | None  # None: the design was given, not solved by hyde (no solver section)
     certification: dict
-    seeds: list[int]
+    seeds: list[int]  # the records its certification asked for (those it ran, and after them)
     target: float
     verdict: str  # of the case's solve: certified, not certified, cannot be met, failed
     excluded: set  # records that may not certify it: those the optimiser saw, those that shaped it
+    stopped_early: bool  # its certification stopped once the target could no longer be met: so does the check's
 
 
 def _baseline(path) -> _Baseline:
@@ -284,14 +287,12 @@ def _baseline(path) -> _Baseline:
         if not any(word in str(exc) for word in ("missing", "lacks")):
             raise
         raise BaselineError(f"{exc}; {_refresh(data['system'])}") from None
-    for section in ("solver", "certification"):
-        if section not in data:
-            why = "the design was not solved by hyde optimize" if section == "solver" else \
-                "written before hyde certified designs on unseen records"
-            raise BaselineError(f"{where}: missing field '{section}' ({why}); {_refresh(kind.name)}")
-    solver = require(data, "solver", dict, where)
-    objective = solver.get("objective")
-    if isinstance(objective, bool) or not isinstance(objective, (int, float)) or not math.isfinite(objective):
+    if "certification" not in data:
+        raise BaselineError(f"{where}: missing field 'certification' (written before hyde certified designs on unseen "
+                            f"records); {_refresh(kind.name)}")
+    objective = require(data, "solver", dict, where).get("objective") if "solver" in data else None
+    if objective is not None and (isinstance(objective, bool) or not isinstance(objective, (int, float))
+                                  or not math.isfinite(objective)):
         raise BaselineError(f"{where}: field 'solver.objective' must be a finite number; {_refresh(kind.name)}")
     cert = require(data, "certification", dict, where)
     for key, kind_of in (("seeds", list), ("target", (int, float)), ("every_requirement", dict),
@@ -313,8 +314,13 @@ def _baseline(path) -> _Baseline:
     if verdict is None:  # a file written before the verdict section (the demo's): its certification says it
         verdict = CERTIFIED if cert.get("passed") else NOT_CERTIFIED
     shaping = {s for s in stated.get("shaping_seeds", []) if isinstance(s, int)}
-    return _Baseline(kind, where, float(objective), cert, list(seeds), float(cert["target"]), str(verdict),
-                     kind.excluded | shaping)
+    asked = cert.get("records_asked", len(seeds))  # a certification stopped early ran fewer than it asked for
+    if isinstance(asked, bool) or not isinstance(asked, int) or asked < len(seeds):
+        raise BaselineError(f"{where}: field 'certification.records_asked' = {asked!r} must be a whole number, at least "
+                            f"the {len(seeds)} seeds it ran")
+    seeds = _check_seeds(seeds, asked, kind.excluded | shaping)
+    return _Baseline(kind, where, None if objective is None else float(objective), cert, seeds,
+                     float(cert["target"]), str(verdict), kind.excluded | shaping, bool(cert.get("stopped_early")))
 
 
 def _entries(where: str, section: str, entries: list, numbers: tuple, texts: tuple = ()):
@@ -419,7 +425,7 @@ def _certification_rows(stored: dict, new: dict, tol: dict) -> list[Drift]:
 def _names(base: _Baseline) -> list[str]:
     """Every quantity of the baseline that takes a tolerance."""
     cert = base.certification
-    names = [OBJECTIVE] + [v.name for v in base.kind.variables]
+    names = [OBJECTIVE] + [v.name for v in base.kind.variables] if base.objective is not None else []
     for t in cert["requirements"]:
         names += [f"{t.get('requirement')}: {RECORDS_PASSED}", f"{t.get('requirement')}: worst"]
     names += list(_static_names(cert["static_checks"])) + [RECORDS_PASSED, BOUND]
@@ -462,9 +468,11 @@ def _table(drifts: list[Drift]) -> list[str]:
     return lines
 
 
-def _summary(failed: list[Drift]) -> str:
+def _summary(failed: list[Drift], certified: bool, solved: bool) -> str:
     if not failed:
-        return "check: PASSED: the stored design still holds and the optimum has not moved beyond the tolerances"
+        holds = "the stored design still holds" if certified else "the stored design was not certified and still is not"
+        moved = "the optimum has not moved beyond the tolerances" if solved else "nothing moved beyond the tolerances"
+        return f"check: PASSED: {holds}; {moved}"
     parts = [f"{d.name} ({d.note or f'moved by {d.percent:+.3g} %'})" for d in failed]
     return f"check: FAILED: {len(failed)} quantit{'y' if len(failed) == 1 else 'ies'} moved or lost: " + "; ".join(parts)
 
@@ -498,28 +506,34 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
         line = " ".join(str(exc).split())
         return CheckResult(False, line, [], EXIT_BAD_INPUT)
 
-    say(f"[1/2] certifying the stored design again on {n} records (seeds {seeds[0]}-{seeds[-1]}, target {target:g}) ...")
-    cert = base.kind.recertify(seeds, target, workers, scheduler, say)
+    solving = base.objective is not None
+    steps = 2 if solving else 1
+    say(f"[1/{steps}] certifying the stored design again on {n} records (seeds {seeds[0]}-{seeds[-1]}, target "
+        f"{target:g}) ...")
+    cert = base.kind.recertify(seeds, target, workers, scheduler, say, base.stopped_early)
     say(f"      {cert.summary()}")
-    say(f"[2/2] solving the case again (hyde optimize {base.kind.name}'s road), certified on {n} records ...")
-    solved = base.kind.resolve(n, target, workers, scheduler, say)
-    say(f"      {solved.verdict}: {solved.reason}")
-
     from optimize.system_run import _not_certified_reason  # the one path's words for a failed certification
 
-    of = base.kind.objective_factor
-    drifts = [_number(OBJECTIVE, base.kind.objective_unit, base.objective * of,
-                      None if solved.objective is None else solved.objective * of,
-                      tol.get(OBJECTIVE, DEFAULT_OBJECTIVE_TOLERANCE))]
-    drifts += _variable_rows(base, solved, tol)
     stored_cert = CERTIFIED if base.certification.get("passed") else NOT_CERTIFIED
-    drifts.append(_verdict_row(VERDICT, stored_cert, CERTIFIED if cert.passed else NOT_CERTIFIED,
-                               _not_certified_reason(cert)))
-    drifts.append(_verdict_row(RESOLVE_VERDICT, base.verdict, solved.verdict, solved.reason))
+    drifts = [_verdict_row(VERDICT, stored_cert, CERTIFIED if cert.passed else NOT_CERTIFIED,
+                           _not_certified_reason(cert))]
+    if solving:
+        say(f"[2/2] solving the case again (hyde optimize {base.kind.name}'s road), certified on {n} records ...")
+        solved = base.kind.resolve(n, target, workers, scheduler, say)
+        said = solved.reason.lower().startswith(solved.verdict)  # the one path's reason names its verdict
+        say(f"      {solved.reason if said else f'{solved.verdict}: {solved.reason}'}")
+        of = base.kind.objective_factor
+        drifts = [_number(OBJECTIVE, base.kind.objective_unit, base.objective * of,
+                          None if solved.objective is None else solved.objective * of,
+                          tol.get(OBJECTIVE, DEFAULT_OBJECTIVE_TOLERANCE)),
+                  *_variable_rows(base, solved, tol), *drifts,
+                  _verdict_row(RESOLVE_VERDICT, base.verdict, solved.verdict, solved.reason)]
     drifts += _certification_rows(base.certification, cert.as_dict(), tol)
     failed = [d for d in drifts if not d.ok]
-    head = (f"hyde check {base.where} ({base.kind.name}): the stored design certified again on {n} records, the case "
-            f"solved again; drift = new - stored")
-    report = "\n".join([head, *_table(drifts), _summary(failed)])
+    what = ("the case solved again" if solving else
+            "the design was given, not solved by hyde (no 'solver' section): the case is not solved again")
+    head = (f"hyde check {base.where} ({base.kind.name}): the stored design certified again on {n} records, {what}; "
+            f"drift = new - stored")
+    report = "\n".join([head, *_table(drifts), _summary(failed, cert.passed, solving)])
     return CheckResult(not failed, report, drifts, EXIT_OK if not failed else EXIT_DRIFT)
 

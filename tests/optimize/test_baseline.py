@@ -35,7 +35,8 @@ def test_the_stored_optimum_passes_in_three_lines(baseline):
     from optimize.baseline import check
     result = check(baseline)
     assert result.ok, result.report
-    assert result.exit_code == EXIT_OK and result.report.splitlines()[-1].startswith("check: PASSED")
+    assert result.exit_code == EXIT_OK and result.report.splitlines()[-1] == (
+        "check: PASSED: the stored design still holds; the optimum has not moved beyond the tolerances")
     drifts = {d.name: d for d in result.drifts}
     # the solve is deterministic: the same inputs give the same optimum, and the same records the same tallies
     assert abs(drifts["objective"].percent) < 1e-6 and drifts["objective"].tolerance == 1.0
@@ -87,6 +88,34 @@ def test_one_record_more_than_the_baseline_is_compared_as_a_share(baseline):
     row = next(d for d in result.drifts if d.name == "tracking error: records passed")
     assert row.unit == "share" and row.stored == row.new == 1.0 and row.note == "29/29 -> 30/30"
     assert "the stored design certified again on 30 records" in result.report.splitlines()[0]
+
+
+def test_a_given_design_that_failed_keeps_its_verdict_on_the_records_it_ran(baseline, tmp_path):
+    """A design not solved by hyde (no solver section, as the demo's paper designs) is certified
+    again, not solved again; one whose certification stopped at the record that decided it (half
+    the optimum's pump: every record draws more than it gives) stops there again, and passes the
+    check: nothing moved, and it had no verdict to lose."""
+    from optimize.baseline import check
+    from optimize.system_run import Design, certify_design, load_design
+
+    stored = load_design(SYSTEM, json.loads(baseline.read_text()), "baseline")
+    values = dict(stored.values, pump_flow_m3_s=stored.values["pump_flow_m3_s"] / 2)
+    cert = certify_design(SYSTEM, stored.case, values, RECORDS)
+    assert not cert.passed and cert.stopped_early and len(cert.seeds) < RECORDS
+    path = tmp_path / "given.json"
+    write_json_atomic(path, result_data(SYSTEM, Design(SYSTEM.name, stored.case, values, certification=cert),
+                                        "half the pump"))
+    result = check(path)
+    assert result.ok, result.report
+    drifts = {d.name: d for d in result.drifts}
+    assert "objective" not in drifts and "verdict of the re-solve" not in drifts and "pump_flow_m3_s" not in drifts
+    assert drifts["verdict"].stored == drifts["verdict"].new == "not certified"
+    assert drifts["records passed"].stored == drifts["records passed"].new == 0
+    assert "the case is not solved again" in result.report.splitlines()[0]
+    assert result.report.splitlines()[-1] == ("check: PASSED: the stored design was not certified and still is not; "
+                                              "nothing moved beyond the tolerances")
+    refused = check(path, tolerances={"pump_flow_m3_s": 5})  # a given design has no variables to drift
+    assert refused.exit_code == EXIT_BAD_INPUT and "is not a quantity of this baseline" in refused.report
 
 
 @pytest.mark.parametrize("text, line", [

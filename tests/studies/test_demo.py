@@ -48,12 +48,16 @@ def test_the_demos_optimum_is_certified_on_all_50_records(demo):
     assert "co-designed optimum: certified (50/50 records, P(pass) >= 0.942" in out
 
 
-def test_the_demos_stored_optimum_passes_hyde_check(demo):
-    """The project's regression test of the demo optimum on the API a user's baseline test uses
-    (optimize.baseline.check, hyde check): its result file, checked as a baseline, still holds
-    on its 50 records and the case solved again lands on it."""
+def test_the_demos_stored_designs_pass_hyde_check(demo):
+    """The project's regression test of the demo optimum and of the paper's 90 kW design on the API
+    a user's baseline test uses (optimize.baseline.check, hyde check): the optimum's result file,
+    checked as a baseline, still holds on its 50 records and the case solved again lands on it;
+    the paper's design (given, not solved) still fails on the record that decided it."""
     from optimize.baseline import check
 
     _, _, out_dir = demo
     result = check(out_dir / "co-designed_optimum_feedforward.json", workers=2)
     assert result.ok, result.report
+    paper = check(out_dir / "paper_design_feedback.json", workers=2)
+    assert paper.ok, paper.report
+    assert {d.name: d.new for d in paper.drifts}["verdict"] == "not certified"
