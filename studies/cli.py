@@ -1,4 +1,4 @@
-"""The ``hyde`` command line: optimize, verify, study, demo.
+"""The ``hyde`` command line: optimize, verify, study, calibrate, check, demo.
 
 ``SYSTEMS`` (studies.registry) is the registry.  A system written against the contract
 (design.contract.system: a module with a ``SYSTEM``) needs nothing but its line there: ``hyde optimize NAME``, ``hyde verify`` and
@@ -171,7 +171,7 @@ def _dispatcher(sub, command: str, choices: dict, metavar: str, plural: str, des
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser: optimize, verify, study, demo."""
+    """The top-level parser: optimize, verify, study, calibrate, check, demo."""
     parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems",
                                      epilog="hyde COMMAND --help describes a command.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
