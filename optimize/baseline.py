@@ -510,7 +510,7 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
     steps = 2 if solving else 1
     say(f"[1/{steps}] certifying the stored design again on {n} records (seeds {seeds[0]}-{seeds[-1]}, target "
         f"{target:g}) ...")
-    cert = base.kind.recertify(seeds, target, workers, scheduler, say, base.stopped_early)
+    cert = base.kind.recertify(seeds, target, workers, scheduler, progress, base.stopped_early)
     say(f"      {cert.summary()}")
     from optimize.system_run import _not_certified_reason  # the one path's words for a failed certification
 
@@ -519,7 +519,7 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
                            _not_certified_reason(cert))]
     if solving:
         say(f"[2/2] solving the case again (hyde optimize {base.kind.name}'s road), certified on {n} records ...")
-        solved = base.kind.resolve(n, target, workers, scheduler, say)
+        solved = base.kind.resolve(n, target, workers, scheduler, progress)  # None: the solver prints nothing
         said = solved.reason.lower().startswith(solved.verdict)  # the one path's reason names its verdict
         say(f"      {solved.reason if said else f'{solved.verdict}: {solved.reason}'}")
         of = base.kind.objective_factor

@@ -31,9 +31,10 @@ def _edited(baseline, tmp_path, edit):
     return path
 
 
-def test_the_stored_optimum_passes_in_three_lines(baseline):
+def test_the_stored_optimum_passes_in_three_lines(baseline, capsys):
     from optimize.baseline import check
     result = check(baseline)
+    assert capsys.readouterr().out == ""  # no progress asked for: nothing printed
     assert result.ok, result.report
     assert result.exit_code == EXIT_OK and result.report.splitlines()[-1] == (
         "check: PASSED: the stored design still holds; the optimum has not moved beyond the tolerances")
@@ -76,6 +77,24 @@ def test_a_tightened_requirement_fails_naming_the_requirement(baseline, tmp_path
     worst = next(d for d in result.drifts if d.name == "tracking error: worst")
     assert "limit 0.02 -> 0.012" in worst.note
     assert "spool command: records passed" not in failed
+
+
+def test_a_tightened_linear_requirement_fails_its_static_checks_by_position(baseline, tmp_path):
+    """The stored design's bandwidth is 15.2-15.3 Hz at the three positions; asked for 16 Hz, its
+    static checks fail at each position, named with it."""
+    from optimize.baseline import check
+
+    def faster(data):
+        data["requirements"]["bandwidth_hz"] = 16.0
+
+    result = check(_edited(baseline, tmp_path, faster))
+    failed = {d.name: d for d in result.failed}
+    assert result.exit_code == EXIT_DRIFT and "verdict" in failed, result.report
+    for position in ("-0.4", "+0.0", "+0.4"):
+        row = failed[f"bandwidth at position {position} half-stroke"]
+        # the bandwidth is measured on a frequency grid about the requirement's: a little off the stored value
+        assert row.note.startswith("fails now: ") and "(limit 16)" in row.note
+        assert row.new == pytest.approx(row.stored, rel=0.01)
 
 
 def test_one_record_more_than_the_baseline_is_compared_as_a_share(baseline):
