@@ -192,6 +192,8 @@ class Fit:
     cost: float
     prior_cost: float = 0.0
     step_sd: float = 0.0
+    data_half_widths: dict = field(default_factory=dict)
+    intervals: dict = field(default_factory=dict)
     data_sha256: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -199,6 +201,13 @@ class Fit:
     def residuals(self) -> np.ndarray:
         """Predicted - measured, in the measurement's unit."""
         return self.predicted - self.measured
+
+    def interval(self, name: str) -> tuple[float, float]:
+        """The 95 % interval of ``name``: the profile likelihood's when the fit has it, else the
+        Gauss-Newton estimate +- half-width."""
+        if name in self.intervals:
+            return self.intervals[name]
+        return self.estimates[name] - self.half_widths[name], self.estimates[name] + self.half_widths[name]
 
     @property
     def n_priors(self) -> int:
@@ -232,6 +241,14 @@ class Fit:
         """The parameters whose estimate ends on a bound (within 1e-6 of the range)."""
         return [p for p in self.parameters
                 if min(self.estimates[p.name] - p.lower, p.upper - self.estimates[p.name]) <= 1e-6 * (p.upper - p.lower)]
+
+    @property
+    def prior_dominated(self) -> list:
+        """The names of the parameters whose interval the prior more than the data decides: the
+        interval is narrower than the data alone's by more than 1 / sqrt(2) (1 / var = 1 / var_data
+        + 1 / var_prior, so the prior's information then exceeds the data's)."""
+        return [p.name for p in self.parameters if p.prior_mean is not None
+                and self.half_widths[p.name] < self.data_half_widths.get(p.name, 0.0) / math.sqrt(2.0)]
 
     @property
     def converged(self) -> bool:
@@ -271,11 +288,18 @@ class Fit:
         """The report: each estimate with its interval, the correlation, each point's residual, the chi-square test."""
         out = [f"fit: {self.status}, best of {self.starts} starts, cost {self.cost:.4g}, Gauss-Newton step from "
                f"the end {self.step_sd:.2g} sd ({'converged' if self.converged else 'NOT CONVERGED'})"]
-        bound = {p.name for p in self.on_bound}
+        bound, dominated = {p.name for p in self.on_bound}, set(self.prior_dominated)
         for p in self.parameters:
             est, hw = self.estimates[p.name], self.half_widths[p.name]
-            prior = f" (prior {p.prior_mean:.4g} +- {p.prior_sd:.3g})" if p.prior_mean is not None else ""
-            out.append(f"  {p.name} = {est:.4g} +- {hw:.2g} {p.unit} (95 %){prior}{' AT A BOUND' if p.name in bound else ''}")
+            prior = ""
+            if p.prior_mean is not None:
+                alone = self.data_half_widths.get(p.name, math.nan)
+                prior = (f" (prior {p.prior_mean:.4g} +- {p.prior_sd:.3g}; the data alone +- "
+                         + (f"{alone:.2g}" if math.isfinite(alone) else "inf: they do not determine it")
+                         + ("; THE PRIOR DOMINATES" if p.name in dominated else "") + ")")
+            shown = (f"in {self.intervals[p.name][0]:.4g} to {self.intervals[p.name][1]:.4g} {p.unit} (95 %, profile "
+                     f"likelihood; Gauss-Newton +- {hw:.2g})" if p.name in self.intervals else f"+- {hw:.2g} {p.unit} (95 %)")
+            out.append(f"  {p.name} = {est:.4g} {shown}{prior}{' AT A BOUND' if p.name in bound else ''}")
         if len(self.parameters) > 1:
             names = [p.name for p in self.parameters]
             out.append("  correlation: " + "; ".join(f"{names[i]} / {names[j]} {self.correlation[i, j]:+.2f}"
@@ -288,13 +312,14 @@ class Fit:
 
 
 def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0,
-        hessian: str = "exact", max_iterations: int = 300) -> Fit:
+        hessian: str = "exact", max_iterations: int = 300, profile: bool = False) -> Fit:
     """Fit ``parameters`` so that ``predict(theta)`` (theta: name -> MX, SI) meets ``measured``
     (weights 1 / ``sigma``); ``starts`` starts (the priors' means or the bounds' midpoints first,
     then uniform draws of ``seed``); the lowest cost wins.  ``hessian`` "exact" or
     "limited-memory" (Ipopt's quasi-Newton, for predictions whose second derivatives are costly,
     e.g. long simulations; the gradients and the intervals' Jacobian stay exact); ``max_iterations``
-    Ipopt's limit per start (a start stopped by it is a fit that did not converge)."""
+    Ipopt's limit per start (a start stopped by it is a fit that did not converge); ``profile``:
+    also each parameter's 95 % interval by profile likelihood (:func:`profile_intervals`)."""
     if hessian not in ("exact", "limited-memory"):
         raise ValueError(f"hessian = {hessian!r} is not allowed; choose one of: exact, limited-memory")
     n = len(parameters)
@@ -306,10 +331,14 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     residual = (predict(theta) - ca.DM(measured)) / ca.DM(sigma)
     priors = [(theta[p.name] - p.prior_mean) / p.prior_sd for p in parameters if p.prior_mean is not None]
     rows = ca.vertcat(residual, *priors)
-    solver = ca.nlpsol("hyde_calibrate", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)},
-                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
-                        "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,  # convergence: STEP_TOLERANCE
-                        "ipopt.hessian_approximation": hessian, "ipopt.max_iter": int(max_iterations)})
+    options = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
+               "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 5,  # convergence: STEP_TOLERANCE
+               "ipopt.hessian_approximation": hessian, "ipopt.max_iter": int(max_iterations),
+               # SX expansion evaluates a small model 10x faster (the cabin's fit with its profiles: 0.9 s
+               # against 9 s); a long simulation, the reason for a limited-memory Hessian, would expand
+               # into millions of nodes
+               "expand": hessian == "exact"}
+    solver = ca.nlpsol("hyde_calibrate", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)}, options)
     lower = np.array([p.lower / p.nominal for p in parameters])
     upper = np.array([p.upper / p.nominal for p in parameters])
     first = np.array([(p.prior_mean if p.prior_mean is not None else 0.5 * (p.lower + p.upper)) / p.nominal
@@ -333,12 +362,90 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     scale = max(1.0, 2.0 * float(sol["f"]) / dof)  # reduced chi^2: the fit's own scatter if it exceeds sigma
     cov = np.linalg.pinv(jac.T @ jac) * scale
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd_data = np.sqrt(data_alone_variance(jac[:len(measured)]) * scale)
+    profiled = {}
+    if profile:
+        fixed = ca.nlpsol("hyde_profile", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)}, {**options, "ipopt.max_iter": 60})
+        profiled = profile_intervals(parameters, fixed, x, Z95 * sd, float(sol["f"]), lower, upper, scale)
     corr = cov / np.outer(np.where(sd > 0, sd, 1.0), np.where(sd > 0, sd, 1.0))
     nominal = np.array([p.nominal for p in parameters])
     return Fit(list(parameters), {p.name: float(x[i] * p.nominal) for i, p in enumerate(parameters)},
                {p.name: float(Z95 * sd[i] * p.nominal) for i, p in enumerate(parameters)}, corr, values,
                np.asarray(measured, dtype=float), np.asarray(sigma, dtype=float), list(labels), status, starts,
-               float(sol["f"]), float(prior_cost), step_sd, extra={"nominal": nominal.tolist(), "iterations": iterations})
+               float(sol["f"]), float(prior_cost), step_sd,
+               {p.name: float(Z95 * sd_data[i] * p.nominal) for i, p in enumerate(parameters)}, profiled,
+               extra={"nominal": nominal.tolist(), "iterations": iterations})
+
+
+def profile_intervals(parameters, solver, x, half_widths, f_min: float, lower, upper, scale: float) -> dict:
+    """{name: (low, high)} in SI: each parameter's 95 % interval by profile likelihood, the values
+    at which the cost minimised over the other parameters (``solver`` with the parameter fixed by
+    its bounds) exceeds ``f_min`` by Z95^2 / 2 (x ``scale``, the reduced chi-square when it
+    exceeds 1).  Where the cost is not quadratic (the cabin's delay and valve gains trade along a
+    curved valley) the Gauss-Newton ellipse is too narrow on one side and too wide on the other:
+    the issue's truth at 0.2 % noise lay 1.7 Gauss-Newton half-widths out, inside the profile's
+    interval.  Each end starts at the Gauss-Newton end (scaled, ``half_widths``) and is found by
+    the quadratic secant v <- est + (v - est) sqrt(limit / rise), at most 6 fixed fits, to 5 % of
+    the rise; an end past a bound stays on the bound."""
+    target = 0.5 * Z95 ** 2 * scale
+    out = {}
+    for i, p in enumerate(parameters):
+        ends, others = [], x.copy()
+        for side in (-1.0, 1.0):
+            bound = lower[i] if side < 0 else upper[i]
+            v = float(np.clip(x[i] + side * max(half_widths[i], 1e-9), lower[i], upper[i]))
+            for _ in range(6):
+                lbx, ubx = lower.copy(), upper.copy()
+                lbx[i] = ubx[i] = v
+                x0 = others.copy()
+                x0[i] = v
+                sol = solver(x0=x0, lbx=lbx, ubx=ubx)
+                rise, others = max(float(sol["f"]) - f_min, 1e-12), np.array(sol["x"]).ravel()
+                if abs(rise - target) <= 0.05 * target or (v == bound and rise < target):
+                    break
+                v = float(np.clip(x[i] + (v - x[i]) * math.sqrt(target / rise), lower[i], upper[i]))
+            ends.append(v * p.nominal)
+        out[p.name] = (float(ends[0]), float(ends[1]))
+    return out
+
+
+def data_alone_variance(jac) -> np.ndarray:
+    """The diagonal of (J'J)^-1 of the data's rows ``jac`` alone: inf for a parameter with a part
+    in a direction the data do not determine (an eigenvalue of J'J below 1e-12 of the largest)."""
+    w, v = np.linalg.eigh(jac.T @ jac)
+    null = w <= 1e-12 * max(float(w.max()), 1e-300)
+    var = (v[:, ~null] ** 2) @ (1.0 / w[~null])
+    return np.where(np.any(v[:, null] ** 2 > 1e-12, axis=1), np.inf, var)
+
+
+def synthetic_coverage(parameters, predict, truth, sigma: float, draws: int, seed: int = 0,
+                       profile: bool = True) -> dict:
+    """How often the 95 % intervals cover a known truth: ``draws`` fits (one start, the priors') to
+    data the model ``predict`` made at ``truth`` (a dict, or a function of a numpy Generator that
+    draws one) with Gaussian noise of standard deviation ``sigma`` at each point.  Returns, per
+    parameter, the draws whose interval (the profile likelihood's with ``profile``, else the
+    Gauss-Newton one) covers the truth ("covered"), those whose Gauss-Newton interval does
+    ("covered_gauss_newton"), the draws the prior dominates ("prior_dominated") and the mean error
+    ("bias"), and the failed fits ("failed")."""
+    rng = np.random.default_rng(seed)
+    names = [p.name for p in parameters]
+    covered, gauss_newton, dominated = dict.fromkeys(names, 0), dict.fromkeys(names, 0), dict.fromkeys(names, 0)
+    error = dict.fromkeys(names, 0.0)
+    failed = 0
+    for _ in range(draws):
+        true = truth(rng) if callable(truth) else truth
+        clean = np.array(ca.DM(predict(true))).ravel()
+        result = fit(parameters, predict, clean + rng.normal(0.0, sigma, clean.size), np.full(clean.size, sigma),
+                     [""] * clean.size, starts=1, profile=profile)
+        failed += result.failure is not None
+        for name in names:
+            low, high = result.interval(name)
+            covered[name] += low <= true[name] <= high
+            gauss_newton[name] += abs(result.estimates[name] - true[name]) <= result.half_widths[name]
+            dominated[name] += name in result.prior_dominated
+            error[name] += (result.estimates[name] - true[name]) / draws
+    return {"draws": draws, "covered": covered, "covered_gauss_newton": gauss_newton, "prior_dominated": dominated,
+            "bias": error, "failed": failed}
 
 
 def calibrate(model, path=None, *, starts: int = 6):
@@ -354,7 +461,7 @@ def calibrate(model, path=None, *, starts: int = 6):
         raise DataError(f"{path}: {len(measured)} data row{'s' if len(measured) != 1 else ''}; calibrating "
                         f"{model.NAME} fits {k} parameters and needs at least {k + 1} rows")
     result = fit(list(model.PARAMETERS), model.predictor(data), measured, sigma, model.labels(data), starts=starts,
-                 hessian=getattr(model, "HESSIAN", "exact"))
+                 hessian=getattr(model, "HESSIAN", "exact"), profile=getattr(model, "PROFILE", True))
     return data, result, np.asarray(model.simulated(data, result.estimates))
 
 

@@ -81,6 +81,9 @@ HESSIAN = "limited-memory"
 """Second derivatives through 12 x 2000 RK4 steps are costly: exact, 27 s a start with 2 of the
 parameters; limited-memory, 13 s a start with all 4 (measured).  Gradients and the intervals'
 Jacobian stay exact."""
+PROFILE = False
+"""No profile-likelihood intervals (optimize.calibrate.profile_intervals): some 24 more fits of 13 s;
+the Gauss-Newton intervals are reported, of a fit whose physics is missing."""
 
 
 def shipped_data_path():

@@ -73,7 +73,10 @@ def run(argv=None) -> int:
     write_json_atomic(out / "calibration.json", {
         **calibration, "failure": failure,
         "parameters": {p.name: {"estimate": result.estimates[p.name], "half_width_95": result.half_widths[p.name],
-                                "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
+                                "interval_95": list(result.interval(p.name)),
+                                "interval_95_method": "profile likelihood" if p.name in result.intervals else "Gauss-Newton",
+                                "half_width_95_data_alone": result.data_half_widths[p.name],
+                                "prior_dominates": p.name in result.prior_dominated, "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
                                 "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
         "correlation": result.correlation.tolist(),
         "points": [{"label": lab, "measured": m, "sigma": s, "fitted": f, "simulated": a,

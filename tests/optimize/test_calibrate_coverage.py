@@ -1,0 +1,56 @@
+"""Honest intervals (issue 25, item 1): the 95 % intervals of hyde calibrate cover a known truth on
+synthetic cabin data, the cabin calibration's own model at 12 frequencies (0.25-3 Hz), at 0.2 %,
+1 % and 5 % noise (standard deviations of 0.002, 0.01 and 0.05 in damping), seeded.
+
+The issue's mark is at least 17 of 20 draws per parameter and noise level; a method that covers
+95 % fails it with probability 1.6 % per parameter and level, one that covers 80 % with 59 %.
+Two truths: drawn from the priors each draw (what a Gaussian prior claims of the rig), and the
+issue's 70 ms and valve gains 1.0 / 0.8.  The reported interval is the profile likelihood's
+(optimize.calibrate.profile_intervals); the Gauss-Newton one beside it covers the issue's truth
+at 0.2 % noise only 17 and 16 of 20 for the gains (seed 22): the delay and the gains trade along
+a curved valley (the gains correlated -0.99) that the Gauss-Newton ellipse cuts short on one
+side.  Not met, and not asserted: a truth far from the priors (50 ms, 1.5 / 0.6), where the data
+alone hardly tell the two valve gains apart and the priors decide between them; the report says
+so (the last test).  benchmarks/calibration_coverage.py runs all of it with 40 draws."""
+import numpy as np
+import pytest
+
+from optimize import cabin_calibration as cabin
+from optimize.calibrate import synthetic_coverage
+
+FREQUENCIES = np.linspace(0.25, 3.0, 12)
+NAMES = [p.name for p in cabin.PARAMETERS]
+
+
+@pytest.fixture(scope="module")
+def predict():
+    return cabin.predictor({"frequency": FREQUENCIES, "amplitude": np.radians(np.full(FREQUENCIES.size, 4.0))})
+
+
+def from_the_priors(rng):
+    return {p.name: rng.normal(p.prior_mean, p.prior_sd) for p in cabin.PARAMETERS}
+
+
+@pytest.mark.parametrize("sigma", [0.002, 0.01, 0.05])
+def test_the_intervals_cover_a_truth_drawn_from_the_priors(predict, sigma):
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, from_the_priors, sigma, 20, seed=21)
+    assert result["failed"] == 0
+    assert all(result["covered"][name] >= 17 for name in NAMES), result["covered"]
+    assert all(result["covered_gauss_newton"][name] >= 17 for name in NAMES), result["covered_gauss_newton"]
+
+
+@pytest.mark.parametrize("sigma", [0.002, 0.01, 0.05])
+def test_the_intervals_cover_the_issue_s_truth(predict, sigma):
+    truth = dict(zip(NAMES, (0.070, 1.0, 0.8)))
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, truth, sigma, 20, seed=22)
+    assert result["failed"] == 0
+    assert all(result["covered"][name] >= 17 for name in NAMES), result["covered"]
+
+
+def test_where_the_priors_decide_the_report_says_so(predict):
+    """Truth 50 ms and gains 1.5 / 0.6, 2-3 prior sd from the priors, at 5 % noise: the data alone
+    give the gains intervals of about +-1 or more, the priors +-0.4, and every draw flags both
+    gains "THE PRIOR DOMINATES" (their interval is the priors' more than the data's)."""
+    truth = dict(zip(NAMES, (0.050, 1.5, 0.6)))
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, truth, 0.05, 5, seed=23, profile=False)
+    assert result["prior_dominated"]["valve_extend_gain"] == 5 and result["prior_dominated"]["valve_retract_gain"] == 5
