@@ -140,7 +140,8 @@ def codesign(system: System, case: Case, options: SolverOptions = SolverOptions(
              fallback: bool = True) -> Design:
     """Solve the system's co-design problem for ``case`` (not yet certified); ``fallback``: a
     failed run is retried by the fallback solver straight away (no relaxed problem between)."""
-    run = run_codesign(_Problem(system, case), options, initial=initial, fallback_exact=fallback)
+    run = run_codesign(_Problem(system, case), options, initial=initial, fallback_exact=fallback,
+                       objective_scale=system.objective_scale(case))
     return Design(system.name, case, dict(run.solve.values), run.solve, run.attempts, run.outputs)
 
 
@@ -329,7 +330,8 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
         design.certification = certify_design(system, certify_case, design.values, target=target, workers=workers,
                                               scheduler=scheduler, progress=progress, stop_early=last, seeds=seeds)
         design.shaping_seeds = list(shaping)
-        missing = unchecked_assumptions(groups, list(design.certification.static)
+        solved_groups = check_contract(system, certify_case) if compromise else groups  # a compromise's own rows
+        missing = unchecked_assumptions(solved_groups, list(design.certification.static)
                                         + list(design.certification.worst_checks))
         if missing and design.certification.worst_checks:
             raise ContractError(f"system {system.name}: no check reports the requirement that re-verifies {missing[0]}"

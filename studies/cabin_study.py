@@ -134,7 +134,7 @@ def _design_row(design, verification, linear) -> dict:
 def evaluate_design(spec: dict, previous: dict | None) -> dict:
     """One co-design (or the thesis's design), checked at its delay."""
     from design.systems.cabin_checks import linear_damping, verify
-    from design.systems.cabin_design import OBJECTIVE_SCALE, thesis_design
+    from design.systems.cabin_design import thesis_design
     from design.systems.cabin_system import SYSTEM, case_delays, design_of, rig
     from optimize.solve import SolverOptions
     from optimize.system_run import codesign
@@ -158,9 +158,8 @@ def evaluate_design(spec: dict, previous: dict | None) -> dict:
         row = {"status": s.status, "solved": bool(s.success), "iterations": s.iterations,
                "violated": "; ".join(c.name for c in s.constraints if c.violated)}
         eps = spec.get("epsilon_constraint")
-        if eps:  # the model gives the solver the valve flow [L/min] / OBJECTIVE_SCALE
-            slope = _multiplier(s, eps)
-            row["slope"] = None if slope is None else slope * OBJECTIVE_SCALE
+        if eps:  # d valve flow [L/min] / d damping bound: the multiplier, in the objective's unit
+            row["slope"] = _multiplier(s, eps)
     row.update(_design_row(design, v, linear_damping(design, FREQUENCIES_HZ)))
     row.update(design=spec.get("name", ""), compensator=spec["compensator"], objective=spec["objective"])
     # the continuation's anchor travels with the rows: an "anchor" point hands its own optimum on

@@ -142,6 +142,10 @@ def run_verify(system: System, path, args) -> int:
     preflight(None, records, target)
     workers = certification_workers(args)
     say(f"hyde: verifying {path} ({system.name})")
+    stored = data.get("verdict") if isinstance(data.get("verdict"), dict) else {}
+    if stored.get("verdict") == CANNOT_BE_MET:
+        say(f"  this is the best compromise of a case that cannot be met ({stored.get('reason', '')}): it is "
+            f"certified against the targets it reached, stored in the file, not the ones asked for")
     print_design(system, design)
     say(f"  certifying in the nonlinear closed loop on {records} unseen records (target P(pass) >= {target:g})")
     design.certification = certify_design(system, design.case, design.values, records, target=target,

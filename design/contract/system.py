@@ -225,6 +225,12 @@ class System:
 
     refinements: ClassVar[int] = 2  # at most this many refined re-solves after a solve (refined_case)
 
+    def objective_scale(self, case: Case) -> float:
+        """What the solver divides the objective by, so that it sees an objective of order one
+        (the model's objective, its multipliers and every report stay in the objective's unit);
+        1 by default."""
+        return 1.0
+
     def refined_case(self, case: Case, design: dict) -> Case | None:
         """After a successful solve: a case whose model samples the design's requirements more
         finely where the optimum falls short between the samples (e.g. a frequency grid refined

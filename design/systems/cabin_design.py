@@ -65,7 +65,8 @@ FREQUENCIES_HZ = tuple(f for f, _, _ in ROLL_TESTS)
 OBJECTIVES = ("hydraulic_power", "valve_flow", "damping")
 SUPPLY_TIE_BREAK_L_MIN_PER_MPA = 0.01
 OBJECTIVE_SCALE = 10.0
-"""The valve-flow and damping objectives are given to the solver divided by this (order one)."""
+"""The valve-flow and damping objectives reach the solver divided by this, to order one
+(cabin_system.CabinSystem.objective_scale); the model states them in their own unit."""
 ROD_TO_BORE = (math.sqrt(1.0 - 1.0 / 1.25), math.sqrt(1.0 - 1.0 / 2.0))
 """ISO 6020/2 area ratios A_a / A_b from 1.25 to 2 (REFERENCE.md): rod / bore 0.447 to 0.707."""
 
@@ -264,15 +265,14 @@ def build(base: CabinParams, req, kind: str, delays: tuple, x: dict) -> Rows:
     if req.objective == "hydraulic_power":
         objective = power_w
     elif req.objective == "valve_flow":
-        objective = (p.valve_rated_flow_m3_s / LPM + SUPPLY_TIE_BREAK_L_MIN_PER_MPA * design.supply_pressure_pa / 1e6
-                     ) / OBJECTIVE_SCALE
+        objective = p.valve_rated_flow_m3_s / LPM + SUPPLY_TIE_BREAK_L_MIN_PER_MPA * design.supply_pressure_pa / 1e6
     else:
         # |H|^2 + loss^2 for 1 - damping = |H| + loss: the same optimum direction, but smooth
         # where a predictor drives |H| to zero (|H| itself has no derivative there; Ipopt
         # failed on the 20-60 ms feedforward designs, 94-96 % damping, with it)
         k = FREQUENCIES_HZ.index(req.objective_frequency_hz)
         loss = out["damping"][k, nominal] - damping[k, nominal]
-        objective = (10.0 * ((1.0 - out["damping"][k, nominal]) ** 2 + loss**2) + 1e-7 * power_w) / OBJECTIVE_SCALE
+        objective = 10.0 * ((1.0 - out["damping"][k, nominal]) ** 2 + loss**2) + 1e-7 * power_w
     return Rows(objective, cons, outputs)
 
 

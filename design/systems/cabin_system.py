@@ -123,6 +123,9 @@ class CabinSystem(System):
     Parameters, Requirements, Duty = CabinParams, Requirements, Duty
     objective = Objective("installed hydraulic power 4 Ps Q_rated", "W", "kW", 1e-3)
 
+    def objective_scale(self, case):
+        return 1.0 if case.requirements.objective == "hydraulic_power" else cd.OBJECTIVE_SCALE
+
     def variables(self, case):
         check_case(case)
         return cd.decision_variables(case.requirements, case.requirements.compensator)
