@@ -147,7 +147,11 @@ class _Solved:
 
 
 def _refresh(name: str) -> str:
-    tables = "params" if name == "smsp" else "parameters"  # the SMSP's config predates the contract's
+    """How to refresh a result file of system ``name``: its case in a config file, solved again."""
+    from studies.registry import SYSTEMS
+
+    contract = name in SYSTEMS and getattr(importlib.import_module(SYSTEMS[name]), "SYSTEM", None) is not None
+    tables = "parameters" if contract else "params"  # the SMSP's own config, before the contract, said [params]
     return (f"refresh it: put the file's {tables}, requirements and duty tables in a TOML file and rerun "
             f"hyde optimize {name} --config FILE --out DIR")
 
@@ -227,15 +231,22 @@ class _SMSP:
         return _Solved(verdict, reason, design_values(outcome.params, outcome.gains), outcome.solve.objective)
 
 
-def _kind(data: dict, where: str, path):
-    """The system of a result file: a contract system, or the SMSP."""
-    from optimize.system_run import load_system
+def _known_system(data: dict, where: str) -> str:
     from studies.registry import SYSTEMS
 
     name = data.get("system")
     if not isinstance(name, str) or name not in SYSTEMS:
         raise BaselineError(f"{where}: field 'system' = {name!r} is not a known system; choose one of: "
                             f"{', '.join(SYSTEMS)}")
+    return name
+
+
+def _kind(data: dict, where: str, path):
+    """The system of a result file: a contract system, or the SMSP."""
+    from optimize.system_run import load_system
+    from studies.registry import SYSTEMS
+
+    name = _known_system(data, where)
     module = importlib.import_module(SYSTEMS[name])
     if getattr(module, "SYSTEM", None) is not None:
         return _Contract(load_system(SYSTEMS[name]), data, where)
@@ -255,9 +266,11 @@ def _read(path) -> tuple[dict, str]:
             raise
     import json
 
+    from studies.registry import SYSTEMS
+
     data = json.loads(Path(path).read_text())
     where = str(path)
-    if "system" in data and "design" in data:
+    if data.get("system") in SYSTEMS and "design" in data:
         raise BaselineError(f"{where}: missing field 'format' (written by a hyde before result files carried "
                             f"{FORMAT!r}); {_refresh(data['system'])}")
     raise BaselineError(f"{where}: missing field 'format': not a hyde result file (hyde optimize NAME --out DIR "
@@ -281,15 +294,16 @@ class _Baseline:
 
 def _baseline(path) -> _Baseline:
     data, where = _read(path)
+    _known_system(data, where)
+    if "certification" not in data:
+        raise BaselineError(f"{where}: missing field 'certification' (written before hyde certified designs on unseen "
+                            f"records); {_refresh(data['system'])}")
     try:
         kind = _kind(data, where, path)
     except ValueError as exc:  # ResultFileError, ConfigError: a field of the file
         if not any(word in str(exc) for word in ("missing", "lacks")):
             raise
         raise BaselineError(f"{exc}; {_refresh(data['system'])}") from None
-    if "certification" not in data:
-        raise BaselineError(f"{where}: missing field 'certification' (written before hyde certified designs on unseen "
-                            f"records); {_refresh(kind.name)}")
     objective = require(data, "solver", dict, where).get("objective") if "solver" in data else None
     if objective is not None and (isinstance(objective, bool) or not isinstance(objective, (int, float))
                                   or not math.isfinite(objective)):
@@ -532,8 +546,9 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
     failed = [d for d in drifts if not d.ok]
     what = ("the case solved again" if solving else
             "the design was given, not solved by hyde (no 'solver' section): the case is not solved again")
-    head = (f"hyde check {base.where} ({base.kind.name}): the stored design certified again on {n} records, {what}; "
-            f"drift = new - stored")
+    stops = " (stopping, as its certification did, once the target could no longer be met)" if base.stopped_early else ""
+    head = (f"hyde check {base.where} ({base.kind.name}): the stored design certified again on {n} records{stops}, "
+            f"{what}; drift = new - stored")
     report = "\n".join([head, *_table(drifts), _summary(failed, cert.passed, solving)])
     return CheckResult(not failed, report, drifts, EXIT_OK if not failed else EXIT_DRIFT)
 
