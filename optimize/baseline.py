@@ -262,6 +262,9 @@ def _read(path) -> tuple[dict, str]:
     try:
         return read_result_file(path)
     except ResultFileError as exc:
+        if "field 'format' = 'hyde-result/" in str(exc):
+            raise BaselineError(f"{exc} (written by another version of hyde: check it with that version, or refresh "
+                                f"it with this one: rerun hyde optimize NAME --config FILE --out DIR)") from None
         if "field 'format' = null" not in str(exc):
             raise
     import json
@@ -270,7 +273,7 @@ def _read(path) -> tuple[dict, str]:
 
     data = json.loads(Path(path).read_text())
     where = str(path)
-    if data.get("system") in SYSTEMS and "design" in data:
+    if isinstance(data.get("system"), str) and data["system"] in SYSTEMS and "design" in data:
         raise BaselineError(f"{where}: missing field 'format' (written by a hyde before result files carried "
                             f"{FORMAT!r}); {_refresh(data['system'])}")
     raise BaselineError(f"{where}: missing field 'format': not a hyde result file (hyde optimize NAME --out DIR "

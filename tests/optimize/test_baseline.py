@@ -141,6 +141,9 @@ def test_a_given_design_that_failed_keeps_its_verdict_on_the_records_it_ran(base
     ('{"format": "hyde-result/1", "system": "servo", "design": {', "not valid JSON"),
     ('{"name": "my rig", "values": [1, 2]}', "missing field 'format': not a hyde result file"),
     ("[1, 2]", "must hold a JSON object"),
+    ('{"format": "hyde-result/2", "system": "servo"}', "field 'format' = 'hyde-result/2'; expected 'hyde-result/1' "
+                                                       "(written by another version of hyde"),
+    ('{"format": "hyde-result/1", "system": "rig", "design": {}}', "field 'system' = 'rig' is not a known system"),
 ])
 def test_a_truncated_or_foreign_json_is_one_line(tmp_path, text, line):
     from optimize.baseline import check
