@@ -46,10 +46,12 @@ def main(argv=None) -> int:
     for label, truth in TRUTHS.items():
         for sigma in (0.002, 0.01, 0.05):
             start = time.perf_counter()
-            result = synthetic_coverage(list(cabin.PARAMETERS), predict, truth, sigma, args.draws, seed=args.seed)
+            result = synthetic_coverage(list(cabin.PARAMETERS), predict, truth, sigma, args.draws, seed=args.seed,
+                                        valleys=True)
             rows.append({"truth": label, "sigma": sigma, **result, "wall_s": time.perf_counter() - start})
             print(f"{label:22s} sigma {sigma:5.3f}: covered " + ", ".join(
-                f"{n} {result['covered'][n]}/{args.draws}" for n in NAMES) + "; prior dominates " + ", ".join(
+                f"{n} {result['covered'][n]}/{args.draws} (Gauss-Newton {result['covered_gauss_newton'][n]})"
+                for n in NAMES) + "; prior dominates " + ", ".join(
                 f"{result['prior_dominated'][n]}" for n in NAMES) + f"; failed fits {result['failed']}", flush=True)
     write_json_atomic(Path(args.out), {"machine": machine(), "draws": args.draws, "seed": args.seed, "rows": rows})
     return 0

@@ -194,6 +194,7 @@ class Fit:
     step_sd: float = 0.0
     data_half_widths: dict = field(default_factory=dict)
     intervals: dict = field(default_factory=dict)
+    valleys: list = field(default_factory=list)
     data_sha256: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -247,8 +248,11 @@ class Fit:
         """The names of the parameters whose interval the prior more than the data decides: the
         interval is narrower than the data alone's by more than 1 / sqrt(2) (1 / var = 1 / var_data
         + 1 / var_prior, so the prior's information then exceeds the data's)."""
+        spread = {p.name: np.ptp([v[i] for v in self.valleys]) if len(self.valleys) > 1 else 0.0
+                  for i, p in enumerate(self.parameters)}
         return [p.name for p in self.parameters if p.prior_mean is not None
-                and self.half_widths[p.name] < self.data_half_widths.get(p.name, 0.0) / math.sqrt(2.0)]
+                and (self.half_widths[p.name] < self.data_half_widths.get(p.name, 0.0) / math.sqrt(2.0)
+                     or spread[p.name] > 2.0 * self.half_widths[p.name])]
 
     @property
     def converged(self) -> bool:
@@ -300,6 +304,10 @@ class Fit:
             shown = (f"in {self.intervals[p.name][0]:.4g} to {self.intervals[p.name][1]:.4g} {p.unit} (95 %, profile "
                      f"likelihood; Gauss-Newton +- {hw:.2g})" if p.name in self.intervals else f"+- {hw:.2g} {p.unit} (95 %)")
             out.append(f"  {p.name} = {est:.4g} {shown}{prior}{' AT A BOUND' if p.name in bound else ''}")
+        if len(self.valleys) > 1:
+            out.append(f"  the data alone have {len(self.valleys)} valleys within the 95 % limit, the priors choose: "
+                       + "; ".join("(" + ", ".join(f"{v:.4g}" for v in valley) + ")" for valley in self.valleys)
+                       + " (" + ", ".join(p.name for p in self.parameters) + ")")
         if len(self.parameters) > 1:
             names = [p.name for p in self.parameters]
             out.append("  correlation: " + "; ".join(f"{names[i]} / {names[j]} {self.correlation[i, j]:+.2f}"
@@ -312,14 +320,16 @@ class Fit:
 
 
 def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, seed: int = 0,
-        hessian: str = "exact", max_iterations: int = 300, profile: bool = False) -> Fit:
+        hessian: str = "exact", max_iterations: int = 300, profile: bool = False, valleys: bool | None = None) -> Fit:
     """Fit ``parameters`` so that ``predict(theta)`` (theta: name -> MX, SI) meets ``measured``
     (weights 1 / ``sigma``); ``starts`` starts (the priors' means or the bounds' midpoints first,
     then uniform draws of ``seed``); the lowest cost wins.  ``hessian`` "exact" or
     "limited-memory" (Ipopt's quasi-Newton, for predictions whose second derivatives are costly,
     e.g. long simulations; the gradients and the intervals' Jacobian stay exact); ``max_iterations``
     Ipopt's limit per start (a start stopped by it is a fit that did not converge); ``profile``:
-    also each parameter's 95 % interval by profile likelihood (:func:`profile_intervals`)."""
+    also each parameter's 95 % interval by profile likelihood (:func:`profile_intervals`);
+    ``valleys`` (default: as ``profile``): also look for other valleys of the data alone
+    (:func:`data_valleys`)."""
     if hessian not in ("exact", "limited-memory"):
         raise ValueError(f"hessian = {hessian!r} is not allowed; choose one of: exact, limited-memory")
     n = len(parameters)
@@ -363,10 +373,14 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     cov = np.linalg.pinv(jac.T @ jac) * scale
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     sd_data = np.sqrt(data_alone_variance(jac[:len(measured)]) * scale)
-    profiled = {}
+    profiled, found = {}, []
     if profile:
         fixed = ca.nlpsol("hyde_profile", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)}, {**options, "ipopt.max_iter": 60})
         profiled = profile_intervals(parameters, fixed, x, Z95 * sd, float(sol["f"]), lower, upper, scale)
+    if (profile if valleys is None else valleys) and priors:
+        data_only = ca.nlpsol("hyde_data_only", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(residual)}, options)
+        found = [[float(v * p.nominal) for v, p in zip(point, parameters)]
+                 for point in data_valleys(data_only, x, lower, upper, scale, max(starts, VALLEY_STARTS), seed)]
     corr = cov / np.outer(np.where(sd > 0, sd, 1.0), np.where(sd > 0, sd, 1.0))
     nominal = np.array([p.nominal for p in parameters])
     return Fit(list(parameters), {p.name: float(x[i] * p.nominal) for i, p in enumerate(parameters)},
@@ -374,7 +388,31 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
                np.asarray(measured, dtype=float), np.asarray(sigma, dtype=float), list(labels), status, starts,
                float(sol["f"]), float(prior_cost), step_sd,
                {p.name: float(Z95 * sd_data[i] * p.nominal) for i, p in enumerate(parameters)}, profiled,
-               extra={"nominal": nominal.tolist(), "iterations": iterations})
+               found, extra={"nominal": nominal.tolist(), "iterations": iterations})
+
+
+VALLEY_STARTS = 8
+"""Starts of the data-only fit that looks for a second valley (:func:`data_valleys`)."""
+
+
+def data_valleys(data_only, x, lower, upper, scale: float, starts: int, seed: int) -> list:
+    """The distinct minima of the data-only cost (no priors) within Z95^2 / 2 (x ``scale``) of the
+    lowest, from the fit's estimate ``x`` and ``starts`` - 1 uniform starts (scaled vectors), the
+    lowest first; distinct when some parameter differs by 5 % of its range.  More than one means
+    the data alone do not decide between them and the priors do (the cabin's two valve gains
+    can trade places)."""
+    rng = np.random.default_rng(seed + 1)
+    found = []
+    for k in range(starts):
+        sol = data_only(x0=x if k == 0 else rng.uniform(lower, upper), lbx=lower, ubx=upper)
+        found.append((float(sol["f"]), np.array(sol["x"]).ravel()))
+    found.sort(key=lambda item: item[0])
+    limit = found[0][0] + 0.5 * Z95 ** 2 * scale
+    out = []
+    for f, point in found:
+        if f <= limit and all(np.max(np.abs(point - q) / (upper - lower)) > 0.05 for q in out):
+            out.append(point)
+    return out
 
 
 def profile_intervals(parameters, solver, x, half_widths, f_min: float, lower, upper, scale: float) -> dict:
@@ -419,14 +457,15 @@ def data_alone_variance(jac) -> np.ndarray:
 
 
 def synthetic_coverage(parameters, predict, truth, sigma: float, draws: int, seed: int = 0,
-                       profile: bool = True) -> dict:
+                       profile: bool = True, valleys: bool = False) -> dict:
     """How often the 95 % intervals cover a known truth: ``draws`` fits (one start, the priors') to
     data the model ``predict`` made at ``truth`` (a dict, or a function of a numpy Generator that
     draws one) with Gaussian noise of standard deviation ``sigma`` at each point.  Returns, per
     parameter, the draws whose interval (the profile likelihood's with ``profile``, else the
     Gauss-Newton one) covers the truth ("covered"), those whose Gauss-Newton interval does
     ("covered_gauss_newton"), the draws the prior dominates ("prior_dominated") and the mean error
-    ("bias"), and the failed fits ("failed")."""
+    ("bias"), and the failed fits ("failed"); ``valleys``: the prior-dominance flag includes the
+    data's second valleys (:func:`data_valleys`, 8 more fits a draw)."""
     rng = np.random.default_rng(seed)
     names = [p.name for p in parameters]
     covered, gauss_newton, dominated = dict.fromkeys(names, 0), dict.fromkeys(names, 0), dict.fromkeys(names, 0)
@@ -436,7 +475,7 @@ def synthetic_coverage(parameters, predict, truth, sigma: float, draws: int, see
         true = truth(rng) if callable(truth) else truth
         clean = np.array(ca.DM(predict(true))).ravel()
         result = fit(parameters, predict, clean + rng.normal(0.0, sigma, clean.size), np.full(clean.size, sigma),
-                     [""] * clean.size, starts=1, profile=profile)
+                     [""] * clean.size, starts=1, profile=profile, valleys=valleys)
         failed += result.failure is not None
         for name in names:
             low, high = result.interval(name)

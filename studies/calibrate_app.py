@@ -79,6 +79,7 @@ def run(argv=None) -> int:
                                 "prior_dominates": p.name in result.prior_dominated, "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
                                 "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
         "correlation": result.correlation.tolist(),
+        "data_valleys": [dict(zip([p.name for p in model.PARAMETERS], v)) for v in result.valleys],
         "points": [{"label": lab, "measured": m, "sigma": s, "fitted": f, "simulated": a,
                     "simulated_before": None if before is None else b}
                    for lab, m, s, f, a, b in zip(result.labels, measured, sigma, result.predicted, after,

@@ -48,9 +48,17 @@ def test_the_intervals_cover_the_issue_s_truth(predict, sigma):
 
 
 def test_where_the_priors_decide_the_report_says_so(predict):
-    """Truth 50 ms and gains 1.5 / 0.6, 2-3 prior sd from the priors, at 5 % noise: the data alone
-    give the gains intervals of about +-1 or more, the priors +-0.4, and every draw flags both
-    gains "THE PRIOR DOMINATES" (their interval is the priors' more than the data's)."""
-    truth = dict(zip(NAMES, (0.050, 1.5, 0.6)))
-    result = synthetic_coverage(list(cabin.PARAMETERS), predict, truth, 0.05, 5, seed=23, profile=False)
+    """Truth 50 ms and gains 1.5 / 0.6, 2-3 prior sd from the priors.  At 5 % noise the data alone
+    give the gains intervals of about +-1 or more, the priors +-0.4: every draw flags both gains
+    "THE PRIOR DOMINATES".  At 0.2 % noise the Gauss-Newton data-alone interval sees one valley
+    only, but the data-only fit from 8 starts finds the second (the gains swapped about), and the
+    priors choose: 8 of 10 draws (seed 24) flag the gains, where their intervals miss the truth;
+    at the issue's truth near the priors none does."""
+    far = dict(zip(NAMES, (0.050, 1.5, 0.6)))
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, far, 0.05, 5, seed=23, profile=False)
     assert result["prior_dominated"]["valve_extend_gain"] == 5 and result["prior_dominated"]["valve_retract_gain"] == 5
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, far, 0.002, 10, seed=24, profile=False, valleys=True)
+    assert result["prior_dominated"]["valve_extend_gain"] >= 7 and result["prior_dominated"]["valve_retract_gain"] >= 7
+    near = dict(zip(NAMES, (0.070, 1.0, 0.8)))
+    result = synthetic_coverage(list(cabin.PARAMETERS), predict, near, 0.002, 10, seed=24, profile=False, valleys=True)
+    assert result["prior_dominated"]["valve_extend_gain"] <= 1 and result["prior_dominated"]["valve_retract_gain"] <= 1
