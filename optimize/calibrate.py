@@ -2,17 +2,25 @@
 
 A calibration model (one per system, e.g. optimize/cabin_calibration.py) states the parameters it
 fits (:class:`FitParameter`: SI name, bounds, optional Gaussian prior), the CSV columns its data
-needs, and ``predict(theta, data)``: the model's prediction of every measured point as a CasADi
-expression of the parameters, from the same model the optimiser uses.  :func:`fit` minimises
+needs and their physical ranges (:class:`Limits`), and ``predict(theta, data)``: the model's
+prediction of every measured point as a CasADi expression of the parameters, from the same model
+the optimiser uses.  :func:`fit` minimises
 
     1/2 sum_i ((predicted_i - measured_i) / sigma_i)^2 + 1/2 sum_j ((theta_j - prior_j) / prior_sd_j)^2
 
-with Ipopt and exact derivatives from several starts, and reports the estimates with approximate
-95 % intervals from the Jacobian at the optimum (Gauss-Newton covariance), the parameters'
-correlation, the residual of every point and a figure of measured against fitted.
+with Ipopt and exact derivatives from several starts, and reports (:class:`Fit`): whether it
+converged off its bounds (the Gauss-Newton step from its end, STEP_TOLERANCE), the estimates with
+95 % intervals by profile likelihood (:func:`profile_intervals`) beside the Gauss-Newton ones,
+what the data alone determine (:func:`data_alone_variance`, :func:`data_valleys`) and where the
+priors dominate, the correlation, every point's residual, and the chi-square test of the
+residuals against the sigmas (P_MISSING).  :func:`synthetic_coverage` measures how often the
+intervals cover a known truth.
 
-Data files are CSV with a header of ``name [unit]`` columns (``frequency [Hz]``,
-``damping [%]``); :func:`read_measurements` converts the units it knows to the model's.
+Data files are UTF-8 CSV with a header of ``name [unit]`` columns (``frequency [Hz]``,
+``damping [%]``); :func:`read_measurements` converts the units it knows to the model's and
+refuses, in one line naming the file, the line and the column, what it cannot use.  A fit that
+converged writes ``--config`` files with a ``[calibration]`` table marking it so
+(:func:`config_text`), which :func:`require_converged` checks where ``hyde optimize`` reads them.
 """
 from __future__ import annotations
 
