@@ -28,8 +28,9 @@ a transport delay on the command (10 ms: 15 Hz MSE 0.60 V^2 against the rig's 0.
 Result (4 parameters, 12 points, sigma 0.015 V^2 assumed): dead band 1.38 bar (at its prior),
 omega_nv 93 Hz and K_v 356 bar (each pulled 3-4 prior sd away), noise floor 0.155 V^2; cost 135
 (chi^2 270 on 12 points + 3 priors - 4 parameters = 11 degrees of freedom, p = 1.5e-51),
-residuals up to 0.10 V^2, and compensation still LOWERS the MSE at every frequency (-0.063 / -0.039 / -0.013 V^2 against the rig's +0.078 / +0.068 /
-+0.038).  No parameter of the model explains Table 5.1's direction.
+residuals up to 0.10 V^2, and compensation still LOWERS the MSE at every frequency (-0.063 /
+-0.039 / -0.013 V^2 against the rig's +0.078 / +0.068 / +0.038).  No parameter of the model
+explains Table 5.1's direction.
 
 The missing effect, named and sized (:func:`equivalent_response`): read each frequency's four
 rows as one complex response T at the generator's frequency, MSE = |T C(jw) - 1|^2 times the
