@@ -366,13 +366,17 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     for k in range(starts):
         x0 = first if k == 0 else rng.uniform(lower, upper)
         sol = solver(x0=x0, lbx=lower, ubx=upper)
-        if best is None or float(sol["f"]) < float(best[0]["f"]):
-            best = (sol, str(solver.stats()["return_status"]), int(solver.stats()["iter_count"]))
-    sol, status, iterations = best
+        cost = float(sol["f"]) if math.isfinite(float(sol["f"])) else math.inf  # a start that ended in NaN loses
+        if best is None or cost < best[3]:
+            best = (sol, str(solver.stats()["return_status"]), int(solver.stats()["iter_count"]), cost)
+    sol, status, iterations, _ = best
     x = np.array(sol["x"]).ravel()
     jac, r = (np.array(v) for v in ca.Function("fit_rows", [y], [ca.jacobian(rows, y), rows])(x))
-    step = np.linalg.lstsq(jac, -r.ravel(), rcond=None)[0]  # the Gauss-Newton step from the end
-    step_sd = float(np.linalg.norm(jac @ step)) if np.all(np.isfinite(step)) else math.inf
+    finite = bool(np.all(np.isfinite(jac)) and np.all(np.isfinite(r)))
+    if not finite:  # e.g. Ipopt's Invalid_Number_Detected: a failed fit, reported with no intervals
+        jac = np.zeros_like(jac)
+    step = np.linalg.lstsq(jac, -r.ravel(), rcond=None)[0] if finite else None  # the Gauss-Newton step from the end
+    step_sd = float(np.linalg.norm(jac @ step)) if finite and np.all(np.isfinite(step)) else math.inf
     values = np.array(ca.Function("fit_prediction", [y], [predict(theta)])(x)).ravel()
     prior_cost = 0.5 * sum((x[i] * p.nominal - p.prior_mean) ** 2 / p.prior_sd ** 2
                            for i, p in enumerate(parameters) if p.prior_mean is not None)
@@ -382,10 +386,11 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     sd_data = np.sqrt(data_alone_variance(jac[:len(measured)]) * scale)
     profiled, found = {}, []
+    profile, valleys = profile and finite, (profile if valleys is None else valleys) and finite
     if profile:
         fixed = ca.nlpsol("hyde_profile", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)}, {**options, "ipopt.max_iter": 60})
         profiled = profile_intervals(parameters, fixed, x, Z95 * sd, float(sol["f"]), lower, upper, scale)
-    if (profile if valleys is None else valleys) and priors:
+    if valleys and priors:
         data_only = ca.nlpsol("hyde_data_only", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(residual)}, options)
         found = [[float(v * p.nominal) for v, p in zip(point, parameters)]
                  for point in data_valleys(data_only, x, lower, upper, scale, max(starts, VALLEY_STARTS), seed)]

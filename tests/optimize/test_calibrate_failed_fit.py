@@ -123,3 +123,14 @@ def test_hyde_optimize_refuses_a_failed_calibration_in_one_line_before_any_solve
         f"hyde: error: {path}: calibration.converged = false (Ipopt: Solve_Succeeded); a fit that did not "
         f"converge, or ended on a bound, is not usable")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_fit_that_ends_in_nan_is_a_failure_not_a_traceback():
+    """log(a) started at a = 0 (the bounds' midpoint): Ipopt stops at Invalid_Number_Detected; the fit
+    is reported as not converged, with no intervals."""
+    params = [FitParameter("a", "", -5, 5, 1.0, "a"), FitParameter("b", "", -5, 5, 1.0, "b", 1.0, 0.5)]
+    result = fit(params, lambda th: ca.log(th["a"]) + th["b"] * ca.DM(X), np.ones(X.size), np.full(X.size, 0.1),
+                 [""] * X.size, starts=1, profile=True)
+    assert result.status == "Invalid_Number_Detected" and result.intervals == {} and result.valleys == []
+    assert result.failure.startswith("the fit did not converge (Ipopt: Invalid_Number_Detected; the Gauss-Newton step "
+                                     "from its end is inf standard deviations")
