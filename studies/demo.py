@@ -8,8 +8,9 @@ the probability that a record of this duty passes):
 1. the paper's hardware (90 kW, 114 L, 13.8 MPa, 8.3 cm bore) with eq. 11's feedback, tuned
    the paper's way;
 2. the same hardware with hyde's feedforward controller;
-3. hardware and controller co-designed and certified on the study point's road
-   (optimize.smsp_point.codesign_point: SLSQP, the relaxed problem if it fails, margin retries).
+3. hardware and controller co-designed and certified on the one path
+   (optimize.system_run.design_and_certify with design.systems.smsp_system: SLSQP, the margin
+   grid refined, the relaxed problem if it fails, margin retries), as ``hyde optimize smsp``.
 """
 from __future__ import annotations
 
@@ -18,14 +19,13 @@ import time
 from pathlib import Path
 
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
-from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
+from design.systems.smsp import paper_style_gains, with_unit_feedforward
+from design.systems.smsp_design import design_values, prefetch_demand
+from design.systems.smsp_system import SYSTEM, Requirements, design_parts
 from optimize.certify import DEFAULT_RECORDS, default_target, scheduler_map, shared_workers
-from design.contract.checks import Verification
-from optimize.smsp_result import result_dict, write_json_atomic
-from optimize.smsp import SMSPDuty, SMSPRequirements, prefetch_demand
-from optimize.smsp_certify import certify_design
-from optimize.smsp_point import SMSP_MAX_ITERATIONS, codesign_point
+from optimize.result_file import write_json_atomic
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
+from optimize.system_run import CANNOT_BE_MET, FAILED, Design, certify_design, design_and_certify, result_data
 from studies.console import check_workers, preflight
 from studies.plots import tracking_figure
 
@@ -48,6 +48,17 @@ def _row(name, p, cert):
             f"{cert.every.passed:3d}/{len(cert.seeds):<3d} {cert.every.lower_bound:6.3f}  {verdict}")
 
 
+def paper_design(structure: str) -> Design:
+    """The paper's hardware with eq. 11's gains (feedback) or with hyde's feedforward added."""
+    case = SYSTEM.case(requirements=Requirements(structure=structure))
+    paper = case.parameters.hardware()
+    gains = paper_style_gains(paper)
+    if structure == WITH_FEEDFORWARD:
+        gains = with_unit_feedforward(gains, paper)
+    names = {v.name for v in SYSTEM.variables(case)}
+    return Design(SYSTEM.name, case, {k: v for k, v in design_values(paper, gains).items() if k in names})
+
+
 def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAULT_RECORDS,
          workers: int | None = None) -> int:
     """Run the demo into out: exit code 0 when the co-design solve converged and every design was
@@ -55,37 +66,31 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     out = Path(out)
     workers = check_workers(workers or min(4, os.cpu_count() or 1), None)
     preflight(out, records, default_target(records))
-    req, duty, paper = SMSPRequirements(), SMSPDuty(), SMSPParams()
+    case = SYSTEM.case()
     say("hyde demo: SMSP heave/pitch masts, sea state 5, destroyer, time scale 0.5 (seeds/000)")
-    designs = []
+    designs = [("paper design, eq. 11 feedback", paper_design(FEEDBACK_ONLY)),
+               ("paper hardware, feedforward", paper_design(WITH_FEEDFORWARD))]
     started = time.perf_counter()
-    fb = paper_style_gains(paper)
-    designs.append(("paper design, eq. 11 feedback", paper, fb, FEEDBACK_ONLY, None))
-    designs.append(("paper hardware, feedforward", paper, with_unit_feedforward(fb, paper), WITH_FEEDFORWARD, None))
-    certs = {}
     with shared_workers(workers) as scheduler:
-        say(f"  [1/2] co-designing on {duty.design_records} design record(s) ...")
-        prefetch_demand(duty, paper.mast_spacing_m, scheduler_map(scheduler))  # the pump rows' training records
-        options = SolverOptions(max_wall_time_s=max_time_s, max_iterations=SMSP_MAX_ITERATIONS, progress_every=10)
-        row = codesign_point(paper, req, duty, structure=WITH_FEEDFORWARD, options=options, records=records,
-                             keep_objects=True, certify_options={"workers": workers, "scheduler": scheduler})
-        outcome = row.get("_outcome")
-        if outcome is None:  # requirements shown infeasible before any solve
-            say(f"        {row['reason']}")
+        say(f"  [1/2] co-designing on {case.duty.design_records} design record(s) ...")
+        # the pump rows' training records, on the workers
+        prefetch_demand(case.duty.smsp(), case.parameters.mast_spacing_m, scheduler_map(scheduler))
+        options = SolverOptions(max_wall_time_s=max_time_s, progress_every=10)
+        optimum = design_and_certify(SYSTEM, case, options, records=records, workers=workers, scheduler=scheduler,
+                                     progress=lambda line: say(f"        {line}"))
+        say(f"        {'; '.join(optimum.attempts)}; {optimum.solve.wall_time_s:.1f} s")
+        if optimum.verdict in (FAILED, CANNOT_BE_MET) or optimum.certification is None:
+            say(f"        verdict: {optimum.verdict.upper()}: {optimum.reason}")
             return 1
-        s = outcome.solve
-        say(f"        {'; '.join(outcome.attempts)}; {s.wall_time_s:.1f} s")
-        if row.get("_cert") is not None:
-            certs["co-designed optimum"] = row["_cert"]
-        designs.append(("co-designed optimum", outcome.params, outcome.gains, WITH_FEEDFORWARD, outcome))
-        say(f"  [2/2] certifying each design on {records} unseen records (seeds {duty.verify_seed}-"
-            f"{duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
+        designs.append(("co-designed optimum", optimum))
+        say(f"  [2/2] certifying each design on {records} unseen records (seeds {case.duty.verify_seed}-"
+            f"{case.duty.verify_seed + records - 1}, {workers} workers; the paper's designs stop once they cannot pass, "
             f"the optimum runs every record) ...")
-        for name, p, gains, structure, oc in designs:
-            if name not in certs:  # the optimum was certified on its road, retries included
-                certs[name] = certify_design(p, gains, structure, req, duty, records, workers=workers,
-                                             scheduler=scheduler, stop_early=oc is None)
-            say(f"        {name}: {certs[name].summary()}")
+        for name, design in designs:
+            if design.certification is None:  # the optimum was certified on its road, retries included
+                design.certification = certify_design(SYSTEM, design.case, design.values, records, workers=workers,
+                                                      scheduler=scheduler)
+            say(f"        {name}: {design.certification.summary()}")
 
     say("")
     say(f"{'design':34s} {'pump':>7s} {'accum':>7s} {'supply':>7s} {'bore':>6s} {'valve':>7s} {'heave':>9s} "
@@ -93,34 +98,38 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     say(f"{'':34s} {'kW':>7s} {'L':>7s} {'MPa':>7s} {'mm':>6s} {'L/min':>7s} {'worst mm':>9s} {'worst deg':>8s} "
         f"{'passed':>7s} {'>=':>6s}")
     traces, summary = {}, []
-    for name, p, gains, structure, oc in designs:
-        cert = certs[name]
+    for name, design in designs:
+        cert, structure = design.certification, design.case.requirements.structure
+        p, _ = design_parts(design.case, design.values)
         say(_row(name, p, cert))
-        if cert.traces:
-            traces[f"{name} (record {cert.worst_seed})"] = cert.traces[max(cert.traces)]
+        if cert.worst_seed is not None:  # the worst record's 22 kN payload, as the figure always showed it
+            trace = SYSTEM.simulate_record(design.case, design.values, cert.worst_seed)[1]
+            if trace:
+                traces[f"{name} (record {cert.worst_seed})"] = trace[max(trace)]
         slug = name.split(",")[0].replace(" ", "_") + "_" + structure
-        worst = Verification(list(cert.static) + list(cert.worst_checks), cert.traces)
-        write_json_atomic(out / f"{slug}.json", result_dict(oc, p, gains, structure, req, duty, worst, name,
-                                                            certification=cert))
+        write_json_atomic(out / f"{slug}.json", result_data(SYSTEM, design, name))
         summary.append({"design": name, "structure": structure, "pump_power_kw": p.pump_power_w / 1e3,
                         "accumulator_volume_l": p.accumulator_volume_m3 * 1e3, "certified": cert.passed,
                         "records_passed": cert.every.passed, "records": len(cert.seeds),
                         "pass_probability_lower_bound": cert.every.lower_bound, "worst_seed": cert.worst_seed,
                         "failed": [getattr(f, "requirement") for f in cert.failed], "result_file": f"{slug}.json"})
     say("")
-    for name, cert in certs.items():
+    for name, design in designs:
+        cert = design.certification
         if not cert.passed:
             say(f"{name}: {cert.summary()}")
             for line in cert.lines()[1:]:
                 if line.startswith("FAIL"):
                     say("  " + line)
+    req = case.requirements
     fig = tracking_figure(traces, req.heave_tolerance_m, req.pitch_tolerance_rad, out / "tracking.png",
                           "SMSP, sea state 5, destroyer, time scale 0.5: each design's worst unseen record")
     write_json_atomic(out / "summary.json", {"designs": summary, "records": records,
                                              "wall_time_s": time.perf_counter() - started})
     say(f"wrote {fig}, {out / 'summary.json'} and one result file per design in {out}/")
-    optimum = certs["co-designed optimum"]
-    say(f"co-designed optimum: {'certified' if optimum.passed else 'NOT certified'} "
-        f"({optimum.every.passed}/{len(optimum.seeds)} records, P(pass) >= {optimum.every.lower_bound:.3f}, "
-        f"target {optimum.target:g}), {outcome.params.pump_power_w / 1e3:.1f} kW against the paper's 90 kW")
-    return 0 if s.success else 1
+    cert = optimum.certification
+    p, _ = design_parts(optimum.case, optimum.values)
+    say(f"co-designed optimum: {'certified' if cert.passed else 'NOT certified'} "
+        f"({cert.every.passed}/{len(cert.seeds)} records, P(pass) >= {cert.every.lower_bound:.3f}, "
+        f"target {cert.target:g}), {p.pump_power_w / 1e3:.1f} kW against the paper's 90 kW")
+    return 0 if optimum.solve.success else 1

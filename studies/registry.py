@@ -6,7 +6,7 @@ line, the calibration app and the tests can all read it without importing each o
 """
 
 SYSTEMS = {
-    "smsp": "studies.smsp_app",
+    "smsp": "design.systems.smsp_system",
     "flexjoint": "design.systems.flexjoint_system",
     "cabin": "design.systems.cabin_system",
     "servo": "design.systems.merritt_servo",

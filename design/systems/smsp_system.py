@@ -27,7 +27,7 @@ from functools import lru_cache
 import numpy as np
 
 from design.contract.schema import DIMENSIONLESS
-from design.contract.system import Declared, DutyRecords, Model, Objective, System, Trace, quantity
+from design.contract.system import Declared, DutyRecords, Model, Objective, Sweep, System, Trace, quantity
 from design.control.cartesian import STRUCTURES, WITH_FEEDFORWARD
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems import smsp_checks
@@ -278,6 +278,8 @@ class SMSPSystem(System):
     Parameters, Requirements, Duty = Parameters, Requirements, Duty
     objective = Objective("installed pump power (Requirements.objective)", "10 kW", "kW", OBJECTIVE_SCALE)
     solver_method = "slsqp"  # 17 variables against ~23,000 rows (BENCHMARKS.md, "The solve's cost")
+    sweep = Sweep("heave_tolerance_m", (4.0e-3, 5.0e-3, 6.4e-3, 8.0e-3), (6.4e-3, 8.0e-3))
+    """hyde study smsp: the least pump against the heave tolerance (smsp-pareto's pump_vs_tolerance)."""
     refinements = GRID_REFINEMENTS
 
     def variables(self, case):
@@ -295,18 +297,20 @@ class SMSPSystem(System):
         p, gains = design_parts(case, design)
         return smsp_checks.static_checks(p, gains, case.requirements.structure, problem(case).requirements)
 
-    def _records(self, case, design, seed):
+    def simulate_record(self, case, design, seed):
+        """(checks, {payload label: design.systems.smsp_simulate.Trace}) of the nonlinear loop on
+        record ``seed`` at the lightest and the heaviest payload (smsp_checks.record_checks)."""
         p, gains = design_parts(case, design)
         duty = problem(case).duty
         return smsp_checks.record_checks(p, gains, case.requirements.structure, problem(case).requirements,
                                          duty.profile("verify", seed))
 
     def record_checks(self, case, design, seed):
-        return self._records(case, design, seed)[0]
+        return self.simulate_record(case, design, seed)[0]
 
     def record_trace(self, case, design, seed):
         req = case.requirements
-        traces = self._records(case, design, seed)[1]
+        traces = self.simulate_record(case, design, seed)[1]
         t = next(iter(traces.values())).t_s if traces else np.zeros(1)
         return Trace(t, [
             ("heave tracking error [mm]", [(k, tr.heave_error_m * 1e3) for k, tr in traces.items()],

@@ -26,7 +26,8 @@ from optimize.smsp_verify import record_checks, static_checks
 from studies import smsp_app
 from studies.cli import main
 
-BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
+BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"  # the SMSP's own format (b8a73f6)
+CONTRACT_RESULT = Path(__file__).parents[1] / "data" / "smsp_demo_optimum.json"  # hyde demo's, on the contract
 SHORT_RECORD_S = 20.0
 LIGHT, HEAVY = "payload 0 kN", "payload 22 kN"
 STATIC_RULES = ("bladder pressure ratio (p_max <= 4 p0)", "pre-charge below the supply setting (p0 <= 0.9 Ps)")
@@ -109,15 +110,15 @@ def test_an_accumulator_that_empties_fails_hyde_verify(tmp_path, capsys):
 def test_a_result_file_missing_a_requirement_is_refused(tmp_path, capsys):
     """Exit 2 and one line naming the file and the field: the verification does not fall back
     on a default the file never stated."""
-    data = json.loads(BASELINE.read_text())
+    data = json.loads(CONTRACT_RESULT.read_text())
     del data["requirements"]["heave_tolerance_m"]
     path = tmp_path / "incomplete.json"
     path.write_text(json.dumps(data))
     code = main(["verify", str(path)])
     captured = capsys.readouterr()
     assert code == 2 and captured.out == ""
-    assert captured.err.strip() == (f"hyde: error: {path}: field 'requirements.heave_tolerance_m' is missing; "
-                                    "a result file must state every requirement")
+    assert captured.err.strip() == (f"hyde: error: {path}: [requirements] lacks heave_tolerance_m: a result file must "
+                                    "state every field it was designed with")
 
 
 def test_params_and_duty_may_still_take_their_defaults(tmp_path):

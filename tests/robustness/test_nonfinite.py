@@ -204,32 +204,33 @@ def test_simulation_names_the_nonfinite_state(baseline_design):
 
 def test_cli_prints_and_stores_the_diagnosis(tmp_path, capsys):
     """hyde optimize prints the solve's diagnosis (indented, line by line), result.json keeps it
-    under solver.diagnosis, and the verdict is "failed" (exit 4).  The solver and the verification
-    are stubbed; the ship given as " Frigate " is stored as the canonical "frigate"."""
+    under solver.diagnosis, and the verdict is "failed" (exit 4).  The solver is stubbed (the
+    one path's codesign: both the solve and its fallback fail); the ship given as " Frigate " is
+    stored as the canonical "frigate"."""
     import json
     from unittest import mock
 
-    from design.systems.smsp import SMSPParams, paper_style_gains
-    from optimize.certify import tally
-    from optimize import smsp_point
-    from optimize.smsp import CodesignOutcome
+    from design.contract.constraints import ConstraintSet
+    from design.systems.smsp_system import SYSTEM
+    from optimize import system_run
     from optimize.solve import SolveOutcome
     from optimize.system_run import EXIT_CODES, FAILED
     from studies import cli
 
-    p = SMSPParams()
     diagnosis = ("Ipopt status Invalid_Number_Detected; non-finite values or derivatives:\n"
                  "at the starting point:\n  constraint 'x' is NaN at t = 0.00 s")
-    solve_outcome = SolveOutcome(status="Invalid_Number_Detected", success=False, iterations=0, wall_time_s=0.1,
-                                 values={}, objective=0.0, diagnosis=diagnosis)
-    outcome = CodesignOutcome(None, solve_outcome, p, paper_style_gains(p), attempts=["stub"])
-    certification = tally([], [], 0.9, 0.95, 50)
-    with mock.patch.object(smsp_point, "optimize", lambda problem, options, initial=None, fallback_exact=True: outcome), \
-            mock.patch.object(smsp_point, "certify_design", lambda *a, **k: certification):
+
+    def failed_solve(system, case, options=None, initial=None, fallback=True):
+        values = SYSTEM.initial_guess(case)
+        solve = SolveOutcome(status="Invalid_Number_Detected", success=False, iterations=0, wall_time_s=0.1,
+                             values=values, objective=0.0, diagnosis=diagnosis)
+        return system_run.Design(system.name, case, values, solve, ["stub"])
+
+    with mock.patch.object(system_run, "codesign", failed_solve), \
+            mock.patch.object(system_run, "check_contract", lambda system, case: ConstraintSet()):
         code = cli.main(["optimize", "smsp", "--ship", " Frigate ", "--structure", "feedback", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert code == EXIT_CODES[FAILED] and "verdict: FAILED" in out
-    assert "frigate" in out.splitlines()[0]
     assert "  diagnosis:\n    Ipopt status Invalid_Number_Detected; non-finite values or derivatives:\n" \
            "    at the starting point:\n      constraint 'x' is NaN at t = 0.00 s\n" in out
     data = json.loads((tmp_path / "result.json").read_text())

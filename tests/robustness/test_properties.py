@@ -3,7 +3,8 @@
 Three families, each drawn by hypothesis with modest example counts (the folder runs in
 about two minutes on a shared 2-core machine):
 
-* the TOML configuration loader (``optimize.smsp_config.load_smsp_config``): whatever the
+* the TOML configuration loader of the SMSP's declarations (``design.contract.schema.load_config``
+  with ``design.systems.smsp_system``'s tables, as ``hyde optimize smsp --config`` reads them): whatever the
   file holds, the only exception is :class:`design.contract.schema.ConfigError`, every line of its
   message starts with the file's path and names the offending field (or says the file is
   not TOML), and near-miss keys and sections get a "did you mean" suggestion;
@@ -48,15 +49,23 @@ from design.systems.smsp import (
     hydraulic_mode,
     linearization_function,
 )
-from optimize.smsp import SMSPDuty
-from studies import cli, smsp_app
+from design.systems.smsp_system import SYSTEM
+from studies import cli, system_app
 from studies.cli import SYSTEMS
-from design.contract.schema import ConfigError
-from optimize.smsp_config import SCHEMA, load_smsp_config
+from design.contract.schema import ON_BOUND, ConfigError, load_config, shown_unit
+
+SCHEMA = {"parameters": SYSTEM.Parameters.fields(), "requirements": SYSTEM.Requirements.fields(),
+          "duty": SYSTEM.Duty.fields()}
+DURATIONS = ("design_duration_s", "verify_duration_s")  # 0 (the duty's own length) or 5 s to 7200 s
+
+
+def load_smsp_config(path):
+    """The Case of a TOML file of the SMSP's tables, over the defaults (hyde optimize smsp --config)."""
+    return SYSTEM.case_from_tables(load_config(path, SCHEMA), str(path))
 
 FAST = settings(max_examples=75, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FEW = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-BASELINE_RESULT = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
+BASELINE_RESULT = Path(__file__).parents[1] / "data" / "smsp_demo_optimum.json"  # hyde demo's optimum, 29 records
 
 # TOML 1.0: "Arbitrary 64-bit signed integers ... should be accepted and handled losslessly.
 # If an integer cannot be represented losslessly, an error must be thrown."  Integers outside
@@ -129,19 +138,23 @@ def _config_error(workdir, text) -> tuple[str, list[str]]:
     return str(path), lines
 
 
-FIELDS = [(section, key, f) for section, table in SCHEMA.items() for key, f in table.items()]
+FIELDS = [(section, key, f) for section, table in SCHEMA.items() for key, f in table.items()
+          if f.kind is not str or f.choices is not None]  # free text (the refined grid's frequencies) aside
 NUMERIC = [(s, k, f) for s, k, f in FIELDS if f.kind in (float, int)]
 BOUNDED = [(s, k, f) for s, k, f in NUMERIC if f.low is not None and f.high is not None and f.choices is None]
 
 
 def _paren_unit(f) -> str:
-    return f" ({f.unit})" if f.unit else ""
+    unit = shown_unit(f.unit)  # a dimensionless field ("1") shows none
+    return f" ({unit})" if unit else ""
 
 
 def in_range(f):
     """A value ``f`` accepts."""
     if f.choices is not None:
         return st.sampled_from(f.choices)
+    if f.name in DURATIONS:
+        return st.one_of(st.just(0.0), st.floats(5.0, f.high, allow_nan=False))
     if f.kind is float:
         return st.floats(f.low, f.high, allow_nan=False)
     return st.integers(int(f.low), int(f.high))
@@ -191,7 +204,7 @@ def test_out_of_range_names_the_field_and_the_range(workdir, entry, data):
     m = re.search(r"is out of range; allowed (\S+) to (\S+)(.*)$", lines[0])
     assert m, lines[0]
     assert float(m.group(1)) == pytest.approx(f.low, rel=1e-5) and float(m.group(2)) == pytest.approx(f.high, rel=1e-5)
-    assert m.group(3) == (f" {f.unit}" if f.unit else "")
+    assert m.group(3) == (f" {shown_unit(f.unit)}" if shown_unit(f.unit) else "")
 
 
 @FAST
@@ -276,10 +289,6 @@ def test_every_mistake_gets_its_own_line(workdir, entries, data):
 
 
 # --- valid configurations load and land in the right dataclass field -------------------------
-PARAM_NAMES = {f.name for f in fields(SMSPParams)}
-DUTY_NAMES = {f.name for f in fields(SMSPDuty)}
-
-
 @FAST
 @given(st.data())
 def test_valid_values_load_into_the_dataclasses(workdir, data):
@@ -288,13 +297,12 @@ def test_valid_values_load_into_the_dataclasses(workdir, data):
     for section, key, f in chosen:
         doc.setdefault(section, {})[key] = data.draw(in_range(f))
     _, load = _load(workdir, toml_document(doc))
-    params, req, duty = load()
-    for key, value in doc.get("params", {}).items():
-        assert key in PARAM_NAMES and getattr(params, key) == value
-    for key, value in doc.get("duty", {}).items():
-        assert key in DUTY_NAMES and getattr(duty, key) == value
+    case = load()
+    for section, table in doc.items():
+        for key, value in table.items():
+            assert getattr(getattr(case, section), key) == value
     if "payload_kg" in doc.get("requirements", {}):
-        assert max(req.payloads_kg) == doc["requirements"]["payload_kg"]
+        assert max(case.requirements.smsp(case.parameters.hardware()).payloads_kg) == doc["requirements"]["payload_kg"]
 
 
 # --- anything at all in the file: ConfigError naming the file, or a successful load ----------
@@ -336,27 +344,27 @@ def test_missing_file_names_the_file(workdir):
 def test_integer_beyond_float_range_is_a_config_error(workdir):
     """Was a bug: float(int) raised OverflowError (a traceback from hyde optimize --config).
     The line names the field, the value abbreviated, and the range."""
-    path, lines = _config_error(workdir, "[params]\nbore_m = " + "9" * 400 + "\n")
-    assert lines == [f"{path}: [params] bore_m = 99999...999 (400 digits) is out of range; allowed 0.02 to 0.3 m"]
+    path, lines = _config_error(workdir, "[parameters]\nbore_m = " + "9" * 400 + "\n")
+    assert lines == [f"{path}: [parameters] bore_m = 99999...999 (400 digits) is out of range; allowed 0.02 to 0.3 m"]
 
 
 def test_integer_beyond_the_str_digit_limit_is_a_config_error(workdir):
     """Was a bug: tomllib's plain ValueError (int() past the 4300-digit limit) escaped."""
-    path, lines = _config_error(workdir, "[params]\nbore_m = " + "9" * 5000 + "\n")
+    path, lines = _config_error(workdir, "[parameters]\nbore_m = " + "9" * 5000 + "\n")
     assert len(lines) == 1 and lines[0].startswith(f"{path}: not valid TOML: an integer has more than ")
 
 
 def test_nesting_too_deep_is_a_config_error(workdir):
     """tomllib recurses per nested array: RecursionError, not a TOMLDecodeError."""
-    path, lines = _config_error(workdir, "[params]\nbore_m = " + "[" * 5000 + "\n")
+    path, lines = _config_error(workdir, "[parameters]\nbore_m = " + "[" * 5000 + "\n")
     assert lines == [f"{path}: not valid TOML: arrays or tables nested too deeply"]
 
 
 def test_unknown_section_with_a_newline_is_one_line(workdir):
     """Was a bug: the name was printed raw; now a name that is not a bare TOML key is shown by repr."""
-    path, lines = _config_error(workdir, '["par\\nams"]\nbore_m = 0.1\n')
+    path, lines = _config_error(workdir, '["param\\neters"]\nbore_m = 0.1\n')
     assert len(lines) == 1 and "\n" not in lines[0]
-    assert lines[0] == f"{path}: unknown section ['par\\nams']; did you mean [params]?"
+    assert lines[0] == f"{path}: unknown section ['param\\neters']; did you mean [parameters]?"
 
 
 @FAST
@@ -365,7 +373,7 @@ def test_ship_is_matched_like_the_command_line(workdir, ship, case, pad):
     """--ship " Frigate " is accepted by the command line; the configuration accepts it too,
     and stores the canonical name."""
     _, load = _load(workdir, toml_document({"duty": {"ship": pad + case(ship) + pad}}))
-    assert load()[2].ship == ship
+    assert load().duty.ship == ship
 
 
 # =========================================================================================
@@ -379,7 +387,8 @@ def run_cli(argv):
     """(exit code, stdout, stderr) of ``studies.cli.main(argv)`` with the solver and the
     verification replaced by tripwires."""
     out, err = io.StringIO(), io.StringIO()
-    with mock.patch.object(smsp_app, "codesign_point", _tripwire), mock.patch.object(smsp_app, "certify_design", _tripwire), \
+    with mock.patch.object(system_app, "design_and_certify", _tripwire), \
+            mock.patch.object(system_app, "certify_design", _tripwire), \
             contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             code = cli.main(argv)
@@ -403,11 +412,13 @@ def bad_option():
     """The argv fragment of one option that must be refused (by argparse or by main)."""
     return st.one_of(
         st.integers(-10**6, 10**6).filter(lambda s: s not in SEA_STATES).map(lambda s: ["--sea-state", str(s)]),
-        st.sampled_from(["5.0", "five", "", "0x5", "4 5"]).map(lambda s: ["--sea-state", s]),
+        # a declared whole number takes "5.0" (studies.console.declared_type), never "5.5"
+        st.sampled_from(["5.5", "five", "", "0x5", "4 5"]).map(lambda s: ["--sea-state", s]),
         # the command line accepts a ship name in any case, with spaces around it
         st.text(min_size=0, max_size=10).filter(lambda s: s.strip().lower() not in SHIPS).map(lambda s: ["--ship", s]),
         bad_time_scale().map(lambda s: ["--time-scale", s]),
-        st.text(max_size=10).filter(lambda s: s not in STRUCTURES).map(lambda s: ["--structure", s]),
+        # a declared choice is matched stripped and case-insensitively, as the ship is
+        st.text(max_size=10).filter(lambda s: s.strip().lower() not in STRUCTURES).map(lambda s: ["--structure", s]),
         st.sampled_from(["--max-time", "--max-iterations"]).flatmap(
             lambda o: st.sampled_from(["x", "", "1.5.2"]).map(lambda v: [o, v])),
         st.sampled_from(["--frobnicate", "--sea-state", "--ship"]).map(lambda o: [o]),  # unknown / missing value
@@ -419,7 +430,8 @@ def _optimize_switches() -> list[str]:
     --exact-hessian)."""
     import argparse
 
-    return sorted(opt for a in smsp_app.build_parser()._actions if isinstance(a, argparse._StoreTrueAction)
+    return sorted(opt for a in system_app.build_parser(SYSTEM, "hyde optimize smsp")._actions
+                  if isinstance(a, argparse._StoreTrueAction)
                   for opt in a.option_strings if opt.startswith("--"))
 
 
@@ -482,7 +494,7 @@ def test_optimize_refuses_missing_or_bad_config(workdir, config, good):
     else:
         path = workdir / "cli_config.toml"
         if config[0] == "bytes":
-            path.write_bytes(b"[params]\nbore_m = \x00" + config[1])  # never valid TOML
+            path.write_bytes(b"[parameters]\nbore_m = \x00" + config[1])  # never valid TOML
         else:
             (section, key, _), value = config[1]
             path.write_text(toml_document({section: {key: value}}))
@@ -496,7 +508,7 @@ def _baseline_text() -> str:
     return BASELINE_RESULT.read_text()
 
 
-REQUIRED = ("format", "structure", "params", "requirements", "duty", "design")
+REQUIRED = ("format", "parameters", "requirements", "duty", "design")
 
 
 @st.composite
@@ -516,17 +528,18 @@ def corrupt_result(draw):
     if kind == "drop field":
         data.pop(draw(st.sampled_from(REQUIRED)))
     elif kind == "field type":
-        key = draw(st.sampled_from(["structure", "params", "requirements", "duty", "design"]))
-        data[key] = draw(st.one_of(st.integers(), st.lists(st.integers(), max_size=2), st.none())
-                         if key != "structure" else st.one_of(st.integers(), st.text(max_size=8).filter(
-                             lambda s: s not in STRUCTURES)))
+        key = draw(st.sampled_from(["parameters", "requirements", "duty", "design"]))
+        data[key] = draw(st.one_of(st.integers(), st.lists(st.integers(), max_size=2), st.none()))
     elif kind == "design value":
         name = draw(st.sampled_from(sorted(data["design"])))
         entry = data["design"][name]
         entry["value"] = draw(st.one_of(
             st.text(max_size=4), st.booleans(), st.none(), st.lists(st.integers(), max_size=2),
-            st.floats(max_value=entry["lower"], exclude_max=True, allow_nan=False, allow_infinity=False),
-            st.floats(min_value=entry["upper"], exclude_min=True, allow_nan=False, allow_infinity=False)))
+            # beyond rounding: a value within schema.ON_BOUND of the range of a bound is put on it
+            st.floats(max_value=entry["lower"] - 2 * ON_BOUND * (entry["upper"] - entry["lower"]),
+                      allow_nan=False, allow_infinity=False),
+            st.floats(min_value=entry["upper"] + 2 * ON_BOUND * (entry["upper"] - entry["lower"]),
+                      allow_nan=False, allow_infinity=False)))
     elif kind == "design missing":
         data["design"].pop(draw(st.sampled_from(sorted(data["design"]))))
     else:
@@ -555,12 +568,14 @@ def test_verify_refuses_missing_or_corrupt_result(workdir, case):
 # call float() on "params" and pass "requirements" and "duty" to the dataclasses as they were,
 # so these files loaded and failed later (the last column), with a traceback or as a failed
 # verification; now each is refused on load, naming the file and the field.
+# (The SMSP's own result format had "params" and a tuple of payloads; the rows name the same damage
+# in the contract's format, which hyde verify smsp reads now.)
 FIELD_DAMAGE = [
-    ("requirements", "payloads_kg", 5, "TypeError in design/systems/smsp.py plant_family: 'int' object is not iterable"),
+    ("requirements", "payload_kg", [5], "TypeError in design/systems/smsp.py plant_family: 'int' object is not iterable"),
     ("requirements", "damping", "x", "TypeError in optimize/smsp_verify.py linear_checks: '>=' between float and str"),
     ("duty", "time_scale", None, "TypeError in studies/cli.py run_verify: f'{duty.time_scale:g}' of None"),
-    ("params", "mast_spacing_m", 0, "ZeroDivisionError in design/systems/smsp.py cartesian_transform"),
-    ("params", "viscous_friction_ns_m", "nan", "float('nan') accepted; numpy.roots in verify then gives 'hyde: error: Array must not contain infs or NaNs': exit 2, naming neither file nor field"),
+    ("parameters", "mast_spacing_m", 0, "ZeroDivisionError in design/systems/smsp.py cartesian_transform"),
+    ("parameters", "viscous_friction_ns_m", "nan", "float('nan') accepted; numpy.roots in verify then gives 'hyde: error: Array must not contain infs or NaNs': exit 2, naming neither file nor field"),
 ]
 
 
@@ -949,17 +964,17 @@ def test_frequency_can_rise_with_payload_when_overdamped():
 
 
 def test_plant_family_outside_the_stroke_is_refused(workdir):
-    """Was a bug: [params] stroke_m = 0.5 is inside the schema (0.5 to 10 m) but the family's
+    """Was a bug: [parameters] stroke_m = 0.5 is inside the schema (0.5 to 10 m) but the family's
     offsets are +-1.2 m from mid-stroke, so the 'low' plants sat at x = -0.95 m, a negative oil
     volume; hydraulic_mode's floor returned w = 0.001 rad/s and zeta = -6725, finite, and
-    SMSPProblem.build() succeeded.  Now optimize.smsp.check_plant_family refuses it, naming
+    SMSPProblem.build() succeeded.  Now smsp_design.check_plant_family refuses it, naming
     plant_offsets_m, the value and the allowed range, and the heave travel that does not fit."""
-    from optimize.smsp import InfeasibleRequirements, SMSPProblem
+    from design.systems.smsp_design import InfeasibleRequirements
+    from design.systems.smsp_system import problem
 
-    _, load = _load(workdir, "[params]\nstroke_m = 0.5\n")
-    params, req, duty = load()
+    _, load = _load(workdir, "[parameters]\nstroke_m = 0.5\n")
     with pytest.raises(InfeasibleRequirements, match="stroke") as info:
-        SMSPProblem(params, req, duty).build()
+        problem(load()).build()
     lines = str(info.value).splitlines()
     assert lines == [
         "plant_offsets_m = -1.2 m puts a plant outside the cylinder (stroke_m = 0.5 m); allowed -0.24 to 0.24 m "

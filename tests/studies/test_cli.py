@@ -3,9 +3,11 @@ import pytest
 
 from design.control.cartesian import FEEDBACK_ONLY
 from design.systems.smsp import SMSPParams, paper_style_gains
-from optimize.smsp_result import result_dict, write_json_atomic
-from optimize.smsp import SMSPDuty, SMSPRequirements
-from optimize.system_run import CANNOT_BE_MET, EXIT_CODES
+from design.systems.smsp_design import design_values
+from design.systems.smsp_system import SYSTEM as SMSP
+from design.systems.smsp_system import Requirements as SMSPRequirements
+from optimize.result_file import write_json_atomic
+from optimize.system_run import Design, result_data
 from studies.cli import main
 from studies.registry import SYSTEMS
 
@@ -16,27 +18,33 @@ def _run(capsys, *argv):
     return code, out.out, out.err
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["optimize", "smsp", "--ship", "cruiser"], "ship = 'cruiser' is not a known ship; choose one of: carrier, destroyer, frigate"),
-    (["optimize", "smsp", "--sea-state", "9"], "sea_state = 9 is not tabulated; allowed: 4, 5, 6"),
-    (["optimize", "smsp", "--time-scale", "0"], "time_scale = 0.0 must be between 0.1 and 2.0"),
+def test_an_unknown_system_is_refused_naming_the_registry(capsys):
     # the registry, not a list written here: a system added by its registry line passes this test
-    (["optimize", "rocket"], f"system = 'rocket' is not available; choose one of: {', '.join(SYSTEMS)}"),
-    (["optimize", "smsp", "--structure", "pid"], "structure = 'pid' is not allowed; choose one of: feedback, feedforward"),
-])
-def test_bad_arguments(capsys, argv, message):
-    code, _, err = _run(capsys, *argv)
+    code, _, err = _run(capsys, "optimize", "rocket")
     assert code == 2
-    assert err.strip() == f"hyde: error: {message}"
+    assert err.strip() == f"hyde: error: system = 'rocket' is not available; choose one of: {', '.join(SYSTEMS)}"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--ship", "cruiser"], "argument --ship: cruiser is not allowed; choose one of: carrier, destroyer, frigate"),
+    (["--sea-state", "9"], "argument --sea-state: 9 is not allowed; choose one of: 4, 5, 6"),
+    (["--time-scale", "0"], "argument --time-scale: 0 is out of range; allowed 0.1 to 2"),
+    (["--structure", "pid"], "argument --structure: pid is not allowed; choose one of: feedback, feedforward"),
+])
+def test_bad_smsp_arguments_are_refused_as_they_are_parsed(capsys, argv, message):
+    """The SMSP's options are its declarations (design/systems/smsp_system.py), checked by argparse."""
+    code, _, err = _run(capsys, "optimize", "smsp", *argv)
+    assert code == 2
+    assert err.strip().splitlines()[-1] == f"hyde optimize smsp: error: {message}"
 
 
 def test_bad_config(capsys, tmp_path):
     cfg = tmp_path / "bad.toml"
-    cfg.write_text("[params]\nbore_m = -0.1\n[duty]\nship = 'cruiser'\n[requirments]\nx = 1\n")
+    cfg.write_text("[parameters]\nbore_m = -0.1\n[duty]\nship = 'cruiser'\n[requirments]\nx = 1\n")
     code, _, err = _run(capsys, "optimize", "smsp", "--config", str(cfg))
     assert code == 2
     lines = err.strip().splitlines()
-    assert lines[0] == f"hyde: error: {cfg}: [params] bore_m = -0.1 is out of range; allowed 0.02 to 0.3 m"
+    assert lines[0] == f"hyde: error: {cfg}: [parameters] bore_m = -0.1 is out of range; allowed 0.02 to 0.3 m"
     assert f"{cfg}: [duty] ship = 'cruiser' is not allowed; choose one of: carrier, destroyer, frigate" in lines
     assert f"{cfg}: unknown section [requirments]; did you mean [requirements]?" in lines
 
@@ -49,19 +57,25 @@ def test_corrupt_result(capsys, tmp_path):
     assert err.startswith(f"hyde: error: {bad}: not valid JSON")
 
 
-def test_infeasible_sea_state_is_reported_not_raised(capsys, tmp_path):
-    """Sea state 6 on a destroyer needs 2.7 m of heave amplitude (Table 1): beyond the travel."""
-    code, out, _ = _run(capsys, "optimize", "smsp", "--sea-state", "6", "--out", str(tmp_path))
-    assert code == EXIT_CODES[CANNOT_BE_MET]
-    assert "verdict: CANNOT BE MET (exit 3): heave travel: the profile moves a mast 2.726 m from mid stroke" in out
+def test_infeasible_sea_state_is_refused_in_one_line(capsys, tmp_path):
+    """Sea state 6 on a destroyer needs 2.7 m of heave amplitude (Table 1): beyond the travel.  The
+    model refuses the case before any row is built (smsp_design.check_travel): one line, exit 2
+    (the one path has no verdict for requirements shown infeasible before the solve)."""
+    code, _, err = _run(capsys, "optimize", "smsp", "--sea-state", "6", "--out", str(tmp_path))
+    assert code == 2
+    assert err == ("hyde: error: heave travel: the profile moves a mast 2.726 m from mid stroke, beyond the "
+                   "+-1.500 m of the 3.00 m travel\n")
 
 
 def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
     """The paper's hardware with eq. 11 feedback alone cannot hold 6.4 mm on the time-scaled
     sea-state-5 record (0.1-0.5 m of error): hyde verify names the requirement and exits 1."""
     p = SMSPParams()
+    case = SMSP.case(requirements=SMSPRequirements(structure=FEEDBACK_ONLY))
+    names = {v.name for v in SMSP.variables(case)}
+    values = {k: v for k, v in design_values(p, paper_style_gains(p)).items() if k in names}
     path = tmp_path / "result.json"
-    write_json_atomic(path, result_dict(None, p, paper_style_gains(p), FEEDBACK_ONLY, SMSPRequirements(), SMSPDuty(), None))
+    write_json_atomic(path, result_data(SMSP, Design(SMSP.name, case, values), "paper design, eq. 11 feedback"))
     code, out, _ = _run(capsys, "verify", str(path), "--workers", "1")
     assert code == 1
     assert "FAIL  heave tracking error (payload 22 kN): 0/" in out
@@ -85,7 +99,7 @@ def test_optimize_then_verify_round_trip(capsys, tmp_path):
     assert code == (0 if cert["passed"] else 1)
     assert cert["records_asked"] == 50 and cert["seeds"][0] == 1001 and cert["target"] == 0.94
     assert data["design"]["pump_power_w"]["display_unit"] == "kW"
-    assert (tmp_path / "tracking.png").exists()
+    assert list(tmp_path.glob("worst_record.*"))
     again, out, _ = _run(capsys, "verify", str(tmp_path / "result.json"), "--workers", "2")
     assert again == code
     verdict = "CERTIFIED" if cert["passed"] else "NOT CERTIFIED"
