@@ -24,6 +24,7 @@ from studies.console import EXIT_FAILED, EXIT_OK, say
 from studies.reporting import save_figure_atomic, write_text_atomic
 
 PARAMS_FILE = "calibrated_params.toml"
+MAX_STARTS = 100  # each start is a full fit: the flexible joint's take 13 s
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("name", metavar="NAME", help=f"one of: {', '.join(CALIBRATIONS)}")
     parser.add_argument("data", nargs="?", default=None, help="CSV of measurements (default: the shipped thesis data)")
     parser.add_argument("--out", default=None, help="output directory (default results/calibrate-NAME)")
-    parser.add_argument("--starts", type=int, default=6, help="fit starts (the priors first, then random); default 6")
+    parser.add_argument("--starts", type=int, default=6, help=f"fit starts (the priors first, then random), 1 to {MAX_STARTS}; default 6")
     return parser
 
 
@@ -43,8 +44,8 @@ def run(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.name not in CALIBRATIONS:
         raise ValueError(f"name = {args.name!r} has no calibration; choose one of: {', '.join(CALIBRATIONS)}")
-    if args.starts < 1:
-        raise ValueError(f"starts = {args.starts} must be at least 1")
+    if not 1 <= args.starts <= MAX_STARTS:
+        raise ValueError(f"--starts = {args.starts} is out of range; allowed: 1 to {MAX_STARTS}")
     model = importlib.import_module(CALIBRATIONS[args.name])
     path = Path(args.data) if args.data else Path(str(model.shipped_data_path()))
     out = Path(args.out or f"results/calibrate-{args.name}")

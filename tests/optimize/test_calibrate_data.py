@@ -137,3 +137,10 @@ def test_comments_a_byte_order_mark_and_blank_lines_are_read(tmp_path):
     bad.write_bytes(b"# source\n# assumption\n" + cabin(replace=(1, "1.0,4,48,0")))
     with pytest.raises(ValueError, match=r"line 5, column 'sigma'"):  # two comment lines, the header, two rows
         cabin_calibration.load(bad)
+
+
+@pytest.mark.parametrize("starts", ["0", "-3", "101"])
+def test_a_start_count_out_of_range_is_one_line(tmp_path, capsys, starts):
+    assert cli.main(["calibrate", "cabin", "--starts", starts, "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip() == f"hyde: error: --starts = {starts} is out of range; allowed: 1 to 100"
+    assert not (tmp_path / "out").exists()
