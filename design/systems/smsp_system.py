@@ -255,6 +255,40 @@ class Duty(DutyRecords):
         return seeds
 
 
+def case_of(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, structure: str = WITH_FEEDFORWARD, *,
+            margins: DesignMargins | None = None, objective: str = "pump_power", supply_setting: str = PER_PAYLOAD):
+    """The Case of the model's own objects (the SMSP's road before the contract: its result files,
+    configurations and studies); refuses a plant family the declarations cannot state (payloads
+    other than none and one, offsets other than symmetric about mid stroke, more than two oils or
+    frictions), naming the field."""
+    payloads, offsets = tuple(req.payloads_kg), sorted(float(o) for o in req.plant_offsets_m)
+    if len(payloads) != 2 or payloads[0] != 0.0:
+        raise ValueError(f"payloads_kg = {payloads!r} cannot be declared; allowed: (0, payload_kg)")
+    if offsets not in ([0.0], [-offsets[-1], 0.0, offsets[-1]]):
+        raise ValueError(f"plant_offsets_m = {tuple(req.plant_offsets_m)!r} cannot be declared; allowed: "
+                         f"(-plant_offset_m, 0, plant_offset_m)")
+    for name in ("bulk_moduli_pa", "friction_factors"):
+        if len(getattr(req, name)) > 2:
+            raise ValueError(f"{name} = {getattr(req, name)!r} cannot be declared; allowed: at most two values")
+    moduli = tuple(req.bulk_moduli_pa) or (0.0,)
+    friction = tuple(req.friction_factors) or (1.0,)
+    margins = margins or DesignMargins()
+    requirements = Requirements(
+        **{k: getattr(req, k) for k in ("heave_tolerance_m", "pitch_tolerance_rad", "gain_margin_db", "phase_margin_deg",
+                                        "damping", "spool_headroom", "min_load_pressure_fraction", "heave_travel_m",
+                                        "max_supply_pressure_pa", "max_accumulator_volume_m3",
+                                        "accumulator_weight_kw_per_l")},
+        payload_kg=payloads[1], plant_offset_m=offsets[-1], bulk_modulus_low_pa=min(moduli),
+        bulk_modulus_high_pa=max(moduli), friction_factor_low=min(friction), friction_factor_high=max(friction),
+        structure=structure, objective=objective, supply_setting=supply_setting).with_margins(margins)
+    parameters = Parameters(**{f.name: getattr(params, f.name) for f in fields(SMSPParams)})
+    duty_table = {k: getattr(duty, k) for k in ("sea_state", "ship", "time_scale", "design_seed", "verify_seed",
+                                                "n_components", "design_records", "verify_records", "demand_seed",
+                                                "demand_records", "demand_quantile")}
+    return SYSTEM.case(parameters, requirements, Duty(**duty_table, design_duration_s=duty.design_duration_s or 0.0,
+                                                      verify_duration_s=duty.verify_duration_s or 0.0))
+
+
 @lru_cache(maxsize=8)
 def problem(case) -> SMSPProblem:
     """The model's problem of a case (kept: its records are sampled once)."""
@@ -354,4 +388,4 @@ class SMSPSystem(System):
 
 SYSTEM = SMSPSystem()
 
-__all__ = ["SYSTEM", "SMSPSystem", "Parameters", "Requirements", "Duty", "problem", "design_parts"]
+__all__ = ["SYSTEM", "SMSPSystem", "Parameters", "Requirements", "Duty", "case_of", "problem", "design_parts"]

@@ -13,7 +13,7 @@ from design.contract.variables import VariableSet
 from design.systems.smsp import SMSPParams
 from design.systems.smsp_design import DesignMargins, SMSPDuty, SMSPProblem, SMSPRequirements
 from design.systems.smsp_system import (
-    ONE_SETTING, OBJECTIVE_SCALE, SYSTEM, Duty, Parameters, Requirements, design_parts, problem,
+    ONE_SETTING, OBJECTIVE_SCALE, SYSTEM, Duty, Parameters, Requirements, case_of, design_parts, problem,
 )
 
 
@@ -109,3 +109,16 @@ def test_a_margin_short_between_the_grid_frequencies_refines_the_case_there():
     assert finer is not None and finer.requirements.refined_at_hz()
     assert problem(finer).margins.margin_grid_refined_at_hz == finer.requirements.refined_at_hz()
     assert SYSTEM.refined_case(finer, values) is None
+
+
+def test_the_models_own_objects_are_the_declared_case():
+    """case_of (the SMSP's result files and studies before the contract) gives back the defaults,
+    and a plant family the declarations cannot state is refused naming its field."""
+    assert case_of(SMSPParams(), SMSPRequirements(), SMSPDuty()) == SYSTEM.case()
+    spread = SMSPRequirements(bulk_moduli_pa=(5e8, 1e9), friction_factors=(0.5, 2.0), plant_offsets_m=(-1.0, 0.0, 1.0))
+    case = case_of(SMSPParams(), spread, SMSPDuty(verify_duration_s=20.0), "feedback",
+                   margins=DesignMargins(tracking_fraction=0.7))
+    assert case.requirements.smsp(SMSPParams()) == spread and case.duty.smsp() == SMSPDuty(verify_duration_s=20.0)
+    assert case.requirements.structure == "feedback" and case.requirements.tracking_fraction == 0.7
+    with pytest.raises(ValueError, match=r"^plant_offsets_m = \(-1.0, 0.5\) cannot be declared"):
+        case_of(SMSPParams(), SMSPRequirements(plant_offsets_m=(-1.0, 0.5)), SMSPDuty())

@@ -21,9 +21,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from design.systems.smsp_checks import record_checks, static_checks
+from design.systems.smsp_design import design_values
+from design.systems.smsp_system import SYSTEM, case_of
+from optimize.result_file import write_json_atomic
 from optimize.smsp_result import load_result
-from optimize.smsp_verify import record_checks, static_checks
-from studies import smsp_app
+from optimize.system_run import Design, result_data
+from studies import system_app
 from studies.cli import main
 
 BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"  # the SMSP's own format (b8a73f6)
@@ -50,9 +54,16 @@ def spoiled_copy(tmp_path: Path, **design_values) -> Path:
 
 
 def run_verify_one_record(path: Path, capsys) -> tuple[int, str]:
-    """``hyde verify`` of ``path`` on its first unseen record: (exit code, standard output)."""
-    args = smsp_app.build_parser().parse_args(["--records", "1", "--target", "0.04", "--workers", "1"])
-    code = smsp_app.run_verify(path, args)
+    """``hyde verify`` (the one path's, studies.system_app.run_verify) of the design in ``path``, an
+    SMSP result of the format before the contract, on its first unseen record: (exit code,
+    standard output)."""
+    p, gains, structure, req, duty, _ = load_result(path)
+    case = case_of(p, req, duty, structure)
+    contract = path.with_name(path.stem + "_contract.json")
+    write_json_atomic(contract, result_data(SYSTEM, Design(SYSTEM.name, case, design_values(p, gains))))
+    args = system_app.build_parser(SYSTEM, "hyde verify").parse_args(["--records", "1", "--target", "0.04",
+                                                                      "--workers", "1"])
+    code = system_app.run_verify(SYSTEM, contract, args)
     return code, capsys.readouterr().out
 
 
