@@ -7,9 +7,8 @@ parameters, requirements, duty and seeds) :func:`check` does two things:
    certification's seeds, stopping where it stopped): does the design still hold under today's
    model?
 2. it solves the case again on the road ``hyde optimize`` takes (the one path,
-   optimize.system_run.design_and_certify, for a contract system; the study point's road,
-   optimize.smsp_point.codesign_point, for the SMSP): has the optimum moved?  A design hyde did
-   not solve (no ``solver`` section: the demo's paper designs) is only certified again.
+   optimize.system_run.design_and_certify): has the optimum moved?  A design hyde did not solve
+   (no ``solver`` section: the demo's paper designs) is only certified again.
 
 It compares, side by side, the objective (default tolerance 1 %), every design variable (2 %)
 and every certification figure: each requirement's records passed and worst value, each static
@@ -30,7 +29,7 @@ import difflib
 import importlib
 import math
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from optimize.result_file import FORMAT, ResultFileError, read_result_file, require
@@ -148,11 +147,7 @@ class _Solved:
 
 def _refresh(name: str) -> str:
     """How to refresh a result file of system ``name``: its case in a config file, solved again."""
-    from studies.registry import SYSTEMS
-
-    contract = name in SYSTEMS and getattr(importlib.import_module(SYSTEMS[name]), "SYSTEM", None) is not None
-    tables = "parameters" if contract else "params"  # the SMSP's own config, before the contract, said [params]
-    return (f"refresh it: put the file's {tables}, requirements and duty tables in a TOML file and rerun "
+    return (f"refresh it: put the file's parameters, requirements and duty tables in a TOML file and rerun "
             f"hyde optimize {name} --config FILE --out DIR")
 
 
@@ -187,50 +182,6 @@ class _Contract:
                        design.solve.objective if design.solve is not None else None)
 
 
-class _SMSP:
-    """The SMSP on its study point's road (not on the contract yet)."""
-
-    name = "smsp"
-    consecutive_seeds = True  # optimize.smsp_certify certifies on a run of seeds from the duty's verify_seed
-    objective_unit, objective_factor = "kW", 1.0  # pump kW plus the accumulator and supply terms
-
-    def __init__(self, path):
-        from optimize.smsp import decision_variables, design_values
-
-        from optimize.smsp_result import load_result
-
-        self.p, self.gains, self.structure, self.req, self.duty, _ = load_result(path)
-        self.variables = decision_variables(self.req, self.structure)
-        self.values = design_values(self.p, self.gains)
-        self.excluded = set(self.duty.design_seeds_list()) | set(self.duty.demand_seeds())
-
-    def recertify(self, seeds, target, workers, scheduler, progress, stop_early):
-        from optimize.smsp_certify import certify_design
-
-        duty = replace(self.duty, verify_seed=seeds[0])
-        return certify_design(self.p, self.gains, self.structure, self.req, duty, len(seeds), target=target,
-                              workers=workers, scheduler=scheduler, progress=progress, stop_early=stop_early)
-
-    def resolve(self, records, target, workers, scheduler, progress) -> _Solved:
-        from design.systems.smsp import SMSPParams
-        from optimize.smsp import HARDWARE_VARIABLES, design_values
-        from optimize.smsp_point import SMSP_MAX_ITERATIONS, codesign_point
-        from optimize.solve import SolverOptions
-        from studies.smsp_app import point_verdict
-
-        # hyde optimize smsp starts from the default hardware; the file's are the optimum's
-        start = self.p.with_values(**{k: getattr(SMSPParams(), k) for k in HARDWARE_VARIABLES})
-        options = SolverOptions(max_iterations=SMSP_MAX_ITERATIONS, progress_every=PROGRESS_EVERY if progress else 0)
-        row = codesign_point(start, self.req, self.duty, structure=self.structure, options=options, records=records,
-                             keep_objects=True, certify_options={"target": target, "workers": workers,
-                                                                 "scheduler": scheduler, "progress": progress})
-        verdict, reason = point_verdict(row)
-        outcome = row.get("_outcome")
-        if outcome is None:
-            return _Solved(verdict, reason, {}, None)
-        return _Solved(verdict, reason, design_values(outcome.params, outcome.gains), outcome.solve.objective)
-
-
 def _known_system(data: dict, where: str) -> str:
     from studies.registry import SYSTEMS
 
@@ -241,18 +192,16 @@ def _known_system(data: dict, where: str) -> str:
     return name
 
 
-def _kind(data: dict, where: str, path):
-    """The system of a result file: a contract system, or the SMSP."""
+def _kind(data: dict, where: str):
+    """The system of a result file, on the contract."""
     from optimize.system_run import load_system
     from studies.registry import SYSTEMS
 
     name = _known_system(data, where)
-    module = importlib.import_module(SYSTEMS[name])
-    if getattr(module, "SYSTEM", None) is not None:
-        return _Contract(load_system(SYSTEMS[name]), data, where)
-    if name == "smsp":
-        return _SMSP(path)
-    raise BaselineError(f"{where}: hyde check does not know how to re-solve system {name!r}")
+    if getattr(importlib.import_module(SYSTEMS[name]), "SYSTEM", None) is None:
+        raise BaselineError(f"{where}: system {name!r} is not on the contract (design.contract.system): hyde check "
+                            f"cannot solve it again")
+    return _Contract(load_system(SYSTEMS[name]), data, where)
 
 
 # ---------------------------------------------------------------- reading the baseline
@@ -302,7 +251,7 @@ def _baseline(path) -> _Baseline:
         raise BaselineError(f"{where}: missing field 'certification' (written before hyde certified designs on unseen "
                             f"records); {_refresh(data['system'])}")
     try:
-        kind = _kind(data, where, path)
+        kind = _kind(data, where)
     except ValueError as exc:  # ResultFileError, ConfigError: a field of the file
         if not any(word in str(exc) for word in ("missing", "lacks")):
             raise
@@ -516,9 +465,6 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
         target = base.target if n == len(base.seeds) else default_target(n)
         passes_needed(n, target)  # refuses a record count that cannot show the target
         seeds = _check_seeds(base.seeds, n, base.excluded)
-        if getattr(base.kind, "consecutive_seeds", False) and seeds != list(range(seeds[0], seeds[0] + n)):
-            raise BaselineError(f"{base.where}: field 'certification.seeds' must be a run of consecutive seeds for "
-                                f"the {base.kind.name}; {_refresh(base.kind.name)}")
     except (ResultFileError, ValueError) as exc:  # BaselineError and ConfigError are ValueErrors
         line = " ".join(str(exc).split())
         return CheckResult(False, line, [], EXIT_BAD_INPUT)

@@ -240,29 +240,29 @@ def test_tolerances_from_the_command_line_and_a_toml_file(tmp_path):
         load_tolerances(toml)
 
 
-@pytest.mark.slow  # make demo's solve and certifications, then three checks: each a solve and two certifications
-def test_the_demos_optimum_passes_and_its_edits_fail(tmp_path):
-    """The issue's end: the demo's optimum stored as a baseline passes; its pump power edited by
-    5 % fails naming the pump; its heave tolerance tightened to 4.5 mm (its worst record leaves about
-    5.1 mm of the 6.4 allowed, README) fails naming the heave tracking error.  The edits are
-    checked on the first 29 of its 50 records (target 0.9), which is enough to show them."""
-    from optimize.baseline import check
-    from studies.demo import main as demo
+@pytest.mark.slow  # three checks of the SMSP optimum: each a solve and two certifications on 29 records
+def test_the_demos_stored_optimum_passes_and_its_edits_fail(tmp_path):
+    """The issue's end, on the demo's optimum as stored (tests/data/smsp_demo_optimum.json, hyde
+    demo's optimum certified 29/29): it passes; its pump power edited by 5 % fails naming the pump;
+    its heave tolerance tightened to 4.5 mm (its worst record leaves 5.39 mm of the 6.4 allowed)
+    fails naming the heave tracking error."""
+    from pathlib import Path
 
-    assert demo(tmp_path / "demo", workers=2) == 0
-    path = tmp_path / "demo" / "co-designed_optimum_feedforward.json"
+    from optimize.baseline import check
+
+    path = Path(__file__).parents[1] / "data" / "smsp_demo_optimum.json"
     result = check(path, workers=2)
     assert result.ok, result.report
 
     def more_pump(data):
         data["design"]["pump_power_w"]["value"] *= 1.05
 
-    result = check(_edited(path, tmp_path, more_pump), records=29, workers=2)
+    result = check(_edited(path, tmp_path, more_pump), workers=2)
     assert [d.name for d in result.failed] == ["pump_power_w"], result.report
 
     def tighter(data):
         data["requirements"]["heave_tolerance_m"] = 0.0045
 
-    result = check(_edited(path, tmp_path, tighter), records=29, workers=2)
+    result = check(_edited(path, tmp_path, tighter), workers=2)
     failed = [d.name for d in result.failed]
     assert "verdict" in failed and any(name.startswith("heave tracking error") for name in failed), result.report
