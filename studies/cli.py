@@ -194,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     _dispatcher(sub, "calibrate", CALIBRATIONS, "NAME", "calibrations", "name", "calibrate_args",
                 f"fit a system's model parameters to measurements ({', '.join(CALIBRATIONS)})",
                 "Fit a system's model parameters to measured data: estimates with 95 % intervals, correlation, "
-                "residuals, a figure, and a parameter file for hyde optimize NAME --params.")
+                "residuals, a figure, and calibrated_config.toml for hyde optimize NAME --config.")
     from studies.check_app import DESCRIPTION as CHECK_DESCRIPTION, add_arguments as add_check_arguments
 
     add_check_arguments(sub.add_parser("check", help="check a stored baseline: does it still hold, has the optimum moved",
