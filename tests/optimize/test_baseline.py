@@ -1,26 +1,34 @@
 """optimize.baseline.check on the servo's stored optimum (a solve and 29 records: seconds): the
 stored optimum passes, an edited design or a tightened requirement fails naming what moved, bad
-input is exit 2 with one line; on the SMSP demo's optimum in the slow suite."""
+input is exit 2 with one line; on the SMSP demo's optimum in the slow suite.
+
+tests/data/servo_baseline.json is the servo's default optimum as
+
+    .venv/bin/hyde optimize servo --records 29 --out DIR
+
+wrote it at 8b53e01 (byte for byte the file written at 7357ade): certified 29/29 (P(pass) >=
+0.902, target 0.9) after one margin retry, pump 4.831 L/min at 18.09 MPa.  A change to the
+servo's model or to the one path that moves it fails here first; refresh the file with that
+command when the move is meant.
+"""
 import json
+from pathlib import Path
 
 import pytest
 
 from design.systems.merritt_servo import SYSTEM
 from optimize.baseline import EXIT_BAD_INPUT, EXIT_DRIFT, EXIT_OK, load_tolerances, parse_tolerance, BaselineError
 from optimize.result_file import write_json_atomic
-from optimize.system_run import design_and_certify, result_data
+from optimize.system_run import result_data
 
 RECORDS = 29  # the fewest records that can show the quick target 0.9 (optimize.certify.QUICK_RECORDS)
+BASELINE = Path(__file__).parents[1] / "data" / "servo_baseline.json"
 
 
-@pytest.fixture(scope="module")
-def baseline(tmp_path_factory):
-    """The servo's default optimum, certified on 29 records, stored as result.json."""
-    design = design_and_certify(SYSTEM, SYSTEM.case(), records=RECORDS)
-    assert design.verdict == "certified", design.reason
-    path = tmp_path_factory.mktemp("servo") / "result.json"
-    write_json_atomic(path, result_data(SYSTEM, design))
-    return path
+@pytest.fixture
+def baseline():
+    """The servo's stored default optimum (the module docstring)."""
+    return BASELINE
 
 
 def _edited(baseline, tmp_path, edit):
@@ -31,11 +39,11 @@ def _edited(baseline, tmp_path, edit):
     return path
 
 
-def test_the_stored_optimum_passes_in_three_lines(baseline, capsys):
+def test_the_stored_optimum_passes_in_three_lines(capsys):
     from optimize.baseline import check
-    result = check(baseline)
-    assert capsys.readouterr().out == ""  # no progress asked for: nothing printed
+    result = check(BASELINE)
     assert result.ok, result.report
+    assert capsys.readouterr().out == ""  # no progress asked for: nothing printed
     assert result.exit_code == EXIT_OK and result.report.splitlines()[-1] == (
         "check: PASSED: the stored design still holds; the optimum has not moved beyond the tolerances")
     drifts = {d.name: d for d in result.drifts}
