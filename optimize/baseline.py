@@ -133,7 +133,7 @@ def _checked_tolerances(given: dict, known: list[str]) -> dict[str, float]:
     return out
 
 
-# ---------------------------------------------------------------- the two kinds of system
+# ---------------------------------------------------------------- the system, on the one path
 
 @dataclass
 class _Solved:
