@@ -2,7 +2,7 @@
 
 The accumulator-volume epsilon front of ``studies/smsp_pareto.py`` (installed pump power
 against the accumulator volume allowed), its points built by that study's own
-``point_problem``, each solved by ``optimize.smsp_point.codesign_point`` (Ipopt, L-BFGS with the
+``point_problem``, each solved by ``studies.smsp_row.solve_point`` (the one path) (Ipopt, L-BFGS with the
 exact-Hessian retry, 120 s per Ipopt run as ``SolverOptions``' default) without the
 verification simulation, which is the same cost either way.
 
@@ -26,7 +26,7 @@ import numpy as np
 
 from _common import DEFAULT_OUT, print_header, write_result
 from optimize.pareto import Front
-from optimize.smsp_point import codesign_point, design_from_row
+from studies.smsp_row import design_from_row, solve_point as codesign_point
 from optimize.solve import SolverOptions
 from studies.smsp_pareto import FRONTS, point_problem
 

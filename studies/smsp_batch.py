@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from optimize.certify import QUICK_RECORDS
-from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, hardware_summary,
+from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, hardware_summary,
                                  margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
@@ -39,14 +39,14 @@ def cases(quick: bool):
 
 def evaluate_case(spec: dict, previous: dict | None) -> dict:
     """One case (a runner task; ``previous`` unused): the configuration with the case's duty,
-    co-designed and certified by :func:`codesign_point`.  The row adds ship, sea state, time scale
+    co-designed and certified by :func:`studies.smsp_row.solve_point` (the one path).  The row adds ship, sea state, time scale
     and ``outcome``: "verified", "cannot be met" (infeasible requirements) or "failed"."""
     config = spec["config"]
     config = {**config, "duty": {**config.get("duty", {}), "sea_state": spec["sea_state"], "ship": spec["ship"],
                                  "time_scale": spec["time_scale"]}}
     params, req, duty = apply_config(config)
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
-    row = codesign_point(params, req, duty, structure=spec["structure"], options=options,
+    row = solve_point(params, req, duty, structure=spec["structure"], options=options,
                          margin_retries=spec.get("margin_retries", MARGIN_RETRIES))
     ok = bool(row.get("solved")) and bool(row.get("verified"))
     return {"ship": spec["ship"], "sea_state": spec["sea_state"], "time_scale": spec["time_scale"],

@@ -30,10 +30,12 @@ from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
 from optimize.certify import QUICK_RECORDS
 from optimize.smsp_multistart import starting_point, verdict
-from optimize.smsp_result import result_dict, write_json_atomic
+from design.systems.smsp_system import SYSTEM, case_of
+from optimize.result_file import write_json_atomic
+from optimize.system_run import Design, result_data
 from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
 from optimize.smsp import SMSPProblem, split_values
-from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, design_from_row,
+from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
                                  hardware_summary)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.smsp_verify import verify
@@ -71,25 +73,25 @@ def evaluate(spec: dict, previous: dict | None) -> dict:
     head = {"stage": stage, "case": spec["case"]}
     if stage == "start":
         initial = starting_point(SMSPProblem(params, req, duty, spec["structure"]), spec["start"], spec["seed"])
-        return {**head, **codesign_point(params, req, duty, structure=spec["structure"], initial=initial,
+        return {**head, **solve_point(params, req, duty, structure=spec["structure"], initial=initial,
                                          options=_options(spec), margin_retries=_retries(spec))}
     initial = spec["initial"]
     if stage == "catalogue":
         bounds = {k: (spec["fixed"][k], spec["fixed"][k]) for k in CATALOGUE_FIXED}
-        row = codesign_point(params, req, duty, structure=spec["structure"], bounds=bounds, initial=initial,
+        row = solve_point(params, req, duty, structure=spec["structure"], bounds=bounds, initial=initial,
                              options=_options(spec), margin_retries=_retries(spec))
         return {**head, "catalogue_parts": spec["parts"], **row}
     if stage == "robust":
         heavy, robust = max(req.payloads_kg), spec["robust"]
         req = replace(req, payloads_kg=tuple(m * robust["payload_factor"] if m == heavy else m for m in req.payloads_kg),
                       bulk_moduli_pa=tuple(robust["bulk_moduli_pa"]), friction_factors=tuple(robust["friction_factors"]))
-        row = codesign_point(params, req, duty, structure=spec["structure"], initial=initial, options=_options(spec),
+        row = solve_point(params, req, duty, structure=spec["structure"], initial=initial, options=_options(spec),
                              margin_retries=_retries(spec))
         return {**head, "plants": len(req.plants()), **row}
     if stage == "sensitivity":
         pert = next(p for p in PERTURBATIONS if p.name == spec["case"])
         params2, req2 = pert.apply(params, req)
-        row = codesign_point(params2, req2, duty, structure=spec["structure"], initial=initial, options=_options(spec),
+        row = solve_point(params2, req2, duty, structure=spec["structure"], initial=initial, options=_options(spec),
                              margin_retries=_retries(spec),
                              run_verification=False)
         return {**head, "step": pert.step(params, req), "unit": pert.unit, **row}
@@ -211,11 +213,12 @@ def _finish(out_dir, rows, ms, best, best_catalogue, sens, params, req, duty, st
     for label, r in (("best", best), ("catalogue", best_catalogue)):
         if r is None:
             continue
-        p, gains = split_values(design_from_row(r), params, structure)
-        r_req = req
-        v = verify(p, gains, structure, r_req, duty)
-        write_json_atomic(out_dir / f"{label}.json", result_dict(None, p, gains, structure, r_req, duty, v,
-                                                                  f"{label} design ({r['case']})"))
+        values = design_from_row(r)
+        p, gains = split_values(values, params, structure)
+        v = verify(p, gains, structure, req, duty)
+        case = case_of(params, req, duty, structure)  # hyde verify certifies it again on the duty's records
+        write_json_atomic(out_dir / f"{label}.json", result_data(SYSTEM, Design(SYSTEM.name, case, values),
+                                                                 f"{label} design ({r['case']})"))
         saved[label] = out_dir / f"{label}.json"
         if v.traces:
             traces[f"{label}: {hardware_summary(r)}"] = v.traces[max(v.traces)]

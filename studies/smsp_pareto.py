@@ -25,7 +25,7 @@ from pathlib import Path
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
 from optimize.smsp import DesignMargins
-from optimize.smsp_point import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, SMSP_MAX_ITERATIONS, codesign_point, design_from_row,
+from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
                                  hardware_summary, margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.console import time_limit_s, worker_count
@@ -89,7 +89,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
     anchor = (previous or {}).get("_anchor")
     initial = warm_start(spec["start"], previous)
-    row = codesign_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
+    row = solve_point(params, req, duty, structure=spec["structure"], objective=objective, bounds=bounds,
                          initial=initial, options=options, margins=margins,
                          margin_retries=spec.get("margin_retries", MARGIN_RETRIES))
     row = {"front": spec["front"], "epsilon": spec["epsilon"], "warm_start": initial is not None, **row}
@@ -247,7 +247,7 @@ def summary(rows: list[dict], quick: bool) -> str:
              "that one does; a point is verified when every requirement's bound clears the target). "
              "`slope` is d objective / d epsilon from the epsilon bound's Lagrange multiplier. A point that fails "
              "verification is solved again from itself with the reserves its failed checks call for (at most twice, "
-             "`optimize.smsp_point.tightened_margins`); the reserves column says what was used. A front with an end "
+             "`design.systems.smsp_reserves.tightened_margins`, the SMSP's reserved_case on the one path); the reserves column says what was used. A front with an end "
              "(`least`) also minimises its epsilon quantity itself (a local minimum); the grid's values below it are "
              "reported as beyond the front's end, not as failed points.", ""]
     for front in FRONTS:

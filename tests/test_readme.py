@@ -7,8 +7,11 @@ from pathlib import Path
 
 from optimize.certify import DEFAULT_RECORDS, DEFAULT_TARGET, QUICK_TARGET, records_needed
 from optimize.limits import SAFETY_WALL_TIME_S
-from optimize.smsp_point import MARGIN_RETRIES
+from design.systems.smsp_system import SYSTEM
 from optimize.system_run import EXIT_CODES
+from studies.system_app import build_parser
+
+MARGIN_RETRIES = build_parser(SYSTEM, "hyde optimize smsp").get_default("margin_retries")  # every system's
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
 PROSE = " ".join(README.split())  # line breaks folded: a sentence may wrap anywhere

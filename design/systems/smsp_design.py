@@ -296,7 +296,7 @@ def design_values(params: SMSPParams, gains: CartesianGains) -> dict[str, float]
 # 1.61 Hz is under 3 % wide and the grid's 1.571 and 1.655 Hz see 1.25 (verification: GM 9.7 dB).
 # A grid of 1.3 % steps over 0.8-12 Hz would add about 8000 rows to every solve; instead a design whose
 # verified margin falls short is re-solved with points added where it fell short
-# (DesignMargins.margin_grid_refined_at_hz, optimize.smsp_point.tightened_margins).
+# (DesignMargins.margin_grid_refined_at_hz, design.systems.smsp_reserves.tightened_margins).
 MARGIN_GRID_RAD_S = 2 * np.pi * np.unique(np.concatenate([
     np.logspace(np.log10(0.05), np.log10(0.3), 8), np.logspace(np.log10(0.3), np.log10(30.0), 90),
     np.logspace(np.log10(30.0), np.log10(100.0), 10)]))

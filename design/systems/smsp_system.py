@@ -33,7 +33,8 @@ from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems import smsp_checks
 from design.systems.smsp import LPM, SMSPParams
 from design.systems.smsp_design import (
-    DEFAULT_DEMAND_QUANTILE, DEFAULT_DEMAND_RECORDS, GRID_REFINEMENTS, MAX_DEMAND_RECORDS, MAX_DESIGN_RECORDS,
+    DEFAULT_DEMAND_QUANTILE, DEFAULT_DEMAND_RECORDS, GRID_REFINEMENTS, HARDWARE_VARIABLES, MAX_DEMAND_RECORDS,
+    MAX_DESIGN_RECORDS,
     MAX_VERIFY_RECORDS, OBJECTIVES, PRECHARGE_RESERVE_PA, SUPPLY_RESERVE_PA, DesignMargins, SMSPDuty, SMSPProblem,
     SMSPRequirements, margins_short_off_the_grid, split_values,
 )
@@ -147,6 +148,9 @@ class Requirements(Declared):
                                         "added to the mean supply demand of the pump capacity rows")
     coincident_peaks: str = quantity("no", "", kind=str, choices=("no", "yes"),
                                      description="yes: hold the supply above the record's highest load at every sample")
+    fixed_hardware: str = quantity("", "", kind=str,
+                                   description="hardware variables held at their Parameters values, comma separated "
+                                               "(a catalogue part, a front's supply pressure)")
     margin_grid_refined_at_hz: str = quantity("", "", kind=str,
                                               description="frequencies [Hz], comma separated, where the margin grid is "
                                                           "refined (the one path adds where the margins fell short)")
@@ -154,6 +158,16 @@ class Requirements(Declared):
     def __post_init__(self):
         super().__post_init__()
         self.refined_at_hz()  # refuses text that is no list of frequencies
+        self.fixed()
+
+    def fixed(self) -> tuple[str, ...]:
+        """``fixed_hardware`` as variable names; refuses a name that is no hardware variable."""
+        names = tuple(n.strip() for n in self.fixed_hardware.split(",") if n.strip())
+        unknown = [n for n in names if n not in HARDWARE_VARIABLES]
+        if unknown:
+            raise ValueError(f"Requirements.fixed_hardware = {self.fixed_hardware!r}: {unknown[0]!r} is no hardware "
+                             f"variable; choose from: {', '.join(HARDWARE_VARIABLES)}")
+        return names
 
     def refined_at_hz(self) -> tuple[float, ...]:
         """``margin_grid_refined_at_hz`` as frequencies [Hz]."""
@@ -256,7 +270,8 @@ class Duty(DutyRecords):
 
 
 def case_of(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, structure: str = WITH_FEEDFORWARD, *,
-            margins: DesignMargins | None = None, objective: str = "pump_power", supply_setting: str = PER_PAYLOAD):
+            margins: DesignMargins | None = None, objective: str = "pump_power", supply_setting: str = PER_PAYLOAD,
+            fixed: tuple = ()):
     """The Case of the model's own objects (the SMSP's road before the contract: its result files,
     configurations and studies); refuses a plant family the declarations cannot state (payloads
     other than none and one, offsets other than symmetric about mid stroke, more than two oils or
@@ -280,7 +295,8 @@ def case_of(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, structure
                                         "accumulator_weight_kw_per_l")},
         payload_kg=payloads[1], plant_offset_m=offsets[-1], bulk_modulus_low_pa=min(moduli),
         bulk_modulus_high_pa=max(moduli), friction_factor_low=min(friction), friction_factor_high=max(friction),
-        structure=structure, objective=objective, supply_setting=supply_setting).with_margins(margins)
+        structure=structure, objective=objective, supply_setting=supply_setting,
+        fixed_hardware=", ".join(fixed)).with_margins(margins)
     parameters = Parameters(**{f.name: getattr(params, f.name) for f in fields(SMSPParams)})
     duty_table = {k: getattr(duty, k) for k in ("sea_state", "ship", "time_scale", "design_seed", "verify_seed",
                                                 "n_components", "design_records", "verify_records", "demand_seed",
@@ -293,8 +309,10 @@ def case_of(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, structure
 def problem(case) -> SMSPProblem:
     """The model's problem of a case (kept: its records are sampled once)."""
     req = case.requirements
-    bounds = {"empty_table_supply_fraction": (1.0, 1.0)} if req.supply_setting == ONE_SETTING else {}
     hardware = case.parameters.hardware()
+    bounds = {name: (getattr(hardware, name),) * 2 for name in req.fixed()}
+    if req.supply_setting == ONE_SETTING:
+        bounds["empty_table_supply_fraction"] = (1.0, 1.0)
     return SMSPProblem(hardware, req.smsp(hardware), case.duty.smsp(), req.structure, margins=req.margins(),
                        objective=req.objective, bounds=bounds)
 

@@ -122,3 +122,12 @@ def test_the_models_own_objects_are_the_declared_case():
     assert case.requirements.structure == "feedback" and case.requirements.tracking_fraction == 0.7
     with pytest.raises(ValueError, match=r"^plant_offsets_m = \(-1.0, 0.5\) cannot be declared"):
         case_of(SMSPParams(), SMSPRequirements(plant_offsets_m=(-1.0, 0.5)), SMSPDuty())
+
+
+def test_fixed_hardware_holds_a_variable_at_its_parameter():
+    """A catalogue part or a front's supply pressure: the variable's bounds close on the Parameters' value."""
+    case = SYSTEM.case(Parameters(bore_m=0.1), Requirements(fixed_hardware="bore_m, pump_power_w"))
+    bounds = {v.name: (v.lower, v.upper) for v in SYSTEM.variables(case)}
+    assert bounds["bore_m"] == (0.1, 0.1) and bounds["pump_power_w"] == (90e3, 90e3)
+    with pytest.raises(ValueError, match=r"^Requirements.fixed_hardware = 'bore': 'bore' is no hardware variable"):
+        Requirements(fixed_hardware="bore")

@@ -1,6 +1,6 @@
 """The |S| and |T| bounds hold only on MARGIN_GRID_RAD_S, and a narrow peak can fall between its
 points.  A design whose verified gain or phase margin falls short is re-solved with the grid
-refined where the verification measured it (optimize/smsp_point.tightened_margins,
+refined where the verification measured it (design/systems/smsp_reserves.tightened_margins,
 DesignMargins.margin_grid_rad_s).
 
 The fixture ``tests/data/smsp_narrow_peak_design.json`` is the design that motivated this: front
@@ -22,7 +22,7 @@ from design.systems.smsp import SMSPParams
 from design.contract.checks import Check
 from optimize.smsp import (MARGIN_GRID_RAD_S, MARGIN_REFINEMENT, DesignMargins, SMSPDuty, SMSPRequirements,
                            loop_function, split_values)
-from optimize.smsp_point import describe_margins, tightened_margins
+from design.systems.smsp_reserves import describe_margins, tightened_margins
 from optimize.smsp_verify import linear_checks
 
 FIXTURE = Path(__file__).parents[1] / "data" / "smsp_narrow_peak_design.json"

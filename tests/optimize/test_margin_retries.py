@@ -1,5 +1,5 @@
 """A design that fails verification is re-solved with the reserves its failed checks call for
-(optimize/smsp_point.tightened_margins).  The rules are checked on the failures the full SMSP
+(design/systems/smsp_reserves.tightened_margins, the SMSP's reserved_case).  The rules are checked on the failures the full SMSP
 studies produced (destroyer SS5 at time scale 1: 9.73 mm heave and a spool at 1.065 of its
 rating; the 24 L front point: 8.03 mm)."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 from design.contract.checks import Check
 from optimize.smsp import DesignMargins
-from optimize.smsp_point import tightened_margins
+from design.systems.smsp_reserves import tightened_margins
 
 
 def failed(requirement, measured, limit, unit="-"):
