@@ -475,11 +475,11 @@ def check(path, *, tolerances: dict | None = None, records: int | None = None, w
         f"{target:g}) ...")
     cert = base.kind.recertify(seeds, target, workers, scheduler, progress, base.stopped_early)
     say(f"      {cert.summary()}")
-    from optimize.system_run import _not_certified_reason  # the one path's words for a failed certification
+    from optimize.system_run import not_certified_reason  # the one path's words for a failed certification
 
     stored_cert = CERTIFIED if base.certification.get("passed") else NOT_CERTIFIED
     drifts = [_verdict_row(VERDICT, stored_cert, CERTIFIED if cert.passed else NOT_CERTIFIED,
-                           _not_certified_reason(cert))]
+                           not_certified_reason(cert))]
     if solving:
         say(f"[2/2] solving the case again (hyde optimize {base.kind.name}'s road), certified on {n} records ...")
         solved = base.kind.resolve(n, target, workers, scheduler, progress)  # None: the solver prints nothing

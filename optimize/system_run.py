@@ -287,7 +287,9 @@ def certify_design(system: System, case: Case, values: dict, records: int | None
     return cert
 
 
-def _not_certified_reason(cert: Certification) -> str:
+def not_certified_reason(cert: Certification) -> str:
+    """The reason of the verdict "not certified": each failed static check and each requirement
+    with the records that failed it and the worst record."""
     failed = [c.requirement for c in cert.static if not c.passed]
     failed += [f"{t.requirement} ({t.records - t.passed} of {t.records} records, worst {t.worst_seed})"
                for t in cert.tallies if t.passed < t.records]
@@ -341,7 +343,7 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
         if design.certification.passed:
             design.verdict, design.reason = CERTIFIED, design.certification.summary()
             return design
-        design.verdict, design.reason = NOT_CERTIFIED, _not_certified_reason(design.certification)
+        design.verdict, design.reason = NOT_CERTIFIED, not_certified_reason(design.certification)
         next_case = system.reserved_case(design_case, design.certification) if not last else None
         if next_case is None:
             return design
