@@ -38,7 +38,7 @@ from scipy.optimize import Bounds, NonlinearConstraint, differential_evolution, 
 from _common import DEFAULT_OUT, CountedNLP, OutOfTime, fmt, ipopt_counts, print_header, write_result
 from optimize.smsp import SMSPProblem, optimize, split_values
 from optimize.solve import SolverOptions
-from optimize.smsp_verify import verify
+from design.systems.smsp_checks import verify
 from optimize.smsp_config import apply_config
 
 OBJECTIVE_SCALE = 10.0  # what optimize.smsp.optimize hands run_codesign

@@ -6,7 +6,7 @@ parallel path then; the pool and Dask had the same throughput (1.78 and 1.75 poi
 became the only parallel path and the pool is gone.
 
 The points are real and cheap: nonlinear closed-loop verification simulations of the SMSP
-(``optimize.smsp_simulate.simulate``: paper hardware with textbook feedforward) over a 60 s
+(``design.systems.smsp_simulate.simulate``: paper hardware with textbook feedforward) over a 60 s
 sea-state-5 record (the default verification length), one point per (payload, record seed),
 each point its own chain.  The same points run in each mode, each time into a fresh directory (nothing resumed).  Points per
 second = points / wall time of the ``run_study`` call; with 2 workers that includes starting
@@ -40,7 +40,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
 
     from design.control.cartesian import WITH_FEEDFORWARD
     from design.systems.smsp import GRAVITY_M_S2, SMSPParams, paper_style_gains, with_unit_feedforward
-    from optimize.smsp_simulate import simulate
+    from design.systems.smsp_simulate import simulate
     from optimize.smsp import SMSPDuty
 
     p = SMSPParams()

@@ -2,9 +2,9 @@
 
 The SMSP closed loop (paper hardware with textbook feedforward, 22 kN payload) over a
 sea-state-5 verification record of ``--duration`` seconds (default 600 s, the issue's 10-minute
-record; --quick 60 s).  hyde: ``optimize.smsp_simulate.simulate`` (CVODES, BDF, in 1 s chunks).
+record; --quick 60 s).  hyde: ``design.systems.smsp_simulate.simulate`` (CVODES, BDF, in 1 s chunks).
 Baselines: ``solve_ivp`` with Radau and LSODA, given the CasADi right-hand side of the same
-closed loop (``optimize.smsp_simulate.closed_loop``, states scaled as hyde scales them) and its
+closed loop (``design.systems.smsp_simulate.closed_loop``, states scaled as hyde scales them) and its
 exact Jacobian.  Accuracy: the outputs hyde's trace carries (heave, pitch, mast positions,
 load pressures, supply pressure) at 60 checkpoints spread over the record (the largest
 difference, each output relative to its peak over the record), against a tight CVODES
@@ -28,10 +28,10 @@ from scipy.integrate import solve_ivp
 from _common import DEFAULT_OUT, print_header, write_result
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams, paper_style_gains, static_state, with_unit_feedforward
-from optimize.smsp_simulate import closed_loop, simulate
+from design.systems.smsp_simulate import closed_loop, simulate
 from optimize.smsp import SMSPDuty
 
-STATE_SCALE = np.array([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])  # the scaling optimize.smsp_simulate uses
+STATE_SCALE = np.array([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])  # the scaling design.systems.smsp_simulate uses
 ACCURACY = 1e-6
 OUTPUT_ROWS = (1, 3, 4, 5, 6, 7, 8)  # of closed_loop's outputs: heave, pitch, mast offsets, loads, supply
 TOLERANCES = {  # rtol, loose to tight; atol = rtol / 100 on the scaled states

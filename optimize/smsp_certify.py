@@ -5,7 +5,7 @@ from functools import partial
 
 from design.systems.smsp import SMSPParams
 from optimize.certify import DEFAULT_CONFIDENCE, Certification, certify
-from optimize.smsp_verify import record_checks, static_checks
+from design.systems.smsp_checks import record_checks, static_checks
 
 
 def _checks_of_record(p: SMSPParams, gains, structure: str, req, duty, seed: int):

@@ -10,7 +10,7 @@ from design.systems.smsp import SMSPParams
 from optimize.smsp import (IMPLIED_BEFORE, 
     CodesignOutcome, SMSPDuty, SMSPRequirements, check_plant_family, decision_variables, split_values,
 )
-from optimize.smsp_verify import Verification, plant_loops
+from design.systems.smsp_checks import Verification, plant_loops
 
 from optimize.result_file import (  # noqa: F401  (re-exported: the SMSP's callers import them from here)
     FORMAT, ResultFileError, base_result, design_values, read_result_file, require, write_json_atomic,

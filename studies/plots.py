@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from optimize.result_file import write_bytes_atomic  # noqa: E402
-from optimize.smsp_simulate import Trace  # noqa: E402
+from design.systems.smsp_simulate import Trace  # noqa: E402
 from studies.axes import engineering_axis  # noqa: E402
 
 

@@ -38,7 +38,7 @@ from optimize.smsp import SMSPProblem, split_values
 from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
                                  hardware_summary)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
-from optimize.smsp_verify import verify
+from design.systems.smsp_checks import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from optimize.smsp_config import apply_config

@@ -23,7 +23,7 @@ from design.contract.checks import Check
 from optimize.smsp import (MARGIN_GRID_RAD_S, MARGIN_REFINEMENT, DesignMargins, SMSPDuty, SMSPRequirements,
                            loop_function, split_values)
 from design.systems.smsp_reserves import describe_margins, tightened_margins
-from optimize.smsp_verify import linear_checks
+from design.systems.smsp_checks import linear_checks
 
 FIXTURE = Path(__file__).parents[1] / "data" / "smsp_narrow_peak_design.json"
 

@@ -168,7 +168,7 @@ def baseline_design():
 
 
 def _nan_friction_run(baseline_design):
-    from optimize.smsp_simulate import SimulationError, simulate
+    from design.systems.smsp_simulate import SimulationError, simulate
 
     p, gains, structure, profile = baseline_design
     with pytest.raises(SimulationError) as info:

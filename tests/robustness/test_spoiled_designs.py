@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from optimize.smsp_result import load_result
-from optimize.smsp_verify import verify
+from design.systems.smsp_checks import verify
 
 BASELINE = Path(__file__).parents[1] / "data" / "smsp_ss5_baseline.json"
 SHORT_RECORD_S = 20.0
