@@ -38,6 +38,7 @@ import numpy as np
 from optimize.pareto import dominated
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
+from studies.console import Parser
 
 NAME = "cabin"
 FREQUENCIES_HZ = (0.5, 1.0, 1.5, 2.0)
@@ -512,7 +513,7 @@ def summary(repro, designs, flow, delay, quick, calibration: dict) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The options of ``hyde study cabin``."""
-    ap = argparse.ArgumentParser(prog="hyde study cabin", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="hyde study cabin", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="results/cabin", help="output directory")
     ap.add_argument("--quick", action="store_true", help="fewer points, no Smith predictor (about 2 minutes)")
     ap.add_argument("--workers", type=int, default=1, help="parallel chains (local processes)")

@@ -22,6 +22,7 @@ from optimize.system_run import EXIT_CODES, FAILED
 from studies.registry import CALIBRATIONS
 from studies.console import EXIT_FAILED, EXIT_OK, say
 from studies.reporting import save_figure_atomic, write_text_atomic
+from studies.console import Parser
 
 PARAMS_FILE = "calibrated_params.toml"
 MAX_STARTS = 100  # each start is a full fit: the flexible joint's take 13 s
@@ -29,7 +30,7 @@ MAX_STARTS = 100  # each start is a full fit: the flexible joint's take 13 s
 
 def build_parser() -> argparse.ArgumentParser:
     """NAME, DATA (default: the measurements hyde ships for NAME), --out, --starts."""
-    parser = argparse.ArgumentParser(prog="hyde calibrate", description=__doc__.splitlines()[0])
+    parser = Parser(prog="hyde calibrate", description=__doc__.splitlines()[0])
     parser.add_argument("name", metavar="NAME", help=f"one of: {', '.join(CALIBRATIONS)}")
     parser.add_argument("data", nargs="?", default=None, help="CSV of measurements (default: the shipped thesis data)")
     parser.add_argument("--out", default=None, help="output directory (default results/calibrate-NAME)")

@@ -26,6 +26,7 @@ from studies.console import (EXIT_FAILED, EXIT_OK, EXIT_USAGE, MAX_LOCAL_WORKERS
                              add_certification_arguments, record_count, time_limit_s, worker_count)
 from studies.registry import CALIBRATIONS, STUDIES, SYSTEMS  # noqa: F401  (the registry, re-exported)
 from studies.runner import FolderInUse
+from studies.console import Parser
 
 
 def is_contract_system(module_name: str) -> bool:
@@ -172,7 +173,7 @@ def _dispatcher(sub, command: str, choices: dict, metavar: str, plural: str, des
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser: optimize, verify, study, calibrate, check, demo."""
-    parser = argparse.ArgumentParser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems",
+    parser = Parser(prog="hyde", description="Design-space explorer for electro-hydraulic motion systems",
                                      epilog="hyde COMMAND --help describes a command.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
     _dispatcher(sub, "optimize", SYSTEMS, "SYSTEM", "systems", "system", "system_args",

@@ -82,7 +82,8 @@ def declared_type(spec):
         converted, problem = check_value(value, spec)
         if problem:
             named = "allowed" in problem or "choose" in problem
-            raise argparse.ArgumentTypeError(f"{_shown(text)} {problem}" + ("" if named else f"; {allowed}"))
+            shown = repr(_shown(text)) if spec.kind is str else _shown(text)  # a control character stays on the line
+            raise argparse.ArgumentTypeError(f"{shown} {problem}" + ("" if named else f"; {allowed}"))
         return converted
 
     parse.__name__ = spec.kind.__name__
@@ -262,3 +263,13 @@ def preflight(out_dir, records: int, target: float):
         os.unlink(probe)
     except OSError as exc:  # bad input like any other (exit 2), found before the results it would lose
         raise ValueError(f"--out {out} is not a writable folder ({exc.strerror or exc})") from None
+
+
+class Parser(argparse.ArgumentParser):
+    """The command line's ArgumentParser: a usage error takes two lines, a short usage that names
+    ``--help`` and the error with the allowed values, not argparse's full usage (a contract
+    system's generated options fill a screen); ``--help`` is argparse's own."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"usage: {self.prog} [options]  ({self.prog} --help lists them)\n"
+                              f"{self.prog}: error: {message}\n")

@@ -43,6 +43,7 @@ from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from optimize.system_run import CERTIFIED, design_and_certify
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
+from studies.console import Parser
 
 NAME = "flexjoint"
 BAR, CM3 = 1e5, 1e-6
@@ -502,7 +503,7 @@ def run(out_dir: Path, *, quick: bool = False, workers: int = 1, scheduler: str 
 
 def build_parser(prog="hyde study flexjoint") -> argparse.ArgumentParser:
     """The options of ``hyde study flexjoint``."""
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
+    parser = Parser(prog=prog, description=__doc__.split("\n")[0])
     parser.add_argument("--out", default=f"results/{NAME}", help="output directory (points are stored as they finish)")
     parser.add_argument("--quick", action="store_true", help="a short smoke run: one point a front, short records")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")

@@ -20,6 +20,7 @@ from optimize.system_run import (CANNOT_BE_MET, CERTIFIED, NOT_CERTIFIED, Design
 from studies.console import (add_certification_arguments, add_solver_arguments, certification_target,
                              certification_workers, preflight, print_certification, print_constraints, print_solve,
                              say, solver_options)
+from studies.console import Parser
 
 SECTIONS = ("requirements", "duty")  # the tables with an option per field; parameters come by --config
 
@@ -42,7 +43,7 @@ def build_parser(system: System, prog: str) -> argparse.ArgumentParser:
     from design.contract.schema import shown_unit
     from studies.console import add_margin_retries_argument, declared_type
 
-    parser = argparse.ArgumentParser(prog=prog, description=system.description)
+    parser = Parser(prog=prog, description=system.description)
     for section, cls in zip(SECTIONS, (system.Requirements, system.Duty)):
         group = parser.add_argument_group(section)
         defaults = cls()

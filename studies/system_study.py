@@ -20,6 +20,7 @@ from studies.console import (EXIT_FAILED, EXIT_OK, add_target_argument, certific
                              preflight, record_count, say, worker_count)
 from studies.reporting import write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
+from studies.console import Parser
 
 
 def point_case(system: System, spec: dict):
@@ -54,7 +55,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
 def build_parser(system: System) -> argparse.ArgumentParser:
     """--out, --quick, --records, --target, --workers, --scheduler."""
     sweep = system.sweep
-    parser = argparse.ArgumentParser(prog=f"hyde study {system.name}", description=(
+    parser = Parser(prog=f"hyde study {system.name}", description=(
         f"{system.objective.name} against {sweep.requirement} ({', '.join(f'{v:g}' for v in sweep.values)}), "
         f"each point co-designed and certified on unseen records; resumable."))
     parser.add_argument("--out", default=f"results/{system.name}-study", help="output directory")
