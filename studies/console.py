@@ -32,7 +32,10 @@ def _span(low, high, low_open: bool, high_open: bool, unit: str) -> str:
 
 
 def _shown(text: str) -> str:
-    return text if len(text) <= 30 else f"{text[:12]}...{text[-5:]} ({len(text)} characters)"
+    """The text as an error quotes it: at most 30 characters of its printable form (a control or
+    exotic character escaped, as repr does, so the error stays one short line)."""
+    printable = repr(text)[1:-1]
+    return printable if len(printable) <= 30 else f"{printable[:12]}...{printable[-5:]} ({len(text)} characters)"
 
 
 def _whole(text: str):
@@ -56,7 +59,7 @@ def bounded(kind, low=None, high=None, *, low_open: bool = False, high_open: boo
         try:
             value = float(text) if kind is float else _whole(text)
         except (ValueError, OverflowError):
-            raise argparse.ArgumentTypeError(f"{_shown(text)!r} is not {noun}; allowed {span}") from None
+            raise argparse.ArgumentTypeError(f"'{_shown(text)}' is not {noun}; allowed {span}") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{_shown(text)} is not a finite number; allowed {span}")
         if ((low is not None and (value <= low if low_open else value < low))
@@ -78,11 +81,11 @@ def declared_type(spec):
             value = float(text) if spec.kind is float else _whole(text) if spec.kind is int else text
         except (ValueError, OverflowError):
             noun = "a whole number" if spec.kind is int else "a number"
-            raise argparse.ArgumentTypeError(f"{_shown(text)!r} is not {noun}; {allowed}") from None
+            raise argparse.ArgumentTypeError(f"'{_shown(text)}' is not {noun}; {allowed}") from None
         converted, problem = check_value(value, spec)
         if problem:
             named = "allowed" in problem or "choose" in problem
-            shown = repr(_shown(text)) if spec.kind is str else _shown(text)  # a control character stays on the line
+            shown = f"'{_shown(text)}'" if spec.kind is str else _shown(text)
             raise argparse.ArgumentTypeError(f"{shown} {problem}" + ("" if named else f"; {allowed}"))
         return converted
 
