@@ -23,7 +23,7 @@ import json, sys
 sys.path.insert(0, "benchmarks")
 from design.compiled import is_compiling
 from design.systems.smsp import SMSPParams
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, demand_mean_supply_velocity
+from design.systems.smsp_design import SMSPDuty, SMSPProblem, SMSPRequirements, demand_mean_supply_velocity
 from solve_cost import cold_solve
 problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty())
 demand_mean_supply_velocity(problem.duty, problem.params.mast_spacing_m)  # the training records, untimed

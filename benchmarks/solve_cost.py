@@ -17,7 +17,7 @@ import time
 import casadi as ca
 
 from design.systems.smsp import SMSPParams
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, demand_mean_supply_velocity
+from design.systems.smsp_design import SMSPDuty, SMSPProblem, SMSPRequirements, demand_mean_supply_velocity
 from optimize.solve import SolverOptions, solve
 
 

@@ -41,7 +41,7 @@ def evaluate_point(spec: dict, previous: dict | None) -> dict:
     from design.control.cartesian import WITH_FEEDFORWARD
     from design.systems.smsp import GRAVITY_M_S2, SMSPParams, paper_style_gains, with_unit_feedforward
     from design.systems.smsp_simulate import simulate
-    from optimize.smsp import SMSPDuty
+    from design.systems.smsp_design import SMSPDuty
 
     p = SMSPParams()
     gains = with_unit_feedforward(paper_style_gains(p), p)

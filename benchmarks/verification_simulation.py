@@ -29,7 +29,7 @@ from _common import DEFAULT_OUT, print_header, write_result
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams, paper_style_gains, static_state, with_unit_feedforward
 from design.systems.smsp_simulate import closed_loop, simulate
-from optimize.smsp import SMSPDuty
+from design.systems.smsp_design import SMSPDuty
 
 STATE_SCALE = np.array([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])  # the scaling design.systems.smsp_simulate uses
 ACCURACY = 1e-6

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 from design.profiles.seastate import SEA_STATES, SHIPS
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
-from optimize.smsp import MAX_DEMAND_RECORDS, MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
+from design.systems.smsp_design import MAX_DEMAND_RECORDS, MAX_DESIGN_RECORDS, MAX_VERIFY_RECORDS, SMSPDuty, SMSPRequirements
 from design.contract.schema import Field, Schema, load_config
 
 _PARAMS = {

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimize.smsp import SMSPProblem
+from design.systems.smsp_design import SMSPProblem
 
 # hardware drawn log-uniformly within these ranges; the rest follows from rules
 DRAW_RANGES = {

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams
-from optimize.smsp import SMSPRequirements
+from design.systems.smsp_design import SMSPRequirements
 
 
 @dataclass(frozen=True)

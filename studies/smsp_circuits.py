@@ -5,9 +5,9 @@ job "required hydraulic power supplies approaching 1.22 MW"; the built SMSP need
 100 kW" (sec. 2.2-2.4, lines 57-73: masts in tension, gravity-assisted three-way valves,
 an accumulator; 90 kW, 13.8 MPa, 114 L against a 174 kW peak).
 
-Every architecture is sized for the same sea-state record (``optimize.smsp.SMSPDuty``: sea
+Every architecture is sized for the same sea-state record (``design.systems.smsp_design.SMSPDuty``: sea
 state 5, destroyer, time scale 0.5 by default) by ``design.systems.circuits``, except the
-co-designed optimum, which is one solve of ``optimize.smsp`` (under a minute; ``--quick``
+co-designed optimum, which is one solve on the one path (under a minute; ``--quick``
 replaces it by the quasi-static accumulator bound, which is always reported too).
 
 Run:  python -m studies.smsp_circuits [--out results/smsp-circuits] [--time-scale 0.5] [--quick]
@@ -34,7 +34,9 @@ from design.systems.circuits import (  # noqa: E402
 from design.systems.smsp import LPM, SMSPParams  # noqa: E402
 from studies.reporting import save_figure_atomic, write_text_atomic  # noqa: E402
 from optimize.result_file import write_bytes_atomic  # noqa: E402
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements, accumulator_trajectory, optimize  # noqa: E402
+from design.systems.smsp_design import SMSPDuty, SMSPRequirements, accumulator_trajectory  # noqa: E402
+from design.systems.smsp_system import SYSTEM, case_of, design_parts  # noqa: E402
+from optimize.system_run import CANNOT_BE_MET, FAILED, solve_to_verdict  # noqa: E402
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions  # noqa: E402
 
 DEFAULT_OUT = Path("results/smsp-circuits")
@@ -69,13 +71,14 @@ CODESIGN_WALL_TIME_S = SAFETY_WALL_TIME_S
 
 def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rules: SizingRules,
                  motion: Motion) -> tuple[CircuitSizing, bool]:
-    """(4) The co-designed optimum of ``optimize.smsp`` (one solve) as a table row.
+    """(4) The co-designed optimum (the one path's solve, optimize.system_run.solve_to_verdict) as a table row.
 
     The mean power drawn is the pump's delivered power p_s(t) Q_pump(p_s(t)) averaged over the
     record, with p_s(t) from the optimiser's own supply balance (``accumulator_trajectory``,
     unsmoothed) for the lightest payload at its own setting, as in the constraints."""
-    outcome = optimize(SMSPProblem(params, req, duty), SolverOptions(max_wall_time_s=CODESIGN_WALL_TIME_S))
-    p, s = outcome.params, outcome.solve
+    case = case_of(params, req, duty)
+    design = solve_to_verdict(SYSTEM, case, SolverOptions(max_wall_time_s=CODESIGN_WALL_TIME_S))
+    (p, _), s = design_parts(case, design.values), design.solve
     three_way = ThreeWayDuty.of(p, rules, motion)
     loads = three_way.force_light_n / p.area_m2
     run = p.at_payload(min(req.payloads_kg))
@@ -85,8 +88,8 @@ def codesign_row(params: SMSPParams, req: SMSPRequirements, duty: SMSPDuty, rule
              f"{p.accumulator_precharge_pa / 1e6:.1f} MPa; supply {ps.min() / 1e6:.1f}-{ps.max() / 1e6:.1f} MPa "
              "on the record")
     row = three_way_accumulator_hardware(p, rules, motion, float(np.mean(ps * q_pump)), "three_way_accumulator_codesign",
-                                         "two masts, three-way + accumulator (co-designed)", "co-design (optimize.smsp)", notes)
-    return row, bool(outcome.success)
+                                         "two masts, three-way + accumulator (co-designed)", "co-design (the one path)", notes)
+    return row, bool(design.solved) and design.verdict not in (FAILED, CANNOT_BE_MET)
 
 
 def circuit_table(rows: list[CircuitSizing], lower_bound: float, time_scale: float) -> pd.DataFrame:

@@ -34,7 +34,7 @@ from design.systems.smsp_system import SYSTEM, case_of
 from optimize.result_file import write_json_atomic
 from optimize.system_run import Design, result_data
 from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
-from optimize.smsp import SMSPProblem, split_values
+from design.systems.smsp_design import SMSPProblem, split_values
 from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
                                  hardware_summary)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
@@ -185,7 +185,7 @@ def sensitivity_rows(best, rows, params, req) -> list[dict]:
                "sensitivity_kw_per_unit": slope, "method": "warm-started re-solve, forward difference",
                "multiplier_kw_per_unit": math.nan, "solved": ok}
         if pert.name == "heave tolerance":
-            from optimize.smsp import DesignMargins
+            from design.systems.smsp_design import DesignMargins
 
             per_m = number(best["_multipliers"].get("heave tracking error on the design record"))
             row["multiplier_kw_per_unit"] = per_m * best.get("_tracking_fraction", DesignMargins().tracking_fraction) / 1e3

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
-from optimize.smsp import DesignMargins
+from design.systems.smsp_design import DesignMargins
 from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
                                  hardware_summary, margin_note)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions

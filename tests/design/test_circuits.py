@@ -17,7 +17,7 @@ from design.systems.circuits import (
     stewart_survey_rating, three_way_accumulator_bound, three_way_masts, three_way_paper_hardware, usable_fraction,
 )
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMSPParams
-from optimize.smsp import SMSPDuty, SMSPRequirements
+from design.systems.smsp_design import SMSPDuty, SMSPRequirements
 
 P = SMSPParams()
 RULES = SizingRules()

@@ -3,7 +3,7 @@ import pytest
 
 from design.systems.smsp import SMSPParams, plant_family
 from design.systems.smsp_loops import numeric_coefficients
-from optimize.smsp import SMSPRequirements
+from design.systems.smsp_design import SMSPRequirements
 
 
 def test_default_family_is_the_twelve_plants():

@@ -136,7 +136,7 @@ def test_statistics_are_reproducible(stats_60):
 
 
 def test_mast_values_match_the_optimiser_duty_samples():
-    from optimize.smsp import DutySamples
+    from design.systems.smsp_design import DutySamples
 
     profile = sea_state_profile(5, "destroyer", K, 4, 60.0)
     dt = 0.02  # divides 60 s, so both grids hold the same 3001 times

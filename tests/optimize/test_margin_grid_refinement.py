@@ -20,8 +20,8 @@ import pytest
 from design.control.cartesian import AXIS_GAIN_FIELDS
 from design.systems.smsp import SMSPParams
 from design.contract.checks import Check
-from optimize.smsp import (MARGIN_GRID_RAD_S, MARGIN_REFINEMENT, DesignMargins, SMSPDuty, SMSPRequirements,
-                           loop_function, split_values)
+from design.systems.smsp_design import (MARGIN_GRID_RAD_S, MARGIN_REFINEMENT, DesignMargins, SMSPDuty, SMSPRequirements,
+                                         loop_function, split_values)
 from design.systems.smsp_reserves import describe_margins, tightened_margins
 from design.systems.smsp_checks import linear_checks
 

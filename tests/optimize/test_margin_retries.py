@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from design.contract.checks import Check
-from optimize.smsp import DesignMargins
+from design.systems.smsp_design import DesignMargins
 from design.systems.smsp_reserves import tightened_margins
 
 

@@ -10,7 +10,7 @@ from design.contract.constraints import ConstraintSet
 from optimize.smsp_multistart import starting_point, verdict
 from optimize.pareto import Front, dominated
 from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
-from optimize.smsp import SMSPDuty, SMSPProblem, SMSPRequirements
+from design.systems.smsp_design import SMSPDuty, SMSPProblem, SMSPRequirements
 from optimize.solve import SolverOptions, solve
 from design.contract.variables import Variable, VariableSet
 

@@ -5,7 +5,7 @@ import pytest
 from design.control.cartesian import FEEDBACK_ONLY, WITH_FEEDFORWARD
 from design.systems.smsp import GRAVITY_M_S2, SMSPParams, load_pressures, paper_style_gains, with_unit_feedforward
 from design.systems.smsp_simulate import simulate
-from optimize.smsp import (
+from design.systems.smsp_design import (
     DutySamples, InfeasibleRequirements, SMSPDuty, SMSPProblem, SMSPRequirements, accumulator_trajectory, check_travel,
     decision_variables,
 )

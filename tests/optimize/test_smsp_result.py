@@ -6,7 +6,7 @@ import pytest
 from design.control.cartesian import FEEDBACK_ONLY
 from design.systems.smsp import SMSPParams, paper_style_gains
 from optimize.smsp_result import ResultFileError, load_result, result_dict, write_json_atomic
-from optimize.smsp import SMSPDuty, SMSPRequirements
+from design.systems.smsp_design import SMSPDuty, SMSPRequirements
 
 
 @pytest.fixture()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from design.systems.smsp import SMSPParams
-from optimize.smsp import MAX_DESIGN_RECORDS, SMSPDuty, SMSPProblem, SMSPRequirements
+from design.systems.smsp_design import MAX_DESIGN_RECORDS, SMSPDuty, SMSPProblem, SMSPRequirements
 
 
 def test_design_and_verification_records_have_the_same_length_and_differ():
@@ -37,7 +37,7 @@ def test_the_pump_row_asks_the_sea_states_demand_quantile_not_the_design_records
     """The training records' mean demand at the duty's quantile is above the design record's
     own (the record is one draw; its mean demand spreads by a CV of about 0.10), and a
     higher quantile asks more."""
-    from optimize.smsp import DutySamples, demand_mean_supply_velocity
+    from design.systems.smsp_design import DutySamples, demand_mean_supply_velocity
 
     duty = SMSPDuty(design_duration_s=30.0, demand_records=10)
     s = DutySamples.from_profile(duty.profile("design"), duty.duty_dt_s, 2.0)
@@ -53,7 +53,7 @@ def test_training_records_computed_elsewhere_give_the_same_demand():
     map); the demand is the same, each record is computed once, and what is kept is not asked again."""
     from statistics import NormalDist
 
-    from optimize.smsp import demand_mean_supply_velocity, prefetch_demand, record_mean_supply_velocity
+    from design.systems.smsp_design import demand_mean_supply_velocity, prefetch_demand, record_mean_supply_velocity
 
     duty = SMSPDuty(design_duration_s=20.0, demand_records=4)
     asked = []
@@ -98,7 +98,7 @@ def test_the_pump_objective_prefers_the_higher_lowest_supply_at_the_same_pump():
     sag on the design record) has the lower objective, by 0.01 kW per MPa of lowest supply."""
     import casadi as ca
 
-    from optimize.smsp import SUPPLY_TIE_BREAK_KW_PER_MPA
+    from design.systems.smsp_design import SUPPLY_TIE_BREAK_KW_PER_MPA
 
     problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty(design_duration_s=30.0))
     variables, objective, _ = problem.build()
@@ -112,7 +112,7 @@ def test_the_pump_objective_prefers_the_higher_lowest_supply_at_the_same_pump():
 
 
 def test_coincident_peaks_add_rows_against_the_records_extremes():
-    from optimize.smsp import DesignMargins
+    from design.systems.smsp_design import DesignMargins
 
     duty = SMSPDuty(design_duration_s=30.0)
     plain = SMSPProblem(SMSPParams(), SMSPRequirements(), duty)
@@ -125,7 +125,7 @@ def test_coincident_peaks_add_rows_against_the_records_extremes():
 def test_each_payload_gets_its_own_supply_rows_with_the_reserves_of_design_margins():
     """Each payload runs at its own setting, so the supply margin, the Ps/6 guard, the pre-charge
     rule and the pump row are imposed per payload, each with its reserve."""
-    from optimize.smsp import PRECHARGE_RESERVE_PA, SUPPLY_RESERVE_PA, DesignMargins
+    from design.systems.smsp_design import PRECHARGE_RESERVE_PA, SUPPLY_RESERVE_PA, DesignMargins
 
     problem = SMSPProblem(SMSPParams(), SMSPRequirements(), SMSPDuty(design_duration_s=30.0, demand_records=0))
     _, _, cons = problem.build()

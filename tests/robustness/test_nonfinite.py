@@ -126,7 +126,7 @@ def test_finite_problem_has_an_empty_diagnosis():
 @pytest.fixture(scope="module")
 def smsp_nlp():
     from optimize.smsp_result import load_result
-    from optimize.smsp import SMSPProblem
+    from design.systems.smsp_design import SMSPProblem
 
     p, _, structure, req, duty, _ = load_result(BASELINE)
     problem = SMSPProblem(p, req, duty, structure)

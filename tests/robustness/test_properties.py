@@ -457,7 +457,7 @@ def _assert_rejected(code, out, err, config=None):
         else:
             assert len(lines) == 1, lines
     else:  # argparse: usage, then one error line
-        assert lines[0].startswith("usage: hyde") and ARGPARSE_ERROR.match(lines[-1]), lines
+        assert len(lines) == 1 and ARGPARSE_ERROR.match(lines[0]), lines  # one line, no usage above it
 
 
 @FAST
@@ -987,7 +987,7 @@ def test_plant_family_outside_the_stroke_is_refused(workdir):
 def test_plant_family_check_matches_its_range(stroke, offsets, travel):
     """check_plant_family passes exactly when every offset is inside +-(stroke/2 - 2 % of the
     stroke) and the travel is at most the stroke."""
-    from optimize.smsp import PLANT_END_MARGIN_FRACTION, InfeasibleRequirements, SMSPRequirements, check_plant_family
+    from design.systems.smsp_design import PLANT_END_MARGIN_FRACTION, InfeasibleRequirements, SMSPRequirements, check_plant_family
 
     p = SMSPParams().with_values(stroke_m=stroke)
     req = SMSPRequirements(plant_offsets_m=tuple(offsets), heave_travel_m=travel)

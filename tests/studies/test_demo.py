@@ -26,9 +26,10 @@ def test_demo_writes_its_outputs_and_verifies_the_optimum(demo):
     by_name = {d["design"]: d for d in summary["designs"]}
     assert code == 0, out
     assert (tmp_path / "tracking.png").stat().st_size > 10_000
-    # the paper's eq. 11 feedback cannot meet 6.4 mm on the time-scaled records: two records decide it
+    # the paper's eq. 11 feedback cannot meet 6.4 mm on the time-scaled records: the first record
+    # decides it (README's transcript: 0/1), whatever the workers
     paper = by_name["paper design, eq. 11 feedback"]
-    assert not paper["certified"] and paper["records_passed"] == 0 and paper["records"] == 2
+    assert not paper["certified"] and paper["records_passed"] == 0 and paper["records"] == 1
     # the optimum is certified on every one of the 50 records (no early stop), and its verdict is printed
     optimum = by_name["co-designed optimum"]
     assert optimum["records"] == 50 and optimum["pump_power_kw"] < 60.0

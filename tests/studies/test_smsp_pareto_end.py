@@ -4,7 +4,7 @@ not as failed points.  Rows here are built by hand: the solves are the full stud
 import math
 
 from optimize.pareto import beyond_end
-from optimize.smsp import OBJECTIVES
+from design.systems.smsp_design import OBJECTIVES
 from studies.smsp_pareto import BEYOND_END, ENERGY_FRONT_MARGINS, FRONTS, chains, mark_fronts, point_problem
 
 
