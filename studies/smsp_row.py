@@ -15,8 +15,9 @@ from optimize.solve import SolverOptions
 from optimize.system_run import CANNOT_BE_MET, CERTIFIED, design_and_certify, solve_to_verdict
 
 DESIGN_PREFIX = "x."  # design values in a row: "x.bore_m", ... (SI)
-MAX_ITERATIONS = 600
-"""The SMSP studies' iteration limit (SLSQP's hardest batch case took 208)."""
+MAX_ITERATIONS = SolverOptions().max_iterations
+"""The SMSP studies' iteration limit: hyde optimize's (400), so that a study point and the command
+give one answer for one case (SLSQP's hardest batch case took 208)."""
 MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed certification
 QUICK_MARGIN_RETRIES = 0  # a study's --quick run is a smoke run: each retry costs a solve and a certification
 INFEASIBLE = "infeasible requirements"  # the status of a point that cannot be met

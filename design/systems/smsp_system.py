@@ -330,8 +330,9 @@ class SMSPSystem(System):
     Parameters, Requirements, Duty = Parameters, Requirements, Duty
     objective = Objective("installed pump power (Requirements.objective)", "10 kW", "kW", OBJECTIVE_SCALE)
     solver_method = "slsqp"  # 17 variables against ~23,000 rows (BENCHMARKS.md, "The solve's cost")
-    sweep = Sweep("heave_tolerance_m", (4.0e-3, 5.0e-3, 6.4e-3, 8.0e-3), (6.4e-3, 8.0e-3))
-    """hyde study smsp: the least pump against the heave tolerance (smsp-pareto's pump_vs_tolerance)."""
+    sweep = Sweep("max_accumulator_volume_m3", (0.012, 0.024, 0.048, 0.114), (0.024, 0.114))
+    """hyde study smsp: the least pump against the accumulator allowed (smsp-pareto's pump_vs_accumulator;
+    the heave tolerance does not bind at the default optimum: 26.69 kW at 6.4 and at 8 mm)."""
     refinements = GRID_REFINEMENTS
 
     def variables(self, case):
