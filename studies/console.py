@@ -269,10 +269,9 @@ def preflight(out_dir, records: int, target: float):
 
 
 class Parser(argparse.ArgumentParser):
-    """The command line's ArgumentParser: a usage error takes two lines, a short usage that names
-    ``--help`` and the error with the allowed values, not argparse's full usage (a contract
-    system's generated options fill a screen); ``--help`` is argparse's own."""
+    """The command line's ArgumentParser: a usage error is one line, the command and the error
+    with the allowed values, not argparse's usage above it (a contract system's generated
+    options make that a screen long); ``--help`` is argparse's own."""
 
     def error(self, message):
-        self.exit(EXIT_USAGE, f"usage: {self.prog} [options]  ({self.prog} --help lists them)\n"
-                              f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")

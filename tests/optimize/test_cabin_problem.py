@@ -165,7 +165,7 @@ def test_bad_inputs_name_field_value_and_range():
 
 def test_cli_usage_errors_exit_2(capsys):
     assert cli.main(["optimize", "cabin", "--compensator", "kalman"]) == 2
-    assert "--compensator: kalman is not allowed; choose one of: none, smith, feedforward" in capsys.readouterr().err
+    assert "--compensator: 'kalman' is not allowed; choose one of: none, smith, feedforward" in capsys.readouterr().err
     assert cli.main(["optimize", "cabin", "--delay-spread-ms", "80"]) == 2
     assert "--delay-spread-ms: 80 is out of range; allowed 0 to 50 ms" in capsys.readouterr().err
     assert cli.main(["optimize", "cabin", "--max-roll-deg", "5"]) == 2  # refused before any compute

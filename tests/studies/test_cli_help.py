@@ -107,14 +107,13 @@ def test_unknown_choices_keep_their_one_line(capsys):
 def test_a_studys_usage_error_names_hyde(capsys):
     code, out, err = _run(capsys, "study", "smsp-circuits", "--bogus")
     assert code == 2 and out == ""
-    assert err.splitlines()[0].startswith("usage: hyde study smsp-circuits ")
-    assert err.splitlines()[-1] == "hyde study smsp-circuits: error: unrecognized arguments: --bogus"
+    assert err.splitlines() == ["hyde study smsp-circuits: error: unrecognized arguments: --bogus"]  # one line
 
 
 def test_missing_command_is_a_usage_error(capsys):
     code, _, err = _run(capsys)
     assert code == 2
-    assert err.splitlines()[0].startswith("usage: hyde ")
+    assert err.splitlines() == ["hyde: error: the following arguments are required: COMMAND"]
     assert cli.build_parser().prog == "hyde"
 
 

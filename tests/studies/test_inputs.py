@@ -34,8 +34,8 @@ def no_compute(monkeypatch):
 
 
 def _refused(capsys, argv, banner_first: bool = False) -> str:
-    """Run hyde; it must exit 2 with one error line (argparse puts its usage above it), and print
-    nothing before it unless ``banner_first`` (the tripwires still show nothing was computed)."""
+    """Run hyde; it must exit 2 with one line, the error, and print nothing before it unless
+    ``banner_first`` (the tripwires still show nothing was computed)."""
     code = main(argv)
     captured = capsys.readouterr()
     assert code == 2, (code, captured.out, captured.err)
@@ -44,9 +44,7 @@ def _refused(capsys, argv, banner_first: bool = False) -> str:
     lines = captured.err.rstrip("\n").splitlines()
     error = [line for line in lines if ": error: " in line]
     assert len(error) == 1, lines
-    assert lines[-1] == error[0]
-    if not lines[0].startswith("usage:"):
-        assert len(lines) == 1, lines
+    assert lines == error, lines
     return error[0]
 
 
