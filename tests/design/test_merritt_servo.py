@@ -134,3 +134,20 @@ def test_study_and_notebook_run_on_the_quick_sweep(tmp_path):
     assert system_study.main(SYSTEM, ["--quick", "--out", str(tmp_path / "servo-study")]) == 0
     nb = execute_notebook("servo_design_review.ipynb", tmp_path, timeout_s=300)
     assert len(images(nb)) >= 3  # the front, the worst record, the linear loops
+
+
+def test_hyde_verify_fails_a_servo_with_a_tenth_of_its_pump_naming_the_pump(tmp_path, capsys):
+    """Issue 23: an 8 s record cannot show a short pump through the accumulator's oil, but the
+    pump rule restated on each record (its mean draw) does: the stored optimum
+    (tests/data/servo_baseline.json) with a tenth of its pump flow fails hyde verify on the pump."""
+    import json
+    from pathlib import Path
+
+    from studies import cli
+
+    data = json.loads((Path(__file__).resolve().parents[1] / "data" / "servo_baseline.json").read_text())
+    data["design"]["pump_flow_m3_s"]["value"] /= 10
+    (tmp_path / "tenth.json").write_text(json.dumps(data))
+    assert cli.main(["verify", str(tmp_path / "tenth.json"), "--records", "29", "--workers", "1"]) == 1
+    fails = [line for line in capsys.readouterr().out.splitlines() if line.strip().startswith("FAIL")]
+    assert [line.split(":")[0].split("FAIL")[1].strip() for line in fails] == ["pump covers the record's mean draw"]
