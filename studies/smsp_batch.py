@@ -14,13 +14,13 @@ import sys
 from pathlib import Path
 
 from optimize.certify import QUICK_RECORDS
-from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, hardware_summary,
-                                 margin_note)
+from studies.smsp_row import MARGIN_RETRIES, QUICK_MARGIN_RETRIES
+from studies.smsp_row import MAX_ITERATIONS as SMSP_MAX_ITERATIONS
+from studies.smsp_row import (hardware_summary, load_config_dict, margin_note, parts_of_config, solve_point)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from optimize.smsp_config import apply_config
-from studies.smsp_pareto import add_study_arguments, load_config_dict
+from studies.smsp_pareto import add_study_arguments
 
 NAME = "smsp-batch"
 SEA_STATES = (4, 5, 6)
@@ -44,7 +44,7 @@ def evaluate_case(spec: dict, previous: dict | None) -> dict:
     config = spec["config"]
     config = {**config, "duty": {**config.get("duty", {}), "sea_state": spec["sea_state"], "ship": spec["ship"],
                                  "time_scale": spec["time_scale"]}}
-    params, req, duty = apply_config(config)
+    params, req, duty = parts_of_config(config)
     options = SolverOptions(max_wall_time_s=spec["max_time_s"], max_iterations=spec["max_iterations"])
     row = solve_point(params, req, duty, structure=spec["structure"], options=options,
                          margin_retries=spec.get("margin_retries", MARGIN_RETRIES))

@@ -35,14 +35,14 @@ from optimize.result_file import write_json_atomic
 from optimize.system_run import Design, result_data
 from optimize.smsp_sensitivity import PERTURBATIONS, forward_difference
 from design.systems.smsp_design import SMSPProblem, split_values
-from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
-                                 hardware_summary)
+from studies.smsp_row import MARGIN_RETRIES, QUICK_MARGIN_RETRIES
+from studies.smsp_row import MAX_ITERATIONS as SMSP_MAX_ITERATIONS
+from studies.smsp_row import (design_from_row, hardware_summary, load_config_dict, parts_of_config, solve_point)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from design.systems.smsp_checks import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from optimize.smsp_config import apply_config
-from studies.smsp_pareto import add_study_arguments, load_config_dict
+from studies.smsp_pareto import add_study_arguments
 
 NAME = "smsp-design"
 QUICK_DUTY = {"verify_records": QUICK_RECORDS}  # records as long as the design's: fewer of them
@@ -53,7 +53,7 @@ CATALOGUE_FIXED = ("bore_m", "accumulator_volume_m3", "pump_power_w")
 
 
 def _problem_data(spec):
-    params, req, duty = apply_config(spec["config"])
+    params, req, duty = parts_of_config(spec["config"])
     return params, req, duty
 
 
@@ -122,7 +122,7 @@ def run(out_dir: Path, *, quick: bool = False, starts: int = 4, seed: int = 0, w
         raise ValueError(f"starts = {starts} is not allowed; allowed 1 or more")
     base = {"config": config, "structure": structure, "max_time_s": max_time_s, "max_iterations": max_iterations,
             "margin_retries": QUICK_MARGIN_RETRIES if quick else MARGIN_RETRIES}
-    params, req, duty = apply_config(config)
+    params, req, duty = parts_of_config(config)
     run_kw = dict(workers=workers, scheduler=scheduler, label=NAME)
 
     # 1. multi-start

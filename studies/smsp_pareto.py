@@ -25,13 +25,14 @@ from pathlib import Path
 from optimize.certify import QUICK_RECORDS
 from optimize.pareto import Front, beyond_end, dominated
 from design.systems.smsp_design import DesignMargins
-from studies.smsp_row import (MARGIN_RETRIES, QUICK_MARGIN_RETRIES, MAX_ITERATIONS as SMSP_MAX_ITERATIONS, solve_point, design_from_row,
-                                 hardware_summary, margin_note)
+from studies.smsp_row import MARGIN_RETRIES, QUICK_MARGIN_RETRIES
+from studies.smsp_row import MAX_ITERATIONS as SMSP_MAX_ITERATIONS
+from studies.smsp_row import (design_from_row, hardware_summary, load_config_dict, margin_note, parts_of_config,
+                              solve_point)
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.console import time_limit_s, worker_count
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
-from optimize.smsp_config import apply_config
 
 NAME = "smsp-pareto"
 
@@ -64,7 +65,7 @@ ENERGY_FRONT_MARGINS = DesignMargins(spool_reserve=0.05)
 
 def point_problem(spec: dict):
     """(params, requirements, duty, objective, bounds, margins) of one front point."""
-    params, req, duty = apply_config(spec["config"])
+    params, req, duty = parts_of_config(spec["config"])
     eps, front = spec["epsilon"], spec["front"]
     bounds, margins = {}, DesignMargins()
     if front not in {f.name for f in FRONTS}:
@@ -289,17 +290,6 @@ def add_study_arguments(parser, default_out):
     parser.add_argument("--config", default=None, help="TOML file overriding parameters, requirements and duty")
     parser.add_argument("--max-time", type=time_limit_s, default=SAFETY_WALL_TIME_S,
                         help="solver wall-time safety limit per point [s]; an overrun is a failure")
-
-
-def load_config_dict(path) -> dict:
-    """The values of a TOML configuration checked against :data:`optimize.smsp_config.SCHEMA`, as
-    section -> key -> value; {} without a path."""
-    if not path:
-        return {}
-    from design.contract.schema import load_config
-    from optimize.smsp_config import SCHEMA
-
-    return load_config(path, SCHEMA)
 
 
 def main(argv=None) -> int:

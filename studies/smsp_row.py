@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import time
 
+from design.contract.schema import load_config
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp_design import InfeasibleRequirements
 from design.systems.smsp_reserves import describe_margins
@@ -21,6 +22,24 @@ give one answer for one case (SLSQP's hardest batch case took 208)."""
 MARGIN_RETRIES = 2  # re-solves with tightened margins after a failed certification
 QUICK_MARGIN_RETRIES = 0  # a study's --quick run is a smoke run: each retry costs a solve and a certification
 INFEASIBLE = "infeasible requirements"  # the status of a point that cannot be met
+
+
+def load_config_dict(path) -> dict:
+    """The tables of a TOML configuration checked against the SMSP's declarations ([parameters],
+    [requirements], [duty]: the file ``hyde optimize smsp --config`` reads), as section -> key ->
+    value; {} without a path."""
+    if not path:
+        return {}
+    return load_config(path, {"parameters": SYSTEM.Parameters.fields(), "requirements": SYSTEM.Requirements.fields(),
+                              "duty": SYSTEM.Duty.fields()})
+
+
+def parts_of_config(config: dict, where: str = "configuration"):
+    """(SMSPParams, SMSPRequirements, SMSPDuty) of a configuration's tables over the declared
+    defaults; a study takes its structure, objective and reserves from its own points."""
+    case = SYSTEM.case_from_tables(config, where)
+    hardware = case.parameters.hardware()
+    return hardware, case.requirements.smsp(hardware), case.duty.smsp()
 
 
 def design_from_row(row: dict | None) -> dict | None:
