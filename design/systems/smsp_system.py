@@ -334,6 +334,15 @@ class SMSPSystem(System):
     """hyde study smsp: the least pump against the accumulator allowed (smsp-pareto's pump_vs_accumulator;
     the heave tolerance does not bind at the default optimum: 26.69 kW at 6.4 and at 8 mm)."""
     refinements = GRID_REFINEMENTS
+    reserves = {"heave tracking error": "tracking_fraction", "pitch tracking error": "tracking_fraction",
+                "valve within rating": "spool_reserve", "load pressure below Ps": "supply_reserve_pa",
+                "load pressure above Ps/6": "pressure_reserve_pa",
+                "pre-charge below the lowest working pressure": "precharge_reserve_pa",
+                "pump capacity over the record": "pump_reserve_m3_s", "heave gain margin": "gain_margin_reserve_db",
+                "pitch gain margin": "gain_margin_reserve_db", "heave damping": "damping_reserve",
+                "pitch damping": "damping_reserve"}
+    """Which reserve each failed check moves (the retry's progress line names them); the amounts are
+    tightened_margins' rules (:meth:`reserved_case`), not the default's 1.5 x the shortfall."""
 
     def variables(self, case):
         return problem(case).variables()

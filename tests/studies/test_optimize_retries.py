@@ -58,7 +58,8 @@ def test_a_failed_certification_is_re_solved_warm_with_a_larger_supply_reserve_o
     assert calls[0][1] is None and calls[1][1]["pump_power_w"] == 21e3  # warm start from the failed design
     # the load sat 0.3 MPa above the supply: the supply reserve grows by that and 0.2 MPa more
     assert calls[1][0].supply_reserve_pa == DesignMargins().supply_reserve_pa + 0.5e6
-    assert "not certified: solving again with reserves" in out and "verdict: CERTIFIED (exit 0)" in out
+    assert "not certified: solving again with reserves supply_reserve_pa 2.5e+06;" in out
+    assert "verdict: CERTIFIED (exit 0)" in out
     assert certified_on == [1001, 1051]  # the retry is certified on the 50 records after the first 50
     stored = json.loads((tmp_path / "result.json").read_text())
     assert stored["design"]["pump_power_w"]["value"] == 22e3 and stored["requirements"]["supply_reserve_pa"] == 2e6
