@@ -26,7 +26,6 @@ import json
 import math
 import re
 import string
-from dataclasses import fields
 from pathlib import Path
 from unittest import mock
 
