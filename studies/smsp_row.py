@@ -11,7 +11,7 @@ from design.contract.schema import load_config
 from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp_design import InfeasibleRequirements
 from design.systems.smsp_reserves import describe_margins
-from design.systems.smsp_system import OBJECTIVE_SCALE, SYSTEM, case_of, design_parts
+from design.systems.smsp_system import SYSTEM, case_of, design_parts
 from optimize.solve import SolverOptions
 from optimize.system_run import CANNOT_BE_MET, CERTIFIED, design_and_certify, solve_to_verdict
 
@@ -99,7 +99,7 @@ def point_row(design) -> dict:
            "verdict": design.verdict, "reason": "" if design.verdict == CERTIFIED else design.reason,
            "margin_retries": retries, "margins": describe_margins(margins), "_tracking_fraction": margins.tracking_fraction,
            "iterations": s.iterations, "_solve_time_s": s.wall_time_s, "attempts": "; ".join(design.attempts),
-           "objective": s.objective * OBJECTIVE_SCALE, "pump_power_kw": p.pump_power_w / 1e3,
+           "objective": s.objective, "pump_power_kw": p.pump_power_w / 1e3,
            "accumulator_volume_l": p.accumulator_volume_m3 * 1e3, "supply_pressure_mpa": p.supply_pressure_pa / 1e6,
            "empty_table_supply_mpa": p.at_payload(0.0).supply_pressure_pa / 1e6, "bore_mm": p.bore_m * 1e3,
            "valve_rated_flow_l_min": p.valve_rated_flow_m3_s * 6e4,
@@ -108,9 +108,8 @@ def point_row(design) -> dict:
            "violated": "; ".join(f"{c.name} by {-c.worst_margin:.3g} {c.unit} at {c.worst_label}"
                                  for c in s.constraints if c.violated),
            "variables_at_bounds": "; ".join(s.at_bounds),
-           # the solver saw the objective / OBJECTIVE_SCALE: its multipliers in the objective's unit
-           "_multipliers": {c.name: c.multiplier_sum * OBJECTIVE_SCALE for c in s.constraints},
-           "_bound_multipliers": {k: v * OBJECTIVE_SCALE for k, v in s.bound_multipliers.items()}}
+           "_multipliers": {c.name: c.multiplier_sum for c in s.constraints},
+           "_bound_multipliers": dict(s.bound_multipliers)}
     row.update({f"{DESIGN_PREFIX}{name}": value for name, value in design.values.items()})
     if cert is not None:
         failed = [c for c in list(cert.static) + list(cert.worst_checks) if not c.passed]

@@ -42,8 +42,8 @@ from design.systems.smsp_reserves import tightened_margins
 
 DESCRIPTION = "ship motion simulation platform: heave/pitch masts, accumulator, Cartesian control (seeds/000)"
 OBJECTIVE_SCALE = 10.0
-"""The solver sees the objective over this (kW / 10 for the pump power): the scale the SMSP's
-SLSQP solves were tuned and measured with (57 iterations to the demo's optimum)."""
+"""The solver sees the objective over this (kW / 10 for the pump power; :meth:`SMSPSystem.objective_scale`):
+the scale the SMSP's SLSQP solves were tuned and measured with (57 iterations to the demo's optimum)."""
 PER_PAYLOAD, ONE_SETTING = "per_payload", "one"
 SUPPLY_SETTINGS = (PER_PAYLOAD, ONE_SETTING)
 _P, _R, _D, _M = SMSPParams(), SMSPRequirements(), SMSPDuty(), DesignMargins()
@@ -328,7 +328,7 @@ class SMSPSystem(System):
     name = "smsp"
     description = DESCRIPTION
     Parameters, Requirements, Duty = Parameters, Requirements, Duty
-    objective = Objective("installed pump power (Requirements.objective)", "10 kW", "kW", OBJECTIVE_SCALE)
+    objective = Objective("installed pump power (Requirements.objective)", "kW", "kW", 1.0)
     solver_method = "slsqp"  # 17 variables against ~23,000 rows (BENCHMARKS.md, "The solve's cost")
     sweep = Sweep("max_accumulator_volume_m3", (0.012, 0.024, 0.048, 0.114), (0.024, 0.114))
     """hyde study smsp: the least pump against the accumulator allowed (smsp-pareto's pump_vs_accumulator;
@@ -349,7 +349,10 @@ class SMSPSystem(System):
 
     def model(self, case, x):
         objective, cons, outputs = problem(case).rows(x)
-        return Model(objective / OBJECTIVE_SCALE, cons, outputs)
+        return Model(objective, cons, outputs)
+
+    def objective_scale(self, case):
+        return OBJECTIVE_SCALE
 
     def initial_guess(self, case):
         names = {v.name for v in self.variables(case)}

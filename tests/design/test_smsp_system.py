@@ -28,8 +28,8 @@ def test_the_declared_defaults_are_the_models_defaults():
 
 
 def test_the_model_is_the_smsp_problems_at_a_point():
-    """Objective (over OBJECTIVE_SCALE) and every row of the System's model equal SMSPProblem.build's
-    at the initial guess."""
+    """Objective and every row of the System's model equal SMSPProblem.build's at the initial guess,
+    and the solver sees the objective over the scale optimize.smsp.optimize gave it (10)."""
     case = SYSTEM.case()
     variables = VariableSet(SYSTEM.variables(case))
     model = SYSTEM.model(case, variables.symbols())
@@ -40,7 +40,8 @@ def test_the_model_is_the_smsp_problems_at_a_point():
     before = ca.Function("old", [old_vars.scaled], [old_objective, old_cons.vector()])
     new_f, new_g = at(variables.scale(guess))
     old_f, old_g = before(old_vars.scale(guess))
-    assert float(new_f) * OBJECTIVE_SCALE == pytest.approx(float(old_f), rel=1e-12)
+    assert float(new_f) == pytest.approx(float(old_f), rel=1e-12)
+    assert SYSTEM.objective_scale(case) == OBJECTIVE_SCALE == 10.0
     assert np.allclose(np.asarray(new_g), np.asarray(old_g), rtol=1e-12, atol=0)
     assert [g.name for g in model.constraints.groups] == [g.name for g in old_cons.groups]
 

@@ -15,7 +15,7 @@ from design.control.cartesian import WITH_FEEDFORWARD
 from design.systems.smsp import SMSPParams, paper_style_gains, with_unit_feedforward
 from design.systems.smsp_checks import linear_checks
 from design.systems.smsp_design import SMSPDuty, SMSPProblem, SMSPRequirements, margins_short_off_the_grid
-from design.systems.smsp_system import OBJECTIVE_SCALE, SYSTEM, design_parts, problem
+from design.systems.smsp_system import SYSTEM, design_parts, problem
 from optimize.solve import SolverOptions
 from optimize.system_run import CERTIFIED, design_and_certify
 
@@ -50,7 +50,7 @@ def test_the_default_optimum_is_the_baseline_sizing(design, outcome):
     plus the accumulator and supply terms), 103 L.  Ipopt reaches the same objective to 1e-6
     (BENCHMARKS.md, "The solve's cost"); 0.1 % is the issue's spread between perturbed starts."""
     params, _ = outcome
-    assert design.solve.objective * OBJECTIVE_SCALE == pytest.approx(26.690, rel=1e-3)
+    assert design.solve.objective == pytest.approx(26.690, rel=1e-3)
     assert params.pump_power_w == pytest.approx(26.84e3, rel=2e-3)
 
 

@@ -26,10 +26,10 @@ def test_an_unknown_system_is_refused_naming_the_registry(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--ship", "cruiser"], "argument --ship: cruiser is not allowed; choose one of: carrier, destroyer, frigate"),
+    (["--ship", "cruiser"], "argument --ship: 'cruiser' is not allowed; choose one of: carrier, destroyer, frigate"),
     (["--sea-state", "9"], "argument --sea-state: 9 is not allowed; choose one of: 4, 5, 6"),
     (["--time-scale", "0"], "argument --time-scale: 0 is out of range; allowed 0.1 to 2"),
-    (["--structure", "pid"], "argument --structure: pid is not allowed; choose one of: feedback, feedforward"),
+    (["--structure", "pid"], "argument --structure: 'pid' is not allowed; choose one of: feedback, feedforward"),
 ])
 def test_bad_smsp_arguments_are_refused_as_they_are_parsed(capsys, argv, message):
     """The SMSP's options are its declarations (design/systems/smsp_system.py), checked by argparse."""
