@@ -30,7 +30,7 @@ from design.contract.checks import Verification
 from design.contract.constraints import ConstraintSet
 from design.contract.declarations import check_declarations
 from design.contract.schema import ConfigError
-from design.contract.system import Case, System
+from design.contract.system import Case, CannotBeMet, System
 from design.contract.variables import VariableSet
 from optimize.certify import Certification, certify, shortfall
 from optimize.codesign import WALL_TIME_STATUSES, after_retry, fallback_options, run_codesign
@@ -306,8 +306,12 @@ def design_and_certify(system: System, case: Case, options: SolverOptions = Solv
     (a warm start along a study's chain); the relaxed problem still tries the system's own too."""
     if not (isinstance(retries, int) and retries >= 0):
         raise ValueError(f"retries = {retries!r} must be a whole number, 0 or more")
-    groups = check_contract(system, case)
     shaping = list(case.duty.design_seeds())
+    try:
+        groups = check_contract(system, case)
+    except CannotBeMet as exc:  # shown before any solve, whatever the design
+        return Design(system.name, case, {}, verdict=CANNOT_BE_MET, reason=f"shown before any solve: {exc}",
+                      shaping_seeds=shaping)
     unseen_seeds(case, records, shaping)  # refuses a bad record count before any compute
     design_case, kept = case, None
     for attempt in range(retries + 1):

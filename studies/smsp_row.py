@@ -77,8 +77,12 @@ def solve_point(params, req, duty, *, structure: str = WITH_FEEDFORWARD, objecti
                                         **(certify_options or {}))
         else:
             design = solve_to_verdict(SYSTEM, case, options, initial)
-    except (InfeasibleRequirements, ValueError) as exc:  # shown before any solve
+    except (InfeasibleRequirements, ValueError) as exc:  # shown before any solve (solve_to_verdict raises it)
         row.update(status=INFEASIBLE, reason=str(exc), _wall_time_s=time.perf_counter() - start)
+        return row
+    if design.solve is None:  # the one path's "cannot be met" shown before any solve
+        row.update(status=INFEASIBLE, verdict=design.verdict, reason=design.reason.removeprefix("shown before any solve: "),
+                   _wall_time_s=time.perf_counter() - start)
         return row
     row.update(point_row(design))
     row["_wall_time_s"] = time.perf_counter() - start

@@ -14,7 +14,7 @@ from pathlib import Path
 from optimize.result_file import read_result_file, write_json_atomic
 from design.contract.schema import load_config
 from optimize.calibrate import MARKER_SCHEMA, require_converged
-from design.contract.system import System
+from design.contract.system import DutyRecords, System
 from optimize.system_run import (CANNOT_BE_MET, CERTIFIED, NOT_CERTIFIED, Design, certify_design, design_and_certify,
                                  load_design, result_data)
 from studies.console import (add_certification_arguments, add_solver_arguments, certification_target,
@@ -98,6 +98,13 @@ def print_verdict(design: Design):
     say(f"  verdict: {design.verdict.upper()} (exit {design.exit_code}): {design.reason}")
 
 
+def _duty_line(duty) -> str:
+    """The duty's own fields (not the record seeds) in one line."""
+    seeds = set(DutyRecords.fields())
+    own = {k: v for k, v in duty.as_table().items() if k not in seeds}
+    return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in own.items()) or "default"
+
+
 def run_optimize(system: System, args) -> int:
     """The one path (optimize.system_run.design_and_certify) for the command line: the exit code
     is the verdict's (optimize.system_run.EXIT_CODES); result.json is written for every verdict."""
@@ -107,12 +114,20 @@ def run_optimize(system: System, args) -> int:
     target = certification_target(args, records)
     preflight(out, records, target)
     workers = certification_workers(args)
-    say(f"hyde: {system.name} co-design: " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
-                                                        for k, v in case.requirements.as_table().items()))
+    defaults = system.Requirements().as_table()
+    changed = {k: v for k, v in case.requirements.as_table().items() if v != defaults[k]}
+    say(f"hyde: {system.name} co-design, " + (("requirements " + ", ".join(
+        f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changed.items()))
+        if changed else "the default requirements") + f"; duty {_duty_line(case.duty)}")
     say(f"  each solve is certified in the nonlinear closed loop on {records} unseen records "
         f"(target P(pass) >= {target:g})")
     design = design_and_certify(system, case, solver_options(args), records=records, target=target,
                                 workers=workers, scheduler=args.scheduler, retries=args.margin_retries, progress=lambda line: say(f"    {line}"))
+    if design.solve is None:  # shown impossible before any solve: nothing was designed
+        write_json_atomic(out / "result.json", result_data(system, design))
+        say(f"  wrote {out / 'result.json'}")
+        print_verdict(design)
+        return design.exit_code
     print_solve(design.solve, design.attempts)
     if design.verdict == CANNOT_BE_MET:
         say("  cannot be met, the least shortfall of each requirement (relaxed problem, a local optimum):")

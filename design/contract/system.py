@@ -114,6 +114,12 @@ class Case:
     duty: DutyRecords
 
 
+class CannotBeMet(ValueError):
+    """Raised by a system's ``variables`` or ``model`` when its requirements are shown impossible
+    before any solve, whatever the design (the SMSP's sea-state record moving a mast beyond its
+    travel); the one path turns it into the verdict "cannot be met", the message its reason."""
+
+
 @dataclass
 class Model:
     """What :meth:`System.model` returns: CasADi expressions of the decision variables."""

@@ -31,7 +31,7 @@ from design.systems import smsp as model
 from design.systems.smsp import GRAVITY_M_S2, LPM, SMOOTH, N_PARAMS, Plant, SMSPParams, load_pressures, plant_family
 from design.systems.smsp_loops import AXES, axis_coefficients, effective_damping, loop_at
 from design.contract.constraints import ConstraintSet
-from design.contract.system import DutyRecords
+from design.contract.system import CannotBeMet, DutyRecords
 from design.contract.variables import Variable, VariableSet, narrowed
 
 DEFAULT_RECORDS = DutyRecords().verify_records  # unseen records of a certification (50)
@@ -585,7 +585,7 @@ def _smooth_min(values_mpa):
     return ks_min(values_mpa, SUPPLY_MIN_SHARPNESS_PER_MPA)
 
 
-class InfeasibleRequirements(ValueError):
+class InfeasibleRequirements(CannotBeMet):
     """The requirements cannot be met whatever the design (e.g. the motion exceeds the travel)."""
 
 

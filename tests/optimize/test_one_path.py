@@ -145,3 +145,15 @@ def test_a_solve_is_refined_where_the_system_asks_and_the_finer_case_stays_for_t
     assert system.calls[0] == pytest.approx(1.0, rel=1e-6) and system.calls[1] == pytest.approx(1.5, rel=1e-6)
     assert design.case == system.case()  # certified against the case asked for
     assert design.values["gain_n"] >= 1.5 - 1e-6  # the refined solve's design, and the retries built on it
+
+
+def test_requirements_shown_impossible_before_any_solve_are_cannot_be_met_with_the_reason():
+    from design.contract.system import CannotBeMet
+
+    class Impossible(ToySystem):
+        def model(self, case, x):
+            raise CannotBeMet("travel: the record moves the load 2.7 m against 1.5 m of stroke")
+
+    design = design_and_certify(Impossible(), Impossible().case(), records=29)
+    assert design.verdict == CANNOT_BE_MET and design.exit_code == 3 and design.solve is None
+    assert design.reason == "shown before any solve: travel: the record moves the load 2.7 m against 1.5 m of stroke"

@@ -57,14 +57,15 @@ def test_corrupt_result(capsys, tmp_path):
     assert err.startswith(f"hyde: error: {bad}: not valid JSON")
 
 
-def test_infeasible_sea_state_is_refused_in_one_line(capsys, tmp_path):
+def test_infeasible_sea_state_is_cannot_be_met_before_any_solve(capsys, tmp_path):
     """Sea state 6 on a destroyer needs 2.7 m of heave amplitude (Table 1): beyond the travel.  The
-    model refuses the case before any row is built (smsp_design.check_travel): one line, exit 2
-    (the one path has no verdict for requirements shown infeasible before the solve)."""
-    code, _, err = _run(capsys, "optimize", "smsp", "--sea-state", "6", "--out", str(tmp_path))
-    assert code == 2
-    assert err == ("hyde: error: heave travel: the profile moves a mast 2.726 m from mid stroke, beyond the "
-                   "+-1.500 m of the 3.00 m travel\n")
+    model shows it before any row is built (smsp_design.check_travel raises CannotBeMet), and the
+    one path gives the verdict "cannot be met" (exit 3) with that reason, solving nothing."""
+    code, out, err = _run(capsys, "optimize", "smsp", "--sea-state", "6", "--out", str(tmp_path))
+    assert code == 3 and err == ""
+    assert out.splitlines()[-1] == ("  verdict: CANNOT BE MET (exit 3): shown before any solve: heave travel: the profile "
+                                    "moves a mast 2.726 m from mid stroke, beyond the +-1.500 m of the 3.00 m travel")
+    assert "SLSQP" not in out and "certifying" not in out
 
 
 def test_verify_fails_the_papers_feedback_design(capsys, tmp_path):
