@@ -9,7 +9,6 @@ a crash.  Writes ``batch.csv``, ``batch.png/.svg`` and ``summary.md``; resumable
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from studies.smsp_pareto import add_study_arguments
+from studies.console import Parser
 
 NAME = "smsp-batch"
 SEA_STATES = (4, 5, 6)
@@ -142,7 +142,7 @@ def summary(rows, quick) -> str:
 
 def main(argv=None) -> int:
     """``hyde study smsp-batch``: parse ``argv`` and :func:`run`."""
-    parser = argparse.ArgumentParser(prog="hyde study smsp-batch", description=__doc__.split("\n")[0])
+    parser = Parser(prog="hyde study smsp-batch", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     args = parser.parse_args(argv)
     return run(Path(args.out), quick=args.quick, workers=args.workers, scheduler=args.scheduler,

@@ -15,7 +15,6 @@ Writes circuits.csv, circuits.png, circuits.svg and summary.md into the output d
 """
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from design.systems.smsp_design import SMSPDuty, SMSPRequirements, accumulator_t
 from design.systems.smsp_system import SYSTEM, case_of, design_parts  # noqa: E402
 from optimize.system_run import CANNOT_BE_MET, FAILED, solve_to_verdict  # noqa: E402
 from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions  # noqa: E402
+from studies.console import Parser
 
 DEFAULT_OUT = Path("results/smsp-circuits")
 
@@ -356,7 +356,7 @@ def run(out_dir: Path, time_scale: float = 0.5, quick: bool = False) -> int:
 
 def main(argv=None) -> int:
     """``hyde study smsp-circuits``: parse ``argv`` and :func:`run`; the exit code is run's."""
-    parser = argparse.ArgumentParser(prog="hyde study smsp-circuits", description=__doc__.split("\n\n")[0])
+    parser = Parser(prog="hyde study smsp-circuits", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     parser.add_argument("--time-scale", type=float, default=0.5,
                         help="time scaling of the sea-state record, 0.1-2 (default 0.5, the paper's 0.4 g case; "

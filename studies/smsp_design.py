@@ -20,7 +20,6 @@ Writes ``design.csv``, ``sensitivities.csv``, ``other_dofs.csv``, ``designs.png/
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import replace
@@ -43,6 +42,7 @@ from design.systems.smsp_checks import verify
 from studies.reporting import number, save_figure_atomic, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
 from studies.smsp_pareto import add_study_arguments
+from studies.console import Parser
 
 NAME = "smsp-design"
 QUICK_DUTY = {"verify_records": QUICK_RECORDS}  # records as long as the design's: fewer of them
@@ -315,7 +315,7 @@ def summary(rows, ms, best, catalogue, sens, dofs, paper, duty, quick) -> str:
 
 def main(argv=None) -> int:
     """``hyde study smsp-design``: parse ``argv`` and :func:`run`."""
-    parser = argparse.ArgumentParser(prog="hyde study smsp-design", description=__doc__.split("\n")[0])
+    parser = Parser(prog="hyde study smsp-design", description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     parser.add_argument("--starts", type=int, default=4, help="multi-start: number of starting points (default 4)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the multi-start draws")

@@ -33,6 +33,7 @@ from optimize.solve import SAFETY_WALL_TIME_S, SolverOptions
 from studies.console import time_limit_s, worker_count
 from studies.reporting import number, write_text_atomic
 from studies.runner import Chain, Point, run_study, write_csv_atomic
+from studies.console import Parser
 
 NAME = "smsp-pareto"
 
@@ -267,7 +268,7 @@ def summary(rows: list[dict], quick: bool) -> str:
 
 def build_parser(prog="hyde study smsp-pareto") -> argparse.ArgumentParser:
     """The options of ``hyde study smsp-pareto`` (``prog`` names the command in usage lines)."""
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n")[0])
+    parser = Parser(prog=prog, description=__doc__.split("\n")[0])
     add_study_arguments(parser, f"results/{NAME}")
     return parser
 
