@@ -183,7 +183,7 @@ class _Contract:
 
 
 def _known_system(data: dict, where: str) -> str:
-    from studies.registry import SYSTEMS
+    from optimize.registry import SYSTEMS
 
     name = data.get("system")
     if not isinstance(name, str) or name not in SYSTEMS:
@@ -195,7 +195,7 @@ def _known_system(data: dict, where: str) -> str:
 def _kind(data: dict, where: str):
     """The system of a result file, on the contract."""
     from optimize.system_run import load_system
-    from studies.registry import SYSTEMS
+    from optimize.registry import SYSTEMS
 
     name = _known_system(data, where)
     if getattr(importlib.import_module(SYSTEMS[name]), "SYSTEM", None) is None:
@@ -218,7 +218,7 @@ def _read(path) -> tuple[dict, str]:
             raise
     import json
 
-    from studies.registry import SYSTEMS
+    from optimize.registry import SYSTEMS
 
     data = json.loads(Path(path).read_text())
     where = str(path)

@@ -220,6 +220,7 @@ class Fit:
 
     @property
     def n_priors(self) -> int:
+        """How many parameters carry a prior: each counts as one more measurement in chi-square."""
         return sum(p.prior_mean is not None for p in self.parameters)
 
     @property

@@ -19,7 +19,7 @@ import numpy as np
 from optimize.calibrate import MARKER, calibrate, config_text, file_sha256, params_toml
 from optimize.result_file import write_json_atomic
 from optimize.system_run import EXIT_CODES, FAILED
-from studies.registry import CALIBRATIONS
+from optimize.registry import CALIBRATIONS
 from studies.console import EXIT_FAILED, EXIT_OK, say
 from studies.reporting import save_figure_atomic, write_text_atomic
 from studies.console import Parser

@@ -1,11 +1,10 @@
 """The ``hyde`` command line: optimize, verify, study, calibrate, check, demo.
 
-``SYSTEMS`` (studies.registry) is the registry.  A system written against the contract
-(design.contract.system: a module with a ``SYSTEM``) needs nothing but its line there: ``hyde optimize NAME``, ``hyde verify`` and
-``hyde study NAME`` are derived from it (studies.system_app, studies.system_study).  The three
-published systems still have modules of their own options (``build_parser``),
-``run_optimize(args)`` and ``run_verify(path)``.  A result file names its system, so
-``hyde verify`` needs nothing else.
+Every system is a contract module registered by one line in optimize.registry (``SYSTEMS``):
+``hyde optimize NAME`` and ``hyde verify`` are derived from its declarations and take the one
+path (studies.system_app, optimize.system_run), ``hyde study NAME`` is its sweep where it has
+no study script of its own (studies.system_study, studies.registry).  A result file names its
+system, so ``hyde verify`` and ``hyde check`` need nothing else.
 """
 from __future__ import annotations
 
@@ -24,7 +23,8 @@ from optimize.certify import DEFAULT_RECORDS
 from optimize.limits import SAFETY_WALL_TIME_S
 from studies.console import (EXIT_FAILED, EXIT_OK, EXIT_USAGE, MAX_LOCAL_WORKERS, MAX_RECORDS, MAX_TIME_S,
                              add_certification_arguments, record_count, time_limit_s, worker_count)
-from studies.registry import CALIBRATIONS, STUDIES, SYSTEMS  # noqa: F401  (the registry, re-exported)
+from optimize.registry import CALIBRATIONS, SYSTEMS  # noqa: F401  (the registry, re-exported)
+from studies.registry import STUDIES
 from studies.runner import FolderInUse
 from studies.console import Parser
 
@@ -37,15 +37,14 @@ def is_contract_system(module_name: str) -> bool:
 
 
 def all_studies() -> dict[str, str]:
-    """The studies: the named study scripts, and one per contract system (its sweep)."""
-    return {**STUDIES, **{name: module for name, module in SYSTEMS.items()
-                          if name not in STUDIES and is_contract_system(module)}}
+    """The studies: the named study scripts, and one per system that has none (its sweep)."""
+    return {**STUDIES, **{name: module for name, module in SYSTEMS.items() if name not in STUDIES}}
 
 
-def contract_system(name: str):
-    """The System of a registered contract system, or None for a system with its own app module."""
-    if name not in SYSTEMS or not is_contract_system(SYSTEMS[name]):
-        return None
+def system(name: str):
+    """The System of a registered system (every one is a contract module: optimize.registry)."""
+    if name not in SYSTEMS:
+        raise ValueError(f"system = {name!r} is not available; choose one of: {', '.join(SYSTEMS)}")
     from optimize.system_run import load_system
 
     return load_system(SYSTEMS[name])
@@ -78,13 +77,6 @@ def choices_text(title: str, table: dict[str, str]) -> str:
     return "\n".join(rows)
 
 
-def system_module(name: str):
-    """The module of a system's command line (build_parser, run_optimize, run_verify)."""
-    if name not in SYSTEMS:
-        raise ValueError(f"system = {name!r} is not available; choose one of: {', '.join(SYSTEMS)}")
-    return importlib.import_module(SYSTEMS[name])
-
-
 def missing_choice(args, what: str, title: str, table: dict[str, str]) -> int:
     """``hyde optimize`` / ``hyde study`` without a name: usage, one error line, the choices; exit 2."""
     args.parser.print_usage(sys.stderr)
@@ -94,30 +86,25 @@ def missing_choice(args, what: str, title: str, table: dict[str, str]) -> int:
 
 
 def run_optimize(args) -> int:
-    """hyde optimize SYSTEM ...: hand the options to the system's own parser."""
+    """hyde optimize SYSTEM ...: the system's options, generated from its declarations, and the one path."""
     if args.system is None:
         return missing_choice(args, "system to optimize", "systems", SYSTEMS)
-    system = contract_system(args.system)
-    if system is not None:
-        from studies import system_app
+    from studies import system_app
 
-        parser = system_app.build_parser(system, f"hyde optimize {args.system}")
-        return system_app.run_optimize(system, parser.parse_args(args.system_args))
-    app = system_module(args.system)
-    return app.run_optimize(app.build_parser(f"hyde optimize {args.system}").parse_args(args.system_args))
+    chosen = system(args.system)
+    parser = system_app.build_parser(chosen, f"hyde optimize {args.system}")
+    return system_app.run_optimize(chosen, parser.parse_args(args.system_args))
 
 
 def run_verify(args) -> int:
-    """hyde verify FILE: verify and certify the stored design of any system."""
+    """hyde verify FILE: certify the stored design of any system again (the file names its system)."""
     data, _ = read_result_file(args.result)
-    system = data.get("system", "smsp")
-    if not isinstance(system, str) or system not in SYSTEMS:
-        raise ResultFileError(f"{args.result}: system = {system!r} is not known; choose one of: {', '.join(SYSTEMS)}")
-    if contract_system(system) is not None:
-        from studies import system_app
+    name = data.get("system")
+    if not isinstance(name, str) or name not in SYSTEMS:
+        raise ResultFileError(f"{args.result}: system = {name!r} is not known; choose one of: {', '.join(SYSTEMS)}")
+    from studies import system_app
 
-        return system_app.run_verify(contract_system(system), args.result, args)
-    return system_module(system).run_verify(args.result, args)
+    return system_app.run_verify(system(name), args.result, args)
 
 
 def run_study_command(args) -> int:
@@ -130,7 +117,7 @@ def run_study_command(args) -> int:
     if args.name not in STUDIES:
         from studies import system_study
 
-        return system_study.main(contract_system(args.name), args.study_args)
+        return system_study.main(system(args.name), args.study_args)
     return importlib.import_module(STUDIES[args.name]).main(args.study_args)
 
 

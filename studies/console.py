@@ -274,4 +274,5 @@ class Parser(argparse.ArgumentParser):
     options make that a screen long); ``--help`` is argparse's own."""
 
     def error(self, message):
+        """Exit 2 with the one line."""
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")

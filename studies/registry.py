@@ -1,17 +1,12 @@
-"""The registries of the ``hyde`` command line: systems, calibrations, studies.
+"""The studies of the ``hyde study`` command: a study's name and its script's module.
 
-A system written against the contract (design.contract.system: a module with a ``SYSTEM``)
-needs nothing but its line in ``SYSTEMS``.  This module imports nothing, so that the command
-line, the calibration app and the tests can all read it without importing each other.
+The systems and calibrations are registered in optimize.registry (re-exported here); a system
+with no study script of its own gets ``hyde study NAME``, its sweep (studies.system_study).
+This module imports nothing else, so that the command line and the tests can read it.
 """
 
-SYSTEMS = {
-    "smsp": "design.systems.smsp_system",
-    "flexjoint": "design.systems.flexjoint_system",
-    "cabin": "design.systems.cabin_system",
-    "servo": "design.systems.merritt_servo",
-}
-CALIBRATIONS = {"cabin": "optimize.cabin_calibration", "flexjoint": "optimize.flexjoint_calibration"}
+from optimize.registry import CALIBRATIONS, SYSTEMS  # noqa: F401  (re-exported)
+
 STUDIES = {
     "smsp-pareto": "studies.smsp_pareto",
     "smsp-batch": "studies.smsp_batch",

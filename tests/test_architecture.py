@@ -2,6 +2,8 @@
 
 * ``design/`` is physics, profiles, controllers and the system contract: it never imports
   ``optimize/`` or ``studies/`` (a system module must not climb to the solver to be written);
+* ``optimize/`` (the one path, the solvers, certification, baselines) never imports ``studies/``
+  (the command line and the study scripts sit on top of it);
 * no two modules of hyde import each other, directly or through others (an import circle makes
   the order of imports decide what works).
 """
@@ -86,6 +88,12 @@ def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
 def test_design_imports_neither_optimize_nor_studies():
     offending = sorted(f"{name} imports {dep}" for name, deps in import_graph().items() if name.startswith("design")
                        for dep in deps if dep.split(".")[0] in ("optimize", "studies"))
+    assert offending == []
+
+
+def test_optimize_imports_nothing_from_studies():
+    offending = sorted(f"{name} imports {dep}" for name, deps in import_graph().items() if name.startswith("optimize")
+                       for dep in deps if dep.split(".")[0] == "studies")
     assert offending == []
 
 

@@ -1,4 +1,4 @@
-"""Every contract system of the registry (studies.registry.SYSTEMS) keeps the contract: its
+"""Every contract system of the registry (optimize.registry.SYSTEMS) keeps the contract: its
 declarations load, every constraint group names the check that re-verifies it, and the checks of
 its static loops and of one record report every requirement those groups name.  The list comes
 from the registry, so a fifth system is tested by its registry line alone."""
@@ -8,13 +8,13 @@ import pytest
 
 from optimize.system_run import check_contract, load_system, unchecked_assumptions
 from studies.cli import is_contract_system
-from studies.registry import SYSTEMS
+from optimize.registry import SYSTEMS
 
 CONTRACT = [name for name, module in SYSTEMS.items() if is_contract_system(module)]
 
 
-def test_the_published_systems_and_the_servo_are_on_the_contract():
-    assert {"servo", "flexjoint", "cabin"} <= set(CONTRACT)
+def test_every_registered_system_is_on_the_contract():
+    assert CONTRACT == list(SYSTEMS) and {"smsp", "flexjoint", "cabin", "servo"} <= set(CONTRACT)
 
 
 @pytest.mark.parametrize("name", CONTRACT)

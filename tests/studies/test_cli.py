@@ -9,7 +9,7 @@ from design.systems.smsp_system import Requirements as SMSPRequirements
 from optimize.result_file import write_json_atomic
 from optimize.system_run import Design, result_data
 from studies.cli import main
-from studies.registry import SYSTEMS
+from optimize.registry import SYSTEMS
 
 
 def _run(capsys, *argv):
