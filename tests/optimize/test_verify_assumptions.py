@@ -15,6 +15,7 @@ run simulates both payloads, a few seconds; the spoiled copies use a 20 s record
 from __future__ import annotations
 
 import json
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -59,7 +60,7 @@ def run_verify_one_record(path: Path, capsys) -> tuple[int, str]:
     standard output)."""
     p, gains, structure, req, duty, _ = load_result(path)
     case = case_of(p, req, duty, structure)
-    contract = path.with_name(path.stem + "_contract.json")
+    contract = Path(tempfile.mkdtemp(prefix="hyde-verify-")) / (path.stem + "_contract.json")  # never in tests/data
     write_json_atomic(contract, result_data(SYSTEM, Design(SYSTEM.name, case, design_values(p, gains))))
     args = system_app.build_parser(SYSTEM, "hyde verify").parse_args(["--records", "1", "--target", "0.04",
                                                                       "--workers", "1"])
