@@ -26,7 +26,7 @@ $(TEST_STAMP): $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/hyde demo --out results/demo
 
-# the fast suite, about 8 minutes on a 2-core machine: every unit, regression, robustness and notebook test
+# the fast suite, about 7 minutes on a 2-core machine: every unit, regression, robustness and notebook test
 # but the end-to-end runs
 test: $(TEST_STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/python -m pytest -q -m "not slow"
