@@ -274,3 +274,26 @@ def test_the_demos_stored_optimum_passes_and_its_edits_fail(tmp_path):
     result = check(_edited(path, tmp_path, tighter), workers=2)
     failed = [d.name for d in result.failed]
     assert "verdict" in failed and any(name.startswith("heave tracking error") for name in failed), result.report
+
+
+def test_the_papers_90_kw_design_is_a_baseline_that_stays_not_certified(tmp_path):
+    """The paper's published design (seeds/000: 90 kW, 114 L, 13.8 MPa, eq. 11's feedback), as
+    make demo stores it, checked on every make test through the API a user's baseline test uses:
+    it is certified again only (hyde did not solve it), fails on its first record as it did, and
+    nothing moved.  (The demo's optimum, which needs a solve, is checked in the slow suite.)"""
+    from design.control.cartesian import FEEDBACK_ONLY
+    from design.systems.smsp_system import SYSTEM as SMSP
+    from optimize.baseline import check
+    from optimize.system_run import certify_design
+    from studies.demo import paper_design
+
+    design = paper_design(FEEDBACK_ONLY)
+    design.certification = certify_design(SMSP, design.case, design.values)
+    assert not design.certification.passed and design.certification.stopped_early
+    path = tmp_path / "paper_design_feedback.json"
+    write_json_atomic(path, result_data(SMSP, design, "paper design, eq. 11 feedback"))
+    result = check(path)
+    assert result.ok and result.exit_code == 0, result.report
+    drifts = {d.name: d for d in result.drifts}
+    assert drifts["verdict"].stored == drifts["verdict"].new == "not certified"
+    assert json.loads(path.read_text())["parameters"]["pump_power_w"] == 90e3
