@@ -1,9 +1,13 @@
 """The cabin rig's model fitted to its measured roll damping, seeds/003 sec. 4.2 (hyde calibrate cabin).
 
-The prediction is the optimiser's own linear estimate 1 - |H| of the roll transmissibility
-(design/systems/cabin_linear.py) of the thesis's controller (``design.systems.cabin_design.thesis_design``:
-P velocity loops with slow integral action, no delay compensation), the controller the rig ran
-when its damping was measured.  Fitted: the command delay and the two valve gains, with priors
+The prediction is the optimiser's own design damping (``design.systems.cabin_design.design_damping``):
+the linear estimate 1 - |H| of the roll transmissibility (design/systems/cabin_linear.py) less the
+damping the seal friction's reversal costs a test of that amplitude
+(``design.systems.cabin_design.reversal_loss``), of the thesis's controller
+(``design.systems.cabin_design.thesis_design``: P velocity loops with slow integral action, no delay
+compensation), the controller the rig ran when its damping was measured.  Without the reversal
+loss the fit's rig was 3.4 points short of its own prediction at 1 Hz in the nonlinear simulation
+(6.9 points below the measured 48 %); with it every roll test is within 5 points there.  Fitted: the command delay and the two valve gains, with priors
 from the thesis's own identification (delay 80 +- 10 ms, sec. 3.2.3; valve gains 1.1 and 0.9 of
 eqs. 10-11, +-20 %: "the valve model was developed based on the mean response" of valves that
 did not all respond alike, sec. 7).  The calibrated parameters are checked in the nonlinear
@@ -20,7 +24,7 @@ import numpy as np
 from design.control import cabin_controllers as ctl
 from design.systems import cabin_linear as lin
 from design.systems.cabin import CabinParams
-from design.systems.cabin_design import PADE_ORDER, CabinDesign, thesis_design
+from design.systems.cabin_design import PADE_ORDER, CabinDesign, reversal_loss, thesis_design
 from optimize.calibrate import FitParameter, Limits, read_measurements
 
 NAME = "cabin"
@@ -64,12 +68,15 @@ def rig_design(values: dict, base: CabinParams | None = None) -> CabinDesign:
 
 
 def predictor(data: dict, base: CabinParams | None = None):
-    """theta (name -> MX) -> the linear damping estimate at each measured frequency, thesis controller."""
+    """theta (name -> MX) -> the design model's damping at each measured test, thesis controller:
+    the linear estimate at its frequency less the reversal loss at its amplitude."""
     fn = lin.roll_design_function(tuple(float(f) for f in data["frequency"]), (1.0,), PADE_ORDER, ctl.NO_COMPENSATOR)
+    tests = [(float(np.degrees(a)), float(f)) for f, a in zip(data["frequency"], data["amplitude"])]
 
     def predict(theta):
         design = rig_design(theta, base)
-        return fn(ca.vertcat(*design.params.to_list()), design.gains.to_list(), design.compensator.to_list())[0]
+        linear = fn(ca.vertcat(*design.params.to_list()), design.gains.to_list(), design.compensator.to_list())[0]
+        return linear - ca.vertcat(*[reversal_loss(design.params, a, f) for a, f in tests])
 
     return predict
 

@@ -197,10 +197,18 @@ def test_problems(req) -> list[str]:
             f"allowed: at least {a:g}" for f, a, _ in test_points(req) if a > req.max_roll_deg]
 
 
+def reversal_loss(p: CabinParams, amplitude_deg, frequency_hz):
+    """The damping a roll test of ``amplitude_deg`` at ``frequency_hz`` loses to the seal friction's
+    reversal, :func:`design.systems.cabin_linear.friction_ringing_loss` at the test's lower roll-rate
+    amplitude [-]: what the design model subtracts from the linear 1 - |H|, in the co-design and in
+    the calibration to measured damping (optimize/cabin_calibration.py) alike."""
+    return lin.friction_ringing_loss(p, lower_rate_amplitude_rad_s(amplitude_deg, frequency_hz))
+
+
 def design_damping(p: CabinParams, linear_damping, req):
     """The damping the optimiser designs with (tests x delays): the linear 1 - |H| less
-    :func:`design.systems.cabin_linear.friction_ringing_loss` at each test's amplitude."""
-    loss = ca.vertcat(*[lin.friction_ringing_loss(p, lower_rate_amplitude_rad_s(a, f)) for f, a, _ in test_points(req)])
+    :func:`reversal_loss` at each test's amplitude."""
+    loss = ca.vertcat(*[reversal_loss(p, a, f) for f, a, _ in test_points(req)])
     return linear_damping - ca.repmat(loss, 1, linear_damping.shape[1])
 
 

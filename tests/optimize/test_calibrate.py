@@ -54,16 +54,16 @@ def test_too_few_points_for_the_parameters_is_one_line():
 def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     """seeds/003 sec. 4.2: the rig damped 63 / 48 / 19 / -6 %.  Before calibration the nonlinear
     simulation of the thesis's controller gives 72 / 43 / 8 / -40 %; fitted (delay and valve gains,
-    priors 80 +- 10 ms and the eq. 10-11 gains +- 20 %), the optimiser's linear model meets every
-    point within 5 points (the issue's tolerance), and the nonlinear simulation of the same
-    controller on the fitted rig (64 / 41 / 18 / -9 %) meets 0.5, 1.5 and 2 Hz within 5 points and
-    1 Hz within 7 (it damps the 4-degree test 3.4 points less than the linear model does)."""
+    priors 80 +- 10 ms and the eq. 10-11 gains +- 20 %), the design model (linear, less the
+    friction reversal's loss at each test's amplitude) meets every point within 5 points (the
+    issue's tolerance, item 6), and so does the nonlinear simulation of the same controller on the
+    fitted rig (67.7 / 45.3 / 21.3 / -7.0 %: worst 4.7 points, at 0.5 Hz).  Without the reversal
+    loss in the fit it was 6.9 points low at 1 Hz."""
     assert cli.main(["calibrate", "cabin", "--out", str(tmp_path)]) == 0
     report = json.loads((tmp_path / "calibration.json").read_text())
     points = report["points"]
     assert all(abs(p["fitted"] - p["measured"]) <= 0.05 for p in points)
-    assert all(abs(p["simulated"] - p["measured"]) <= 0.05 for k, p in enumerate(points) if k != 1)
-    assert -0.07 <= points[1]["simulated"] - points[1]["measured"] < -0.05
+    assert all(abs(p["simulated"] - p["measured"]) <= 0.05 for p in points)
     assert points[3]["simulated_before"] < -0.30 and points[3]["simulated"] > -0.12  # 2 Hz: 30 points closer
     delay = report["parameters"]["command_delay_s"]
     assert 0.05 < delay["estimate"] < 0.075 and delay["half_width_95"] < 0.02
@@ -72,7 +72,7 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     assert params["calibration"]["data"] == "shipped: cabin_roll_damping_measured.csv"
     assert (tmp_path / "calibration.png").is_file()
     out = capsys.readouterr().out
-    assert "hyde: the model explains the data (p = 0.017 >= 0.01)" in out  # chi2 12.1 on 4 degrees of freedom
+    assert "hyde: the model explains the data (p = 0.028 >= 0.01)" in out  # chi2 10.9 on 4 degrees of freedom
     config = tomllib.loads((tmp_path / "calibrated_config.toml").read_text())  # hyde optimize cabin --config
     assert config["parameters"] == params["parameters"] and config["calibration"]["converged"] is True
 
