@@ -117,3 +117,23 @@ def config_toml(estimates: dict, calibration: dict) -> str:
              "# " + ", ".join(f"{k} = {v}" for k, v in calibration.items()),
              "[parameters]"] + [f"{k} = {float(v)!r}" for k, v in estimates.items()]
     return "\n".join(lines) + "\n"
+
+
+def distribution_toml(distribution: dict) -> str:
+    """The fitted distribution (optimize.calibrate.fitted_distribution) as the cabin System's [duty]
+    table: rig_uncertainty = "fitted", each parameter's standard deviations below and above its
+    estimate and the three correlations (design.systems.cabin_system.Duty), so that
+    ``hyde optimize cabin --config`` certifies over the rig's fitted uncertainty."""
+    from design.systems.cabin_system import FITTED, FITTED_RIG, PAIRS, SD_FIELDS
+
+    params, corr = distribution["parameters"], distribution["correlation"]
+    names = [p.name for p in PARAMETERS]
+    assert tuple(names) == FITTED, (names, FITTED)
+    lines = ["# the rig's fitted uncertainty: each certification record draws the delay and the valve gains",
+             "# from this split normal about [parameters] (sd below / above: the 95 % interval's halves / 1.96)",
+             "[duty]", f'rig_uncertainty = "{FITTED_RIG}"']
+    for name in FITTED:
+        below, above = SD_FIELDS[name]
+        lines += [f"{below} = {float(params[name]['sd_below'])!r}", f"{above} = {float(params[name]['sd_above'])!r}"]
+    lines += [f"{field} = {float(corr[i][j])!r}" for field, i, j in PAIRS]
+    return "\n".join(lines) + "\n"

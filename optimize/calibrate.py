@@ -564,9 +564,27 @@ def marker_toml(calibration: dict) -> str:
     return calibration_toml({k: calibration[k] for k in MARKER})
 
 
-def config_text(model, estimates: dict, calibration: dict) -> str:
-    """A calibration model's ``--config`` file (its ``config_toml``) with the [calibration] marker."""
-    return model.config_toml(estimates, calibration) + "\n" + marker_toml(calibration)
+def fitted_distribution(result: Fit) -> dict:
+    """The fit as a distribution certification can draw from (design.fitted_draw): per parameter
+    the estimate (the median) and the standard deviations below and above it, the 95 % interval's
+    halves / Z95 (the profile likelihood's, lopsided where the cost is; the Gauss-Newton one
+    otherwise), and the correlation matrix of the estimates."""
+    out = {"parameters": {}, "correlation": np.asarray(result.correlation, dtype=float).tolist()}
+    for p in result.parameters:
+        low, high = result.interval(p.name)
+        est = result.estimates[p.name]
+        out["parameters"][p.name] = {"estimate": est, "sd_below": (est - low) / Z95, "sd_above": (high - est) / Z95}
+    return out
+
+
+def config_text(model, estimates: dict, calibration: dict, result: Fit | None = None) -> str:
+    """A calibration model's ``--config`` file (its ``config_toml``) with the [calibration] marker;
+    with the ``result`` of the fit, a model that has ``distribution_toml`` also writes the fitted
+    distribution (:func:`fitted_distribution`) for certification to draw each record's rig from."""
+    text = model.config_toml(estimates, calibration)
+    if result is not None and hasattr(model, "distribution_toml"):
+        text += "\n" + model.distribution_toml(fitted_distribution(result))
+    return text + "\n" + marker_toml(calibration)
 
 
 def require_converged(tables: dict, path) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from optimize.calibrate import MARKER, calibrate, config_text, file_sha256, params_toml
+from optimize.calibrate import MARKER, calibrate, config_text, file_sha256, fitted_distribution, params_toml
 from optimize.result_file import write_json_atomic
 from optimize.system_run import EXIT_CODES, FAILED
 from optimize.registry import CALIBRATIONS
@@ -81,6 +81,7 @@ def run(argv=None) -> int:
                                 "prior_dominates": p.name in result.prior_dominated, "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
                                 "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
         "correlation": result.correlation.tolist(),
+        "fitted_distribution": fitted_distribution(result),
         "data_valleys": [dict(zip([p.name for p in model.PARAMETERS], v)) for v in result.valleys],
         "points": [{"label": lab, "measured": m, "sigma": s, "fitted": f, "simulated": a,
                     "simulated_before": None if before is None else b}
@@ -96,7 +97,7 @@ def run(argv=None) -> int:
         return EXIT_CODES[FAILED]
     write_text_atomic(out / PARAMS_FILE, params_toml(result.estimates, calibration))
     if hasattr(model, "config_toml"):  # a contract system reads its calibration through --config
-        write_text_atomic(out / model.CONFIG_FILE, config_text(model, result.estimates, calibration))
+        write_text_atomic(out / model.CONFIG_FILE, config_text(model, result.estimates, calibration, result))
     say(f"  wrote {', '.join(str(f) for f in files)}, calibration.json and calibration.png")
     say(f"hyde: {result.verdict}")
     return EXIT_OK if result.explains_data else EXIT_FAILED

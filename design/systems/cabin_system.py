@@ -17,9 +17,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from design.contract.checks import shortfall
 from design.contract.system import Declared, DutyRecords, Model, Objective, System, Trace, quantity
 from design.control import cabin_controllers as ctl
+from design.fitted_draw import FittedDistribution
 from design.systems import cabin_checks as chk
 from design.systems import cabin_design as cd
 from design.systems.cabin import LPM, CabinParams
@@ -69,11 +72,36 @@ class Requirements(Declared):
     harmonic_factor: float = quantity(1.4, "1", 1.0, 3.0, "peak over first-harmonic amplitude of command and force")
 
 
+NOMINAL_RIG, FITTED_RIG = "nominal", "fitted"
+FITTED = ("command_delay_s", "valve_extend_gain", "valve_retract_gain")
+"""The rig parameters hyde calibrate cabin fits, and a record draws under rig_uncertainty = "fitted"."""
+PAIRS = (("delay_extend_gain_correlation", 0, 1), ("delay_retract_gain_correlation", 0, 2),
+         ("extend_retract_gain_correlation", 1, 2))
+"""The Duty's correlation fields and the pair of FITTED each one correlates."""
+SD_FIELDS = {"command_delay_s": ("command_delay_sd_below_s", "command_delay_sd_above_s"),
+             "valve_extend_gain": ("valve_extend_gain_sd_below", "valve_extend_gain_sd_above"),
+             "valve_retract_gain": ("valve_retract_gain_sd_below", "valve_retract_gain_sd_above")}
+"""The Duty's standard-deviation fields of each parameter of FITTED: (below, above) its estimate."""
+
+
+def _sd(parameter: str, side: str):
+    unit, high = ("s", 0.5) if parameter == "command_delay_s" else ("1", 10.0)
+    return quantity(0.0, unit, 0.0, high, f"fitted rig: standard deviation of {parameter} {side} its estimate "
+                                          f"(the 95 % interval's {'lower' if side == 'below' else 'upper'} half / 1.96)")
+
+
 @dataclass(frozen=True)
 class Duty(DutyRecords):
     """The records: the four roll tests, the delay drawn from the spread, the amplitudes within
     +-amplitude_spread.  The optimiser designs on the plant family (the nominal delay and its
-    ends at the nominal amplitudes), not on drawn records."""
+    ends at the nominal amplitudes), not on drawn records.
+
+    ``rig_uncertainty`` says what rig each record runs: "nominal", the [parameters] as given
+    (the delay drawn within delay_spread_ms); "fitted", the command delay and both valve gains
+    drawn per record from the calibration's fitted distribution (hyde calibrate cabin writes it
+    into calibrated_config.toml's [duty]): a split normal about the [parameters] values, the
+    standard deviations below and above, the three correlations, kept within CabinParams'
+    ranges (design.fitted_draw).  The delay then comes from the draw, not from the spread."""
 
     design_records: int = quantity(1, "1", 1, 1000, "records the optimiser designs on (none are drawn: it holds the "
                                                    "plant family at nominal - spread, nominal, nominal + spread)", kind=int)
@@ -81,6 +109,95 @@ class Duty(DutyRecords):
     delay_spread_ms: int = quantity(10, "ms", 0, 50, "the delay is nominal +- this, whole ms (sec. 3.2.3: 80 +- 10)",
                                     kind=int)
     amplitude_spread: float = quantity(0.2, "1", 0.0, 0.5, "each roll test's amplitude within +- this share of its own")
+    rig_uncertainty: str = quantity(NOMINAL_RIG, "", kind=str, choices=(NOMINAL_RIG, FITTED_RIG),
+                                    description="each record's rig: nominal ([parameters]) or fitted (drawn from the "
+                                                "calibration's distribution of delay and valve gains)")
+    command_delay_sd_below_s: float = _sd("command_delay_s", "below")
+    command_delay_sd_above_s: float = _sd("command_delay_s", "above")
+    valve_extend_gain_sd_below: float = _sd("valve_extend_gain", "below")
+    valve_extend_gain_sd_above: float = _sd("valve_extend_gain", "above")
+    valve_retract_gain_sd_below: float = _sd("valve_retract_gain", "below")
+    valve_retract_gain_sd_above: float = _sd("valve_retract_gain", "above")
+    delay_extend_gain_correlation: float = quantity(0.0, "1", -1.0, 1.0, "fitted rig: correlation of the delay and "
+                                                                         "the extend valve gain")
+    delay_retract_gain_correlation: float = quantity(0.0, "1", -1.0, 1.0, "fitted rig: correlation of the delay and "
+                                                                          "the retract valve gain")
+    extend_retract_gain_correlation: float = quantity(0.0, "1", -1.0, 1.0, "fitted rig: correlation of the two valve "
+                                                                           "gains")
+
+    def __post_init__(self):
+        super().__post_init__()
+        sds = [name for pair in SD_FIELDS.values() for name in pair]
+        spread = sds + [name for name, _, _ in PAIRS]
+        if self.rig_uncertainty == NOMINAL_RIG:
+            given = [name for name in spread if getattr(self, name) != 0.0]
+            if given:
+                raise ValueError(f"Duty.{given[0]} = {getattr(self, given[0])!r} describes a fitted distribution but "
+                                 f"rig_uncertainty = 'nominal'; set rig_uncertainty = 'fitted', or leave it 0")
+            return
+        for name in sds:
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"Duty.{name} = {getattr(self, name)!r} must be above 0 when rig_uncertainty = "
+                                 f"'fitted' (the fitted distribution needs every standard deviation; "
+                                 f"hyde calibrate cabin writes them)")
+        matrix = fitted_correlation(self)
+        if float(np.linalg.eigvalsh(matrix).min()) <= 1e-9:
+            raise ValueError(f"Duty.{PAIRS[0][0]}, {PAIRS[1][0]}, {PAIRS[2][0]} = "
+                             f"{', '.join(f'{getattr(self, n)!r}' for n, _, _ in PAIRS)} are not the correlations of "
+                             f"any distribution (the matrix is not positive definite); allowed: a matrix with "
+                             f"eigenvalues above 0, as hyde calibrate cabin writes")
+
+
+def fitted_correlation(duty: Duty) -> np.ndarray:
+    """The correlation matrix of FITTED that ``duty``'s three correlation fields make."""
+    matrix = np.eye(len(FITTED))
+    for name, i, j in PAIRS:
+        matrix[i, j] = matrix[j, i] = getattr(duty, name)
+    return matrix
+
+
+def fitted_distribution(case) -> FittedDistribution | None:
+    """The distribution a record's rig is drawn from (medians: the case's [parameters]), or None
+    for the nominal rig."""
+    duty = case.duty
+    if duty.rig_uncertainty == NOMINAL_RIG:
+        return None
+    ranges = CabinParams.fields()
+    return FittedDistribution(FITTED, tuple(float(getattr(case.parameters, n)) for n in FITTED),
+                              tuple(getattr(duty, SD_FIELDS[n][0]) for n in FITTED),
+                              tuple(getattr(duty, SD_FIELDS[n][1]) for n in FITTED),
+                              tuple(map(tuple, fitted_correlation(duty))), tuple(ranges[n].low for n in FITTED),
+                              tuple(ranges[n].high for n in FITTED))
+
+
+def record_rig(case, seed: int) -> dict:
+    """The rig values record ``seed`` draws ({} for the nominal rig): the delay in whole
+    milliseconds (the simulation's step), the valve gains as drawn."""
+    dist = fitted_distribution(case)
+    if dist is None:
+        return {}
+    drawn = dist.draw(seed)
+    return {**drawn, "command_delay_s": max(round(drawn["command_delay_s"], 3), 1e-3)}
+
+
+def certification_note(case) -> str:
+    """What "certified" covers, in one line: the rig's fitted uncertainty (the parameters and the
+    distribution) or the nominal rig."""
+    p, duty = case.parameters, case.duty
+    if duty.rig_uncertainty == NOMINAL_RIG:
+        spread = f" +- {duty.delay_spread_ms}" if duty.delay_spread_ms else ""
+        return (f"certification covers the nominal rig ([parameters], no fitted distribution): valve gains "
+                f"{p.valve_extend_gain:.3g} / {p.valve_retract_gain:.3g}, command delay "
+                f"{1e3 * nominal_delay_s(p):.0f}{spread} ms on every record")
+    dist = fitted_distribution(case)
+    shown = {"command_delay_s": (1e3, " ms")}
+    parts = []
+    for i, name in enumerate(dist.names):
+        k, unit = shown.get(name, (1.0, ""))
+        parts.append(f"{name} {k * dist.median[i]:.3g}{unit} (-{k * dist.sd_below[i]:.2g} / +{k * dist.sd_above[i]:.2g})")
+    corr = ", ".join(f"{getattr(duty, n):+.2f}" for n, _, _ in PAIRS)
+    return (f"certification covers the rig's fitted uncertainty: each record draws {', '.join(parts)} from the "
+            f"calibration's split normal (median, sd below / above; correlations {corr}), within CabinParams' ranges")
 
 
 def nominal_delay_s(p: CabinParams) -> float:
@@ -142,17 +259,26 @@ class CabinSystem(System):
         return chk.design_checks(design_of(case, design), case.requirements)
 
     def record(self, case, seed: int):
-        """(delay [s], amplitudes [deg]) of record ``seed``."""
-        return chk.unseen_record(nominal_delay_s(case.parameters), case.duty.delay_spread_ms * 1e-3,
-                                 case.duty.amplitude_spread, seed)
+        """(delay [s], amplitudes [deg]) of record ``seed``; under a fitted rig the delay is the draw's."""
+        delay, amplitudes = chk.unseen_record(nominal_delay_s(case.parameters), case.duty.delay_spread_ms * 1e-3,
+                                              case.duty.amplitude_spread, seed)
+        return record_rig(case, seed).get("command_delay_s", delay), amplitudes
+
+    def record_design(self, case, design, seed: int) -> cd.CabinDesign:
+        """The design on record ``seed``'s rig: its loops, valve and cylinders as designed on the
+        case's [parameters], the rig's valve gains as the record draws them (a fitted rig; the
+        delay is :meth:`record`'s)."""
+        d = design_of(case, design)
+        gains = {k: v for k, v in record_rig(case, seed).items() if k != "command_delay_s"}
+        return replace(d, params=d.params.with_values(**gains)) if gains else d
 
     def record_checks(self, case, design, seed):
-        return chk.record_checks(design_of(case, design), case.requirements, *self.record(case, seed))[0]
+        return chk.record_checks(self.record_design(case, design, seed), case.requirements, *self.record(case, seed))[0]
 
     def record_trace(self, case, design, seed):
         """The record's roll test with the least damping margin [points]: roll rates and flow commands."""
         delay, amplitudes = self.record(case, seed)
-        checks, runs = chk.record_checks(design_of(case, design), case.requirements, delay, amplitudes)
+        checks, runs = chk.record_checks(self.record_design(case, design, seed), case.requirements, delay, amplitudes)
         damping = {f: c for f, c in zip(cd.FREQUENCIES_HZ, [c for c in checks if c.requirement.startswith("roll damping")])}
         f = min(damping, key=lambda k: shortfall(damping[k]))
         run, amplitude = runs[f], amplitudes[cd.FREQUENCIES_HZ.index(f)]
@@ -178,7 +304,7 @@ class CabinSystem(System):
             lines.append(f"compensator: Smith predictor, model delay {comp.model_delay_s * 1e3:.0f} ms")
         else:
             lines.append("compensator: none (the thesis's loops)")
-        return lines
+        return lines + [certification_note(case)]
 
     # --- the one path's hooks ---------------------------------------------------------------
     def damping_groups(self, case) -> dict:

@@ -75,6 +75,14 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     assert "hyde: the model explains the data (p = 0.028 >= 0.01)" in out  # chi2 10.9 on 4 degrees of freedom
     config = tomllib.loads((tmp_path / "calibrated_config.toml").read_text())  # hyde optimize cabin --config
     assert config["parameters"] == params["parameters"] and config["calibration"]["converged"] is True
+    duty = config["duty"]  # the fitted distribution each certification record draws the rig from (issue 25, item 7)
+    low, high = delay["interval_95"]
+    assert duty["rig_uncertainty"] == "fitted"
+    assert duty["command_delay_sd_below_s"] == pytest.approx((delay["estimate"] - low) / 1.959964)
+    assert duty["command_delay_sd_above_s"] == pytest.approx((high - delay["estimate"]) / 1.959964)
+    assert duty["extend_retract_gain_correlation"] == pytest.approx(report["correlation"][1][2])
+    assert report["fitted_distribution"]["parameters"]["valve_extend_gain"]["sd_above"] == pytest.approx(
+        duty["valve_extend_gain_sd_above"])
 
 
 def test_the_calibrated_config_is_checked_where_hyde_optimize_cabin_reads_it(tmp_path):
