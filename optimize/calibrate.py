@@ -203,6 +203,7 @@ class Fit:
     data_half_widths: dict = field(default_factory=dict)
     intervals: dict = field(default_factory=dict)
     valleys: list = field(default_factory=list)
+    data_intervals: dict = field(default_factory=dict)  # the data alone's 95 % intervals (data_alone_intervals)
     data_sha256: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -307,9 +308,12 @@ class Fit:
             prior = ""
             if p.prior_mean is not None:
                 alone = self.data_half_widths.get(p.name, math.nan)
+                hull = self.data_intervals.get(p.name)
                 prior = (f" (prior {p.prior_mean:.4g} +- {p.prior_sd:.3g}; the data alone +- "
                          + (f"{alone:.2g}" if math.isfinite(alone) else "inf: they do not determine it")
-                         + ("; THE PRIOR DOMINATES" if p.name in dominated else "") + ")")
+                         + (f", in {hull[0]:.4g} to {hull[1]:.4g} by profile" if hull else "")
+                         + ("; THE PRIOR DOMINATES: the interval holds if the prior does, the data alone's "
+                            "whether or not" if p.name in dominated else "") + ")")
             shown = (f"in {self.intervals[p.name][0]:.4g} to {self.intervals[p.name][1]:.4g} {p.unit} (95 %, profile "
                      f"likelihood; Gauss-Newton +- {hw:.2g})" if p.name in self.intervals else f"+- {hw:.2g} {p.unit} (95 %)")
             out.append(f"  {p.name} = {est:.4g} {shown}{prior}{' AT A BOUND' if p.name in bound else ''}")
@@ -391,10 +395,13 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
     if profile:
         fixed = ca.nlpsol("hyde_profile", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(rows)}, {**options, "ipopt.max_iter": 60})
         profiled = profile_intervals(parameters, fixed, x, Z95 * sd, float(sol["f"]), lower, upper, scale)
+    data_intervals = {}
     if valleys and priors:
         data_only = ca.nlpsol("hyde_data_only", "ipopt", {"x": y, "f": 0.5 * ca.sumsqr(residual)}, options)
-        found = [[float(v * p.nominal) for v, p in zip(point, parameters)]
-                 for point in data_valleys(data_only, x, lower, upper, scale, max(starts, VALLEY_STARTS), seed)]
+        points = data_valleys(data_only, x, lower, upper, scale, max(starts, VALLEY_STARTS), seed)
+        found = [[float(v * p.nominal) for v, p in zip(point, parameters)] for point in points]
+        if profile:
+            data_intervals = data_alone_intervals(parameters, residual, y, points, lower, upper, options)
     corr = cov / np.outer(np.where(sd > 0, sd, 1.0), np.where(sd > 0, sd, 1.0))
     nominal = np.array([p.nominal for p in parameters])
     return Fit(list(parameters), {p.name: float(x[i] * p.nominal) for i, p in enumerate(parameters)},
@@ -402,11 +409,13 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
                np.asarray(measured, dtype=float), np.asarray(sigma, dtype=float), list(labels), status, starts,
                float(sol["f"]), float(prior_cost), step_sd,
                {p.name: float(Z95 * sd_data[i] * p.nominal) for i, p in enumerate(parameters)}, profiled,
-               found, extra={"nominal": nominal.tolist(), "iterations": iterations})
+               found, data_intervals=data_intervals, extra={"nominal": nominal.tolist(), "iterations": iterations})
 
 
-VALLEY_STARTS = 8
-"""Starts of the data-only fit that looks for a second valley (:func:`data_valleys`)."""
+VALLEY_STARTS = 24
+"""Starts of the data-only fit that looks for a second valley (:func:`data_valleys`).  With the
+cabin's truth far from the priors (50 ms, gains 1.5 / 0.6) at 0.2 % noise, 8 starts found the
+truth's valley in 16 of 20 draws (seed 24), 24 in 19."""
 
 
 def data_valleys(data_only, x, lower, upper, scale: float, starts: int, seed: int) -> list:
@@ -461,6 +470,30 @@ def profile_intervals(parameters, solver, x, half_widths, f_min: float, lower, u
     return out
 
 
+def data_alone_intervals(parameters, residual, y, points, lower, upper, options) -> dict:
+    """{name: (low, high)} in SI: each parameter's 95 % interval from the data alone, the hull of
+    the profile-likelihood intervals (:func:`profile_intervals`, no priors) about every valley of
+    the data-only cost within the 95 % limit (``points``, scaled vectors, :func:`data_valleys`),
+    each rise measured from the lowest valley and scaled by the data-only reduced chi-square when
+    it exceeds 1.  Where the priors dominate this is the interval that does not lean on them: on
+    the cabin's synthetic data with the truth 2-3 prior standard deviations out (50 ms, 1.5 / 0.6,
+    0.2 % noise) it covered the truth in 19 of 20 draws per parameter, the prior's in 5-18."""
+    cost = 0.5 * ca.sumsqr(residual)
+    fixed = ca.nlpsol("hyde_data_profile", "ipopt", {"x": y, "f": cost}, {**options, "ipopt.max_iter": 60})
+    rows = ca.Function("hyde_data_rows", [y], [cost, ca.jacobian(residual, y)])
+    evaluated = [(float(c), np.array(j)) for c, j in (rows(point) for point in points)]
+    f_min = min(c for c, _ in evaluated)
+    dof = residual.numel() - len(parameters)
+    scale = max(1.0, 2.0 * f_min / dof) if dof > 0 else 1.0
+    out = {}
+    for point, (_, jac) in zip(points, evaluated):
+        half = Z95 * np.sqrt(np.maximum(np.diag(np.linalg.pinv(jac.T @ jac)), 0.0) * scale)
+        for name, (low, high) in profile_intervals(parameters, fixed, point, half, f_min, lower, upper, scale).items():
+            before = out.get(name, (math.inf, -math.inf))
+            out[name] = (min(before[0], low), max(before[1], high))
+    return out
+
+
 def data_alone_variance(jac) -> np.ndarray:
     """The diagonal of (J'J)^-1 of the data's rows ``jac`` alone: inf for a parameter with a part
     in a direction the data do not determine (an eigenvalue of J'J below 1e-12 of the largest)."""
@@ -479,10 +512,13 @@ def synthetic_coverage(parameters, predict, truth, sigma: float, draws: int, see
     Gauss-Newton one) covers the truth ("covered"), those whose Gauss-Newton interval does
     ("covered_gauss_newton"), the draws the prior dominates ("prior_dominated") and the mean error
     ("bias"), and the failed fits ("failed"); ``valleys``: the prior-dominance flag includes the
-    data's second valleys (:func:`data_valleys`, 8 more fits a draw)."""
+    data's second valleys (:func:`data_valleys`, VALLEY_STARTS more fits a draw), and with
+    ``profile`` the draws whose data-alone interval (:func:`data_alone_intervals`) covers the
+    truth ("covered_data_alone")."""
     rng = np.random.default_rng(seed)
     names = [p.name for p in parameters]
     covered, gauss_newton, dominated = dict.fromkeys(names, 0), dict.fromkeys(names, 0), dict.fromkeys(names, 0)
+    alone = dict.fromkeys(names, 0)
     error = dict.fromkeys(names, 0.0)
     failed = 0
     for _ in range(draws):
@@ -496,9 +532,11 @@ def synthetic_coverage(parameters, predict, truth, sigma: float, draws: int, see
             covered[name] += low <= true[name] <= high
             gauss_newton[name] += abs(result.estimates[name] - true[name]) <= result.half_widths[name]
             dominated[name] += name in result.prior_dominated
+            if name in result.data_intervals:
+                alone[name] += result.data_intervals[name][0] <= true[name] <= result.data_intervals[name][1]
             error[name] += (result.estimates[name] - true[name]) / draws
     return {"draws": draws, "covered": covered, "covered_gauss_newton": gauss_newton, "prior_dominated": dominated,
-            "bias": error, "failed": failed}
+            "covered_data_alone": alone, "bias": error, "failed": failed}
 
 
 def calibrate(model, path=None, *, starts: int = 6):

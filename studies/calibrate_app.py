@@ -78,6 +78,8 @@ def run(argv=None) -> int:
                                 "interval_95": list(result.interval(p.name)),
                                 "interval_95_method": "profile likelihood" if p.name in result.intervals else "Gauss-Newton",
                                 "half_width_95_data_alone": result.data_half_widths[p.name],
+                                "interval_95_data_alone": (list(result.data_intervals[p.name])
+                                                           if p.name in result.data_intervals else None),
                                 "prior_dominates": p.name in result.prior_dominated, "unit": p.unit, "prior_mean": p.prior_mean, "prior_sd": p.prior_sd,
                                 "lower": p.lower, "upper": p.upper} for p in model.PARAMETERS},
         "correlation": result.correlation.tolist(),
