@@ -414,8 +414,9 @@ def fit(parameters: list, predict, measured, sigma, labels, *, starts: int = 6, 
 
 VALLEY_STARTS = 24
 """Starts of the data-only fit that looks for a second valley (:func:`data_valleys`).  With the
-cabin's truth far from the priors (50 ms, gains 1.5 / 0.6) at 0.2 % noise, 8 starts found the
-truth's valley in 16 of 20 draws (seed 24), 24 in 19."""
+cabin's truth far from the priors (50 ms, gains 1.5 / 0.6) at 0.2 % noise the data-alone
+interval (:func:`data_alone_intervals`) covered the gains 16 of 20 times (seed 24) over the
+valleys 8 starts found, 19 over those of 24."""
 
 
 def data_valleys(data_only, x, lower, upper, scale: float, starts: int, seed: int) -> list:
