@@ -2,7 +2,7 @@
 
 The prediction is the MSE of eq. 5.1 over 1.4-2.0 s of the shared simulator (design/systems/
 flexjoint_sim.py ``dynamics``, RK4 at the rig's 1 ms through a CasADi mapaccum, exact
-derivatives; smoothed dead zone) driven by the generator (zeta 0.1, 5/10/15 Hz) through each of
+derivatives; smoothed dead zone and friction) driven by the generator (zeta 0.1, 5/10/15 Hz) through each of
 Table 5.1's compensators 1, (s + 4)/(0.8 s), (s + 8)/(0.8 s), (s + 15.71)/(0.8 s), the thesis
 hardware ``design.systems.flexjoint_model.THESIS_HARDWARE``.  The generator and the open-loop compensator do
 not depend on the fitted hardware, so their command is computed once and held over each step, as
@@ -17,33 +17,44 @@ Fitted, chosen by measuring how each candidate the thesis points to moves the si
 * the valve bandwidth omega_nv (prior 60 +- 10 Hz, sec. 5.2) and gain K_v (prior 207 +- 41 bar
   per 10 mA, Table 4.1): a slow valve (15 Hz) or a gain of 600 bar flips 10 and 15 Hz (25 Hz or
   400 bar: 15 Hz only) but never 5 Hz (-0.032 .. -0.061 V^2);
-* a noise floor on the accelerometer signal (no prior; "noise in the output signals", sec. 6.1),
-  the same for every case: it sets the level, not the direction.
+* the motor's stiction (sec. 6.1), Dahl's friction of flexjoint_sim: its Coulomb level F_c (0-40
+  N m, no prior: the thesis gives none) and presliding slip (0.5-5 mrad).
 
 Not fitted, measured the same way: the accelerometer corner (3-25 rad/s: 5 Hz sign -0.041 ..
 -0.051), link inertia (0.5-6 kg m^2) and motor damping (5-80 N m s/rad), all negative at 5 Hz;
 a transport delay on the command (10 ms: 15 Hz MSE 0.60 V^2 against the rig's 0.24; 40 ms turns
-5 Hz positive, +0.035, but 10 Hz reaches 0.62-0.73 V^2).
+5 Hz positive, +0.035, but 10 Hz reaches 0.62-0.73 V^2); a backlash-type hysteresis (a play of
+half-width 1-8 bar on the load pressure or on the valve's pressure, K_v 207-400 bar: 5 Hz sign
+-0.036 .. -0.047 V^2); a constant noise floor (it fits to 0, its bound, once the friction is in).
 
-Result (4 parameters, 12 points, sigma 0.015 V^2 assumed): dead band 1.38 bar (at its prior),
-omega_nv 93 Hz and K_v 356 bar (each pulled 3-4 prior sd away), noise floor 0.155 V^2; cost 135
-(chi^2 270 on 12 points + 3 priors - 4 parameters = 11 degrees of freedom, p = 1.5e-51),
-residuals up to 0.10 V^2, and compensation still LOWERS the MSE at every frequency (-0.063 /
--0.039 / -0.013 V^2 against the rig's +0.078 / +0.068 / +0.038).  No parameter of the model
-explains Table 5.1's direction.
+Result (5 parameters, 12 points, sigma 0.015 V^2 assumed; 6 starts, 2 min): dead band 1.36 bar,
+omega_nv 50 Hz, K_v 182 bar (each within 1 prior sd), F_c 17.5 +- 16 N m, presliding 1.4 +- 5.5
+mrad; chi^2 110 on 12 points + 3 priors - 5 parameters = 10 degrees of freedom (p = 5.5e-19; the
+frictionless fit: 270 on 11), residuals up to 0.093 V^2 (6.2 sigma, 10 Hz uncompensated).  The
+direction is still not the rig's: MSE(s + 15.71) - MSE(1) = -0.004 / -0.086 / -0.042 V^2.  The
+friction lowers chi^2 by stopping the 5 Hz joint: its compensated accelerometer is uncorrelated
+with the reference (r = -0.19; the frictionless model 0.88, peak speed 0.06 rad/s against 0.29),
+and every 5 Hz row reads about the reference's own mean square; the rig's joint followed (sec.
+5.4.4.1).
 
-The missing effect, named and sized (:func:`equivalent_response`): read each frequency's four
+Why no friction can give the direction (:func:`equivalent_response`): read each frequency's four
 rows as one complex response T at the generator's frequency, MSE = |T C(jw) - 1|^2 times the
 reference's mean square in the window (0.203 / 0.415 / 0.621 V^2).  The rig's rows give T =
 0.345 at -60 deg (5 Hz, all four rows within 0.005 V^2), 0.37 at -50.5 deg (10 Hz, within
 0.031), 0.525 at -33.5 deg (15 Hz, within 0.019); the linearised model's T is 0.343 at +22 deg,
 0.366 at -8 deg, 0.361 at -27 deg.  The gain agrees at 5 and 10 Hz; the rig LAGS the model by 82
 deg at 5 Hz, 42 deg at 10 Hz and 7 deg at 15 Hz.  The compensator's integral part adds lag
-(26.6 deg at 5 Hz), which helps a model that leads and hurts a rig that lags.  A lag that falls as
-the frequency, and with it the signal's amplitude, rises is neither a delay (its lag would grow)
-nor the memoryless dead zone (no lag): it is what hysteresis or stiction in the vane motor gives,
-the effects sec. 6.1 names beside the dead zone ("time delay in some of the peaks").  hyde's motor
-has neither; adding one is the next step, and its target is this lag.
+(26.6 deg at 5 Hz), which helps a model that leads and hurts a rig that lags.  Downstream of the
+valve's pressure everything (droop, vane, link, any friction) is passive, so the link
+acceleration leads that pressure by 0 to 180 deg; friction only adds lead.  A backlash between
+pressure and torque does lag, but a lag of 82 deg needs a play nearly as wide as the signal, which
+leaves less than a tenth of the gain (describing function), where the rig kept the model's.  What else differs between the rows:
+the integral part of (s + z)/(0.8 s) holds the command 0.20 / 0.39 / 0.77 V (z = 4 / 8 / 15.71)
+above zero between the pulses (the generator's link keeps moving after the first), so the
+compensated motor turns at up to 0.37 rad/s when the second pulse comes and the uncompensated one
+is at rest; the 5 Hz rows' rise over "1" (0.007 / 0.031 / 0.078 V^2) grows about as z^2, like an
+error in proportion to that drift (sec. 5.4.3 names "drifting in the motor due to leakage and
+open-loop control").  hyde does not model it: that is where to look next.
 """
 from __future__ import annotations
 
@@ -67,8 +78,6 @@ SHIPPED_DATA = "flexjoint_table_5_1.csv"
 DT_S = 1e-3
 """The rig's Simulink step, ode4 at 1 ms (Table 4.4), and the simulation's."""
 WINDOW_S = flexjoint_tracking.TABLE_5_1_WINDOW_S
-EXTRA = {"noise_floor_v2": "the mean square of the noise on the compensated accelerometer signal (sec. 6.1)"}
-"""Fitted quantities that are not fields of SimulatorParams: effects the shared simulator lacks."""
 PARAMETERS = (
     FitParameter("motor_dead_band_pa", "Pa", 0.0, 5.0e5, 1.3e5,
                  "motor dead band (half-width on the load pressure)", 1.3e5, 0.4e5),
@@ -76,14 +85,17 @@ PARAMETERS = (
                  "valve bandwidth omega_nv of eq. 3.1", 60.0, 10.0),
     FitParameter("valve_rated_pressure_pa", "Pa", 50.0e5, 600.0e5, 207.0e5,
                  "valve gain K_v = rated pressure / 10 mA (Table 4.1)", 207.0e5, 41.0e5),
-    FitParameter("noise_floor_v2", "V^2", 0.0, 0.3, 0.1, EXTRA["noise_floor_v2"]),
+    FitParameter("motor_friction_nm", "N m", 0.0, 40.0, 5.0,
+                 "motor stiction: Coulomb level F_c of the Dahl friction (sec. 6.1; no prior, the thesis gives none)"),
+    FitParameter("motor_presliding_rad", "rad", 5e-4, 5e-3, 2e-3,
+                 "motor stiction: the slip over which the friction builds up (F_c / sigma_0)"),
 )
 HESSIAN = "limited-memory"
 """Second derivatives through 12 x 2000 RK4 steps are costly: exact, 27 s a start with 2 of the
-parameters; limited-memory, 13 s a start with all 4 (measured).  Gradients and the intervals'
-Jacobian stay exact."""
+parameters; limited-memory, 13 s a start with 4, 15-20 s with the 5 of today (measured).
+Gradients and the intervals' Jacobian stay exact."""
 PROFILE = False
-"""No profile-likelihood intervals (optimize.calibrate.profile_intervals): some 24 more fits of 13 s;
+"""No profile-likelihood intervals (optimize.calibrate.profile_intervals): some 30 more fits of 15 s;
 the Gauss-Newton intervals are reported, of a fit whose physics is missing."""
 
 
@@ -139,9 +151,12 @@ def _simulator(n_steps: int) -> ca.Function:
     return step.mapaccum("flexjoint_cal", n_steps)
 
 
-def _split(theta: dict, base: SimulatorParams):
-    fields = {k: v for k, v in theta.items() if k not in EXTRA}
-    return base.with_values(**fields), theta.get("noise_floor_v2", 0.0)
+def _simulator_params(theta: dict, base: SimulatorParams) -> SimulatorParams:
+    """``base`` with the fitted fields of ``theta`` (numbers or symbols)."""
+    bounds = {p.name: (p.lower, p.upper) for p in PARAMETERS}
+    # Ipopt may end a hair outside a bound (its bound relaxation): numbers are put back inside
+    return base.with_values(**{k: (min(max(v, bounds[k][0]), bounds[k][1]) if isinstance(v, (int, float))
+                                   and k in bounds else v) for k, v in theta.items()})
 
 
 def predictor(data: dict, base: SimulatorParams = THESIS_HARDWARE):
@@ -154,12 +169,12 @@ def predictor(data: dict, base: SimulatorParams = THESIS_HARDWARE):
     fn = _simulator(n)
 
     def predict(theta):
-        sim, noise = _split(theta, base)
+        sim = _simulator_params(theta, base)
         out = []
         for ref, cmd in drives:
             u = ca.vertcat(ca.DM(cmd).T, ca.DM(ref).T)
             err = fn(ca.DM.zeros(flexjoint_sim.N_STATES), u, ca.vertcat(*sim.to_list()))[1]
-            out.append(ca.mtimes(err ** 2, mask) + noise)
+            out.append(ca.mtimes(err ** 2, mask))
         return ca.vertcat(*out)
 
     return predict
@@ -167,10 +182,10 @@ def predictor(data: dict, base: SimulatorParams = THESIS_HARDWARE):
 
 def simulated(data: dict, values: dict, base: SimulatorParams = THESIS_HARDWARE) -> np.ndarray:
     """The cross-check: flexjoint_tracking.tracking_mse (generator, compensator and simulator in one
-    RK4 loop, exact dead zone) with the simulator fields of ``values``, plus the noise floor."""
-    sim, noise = _split(values, base)
+    RK4 loop, exact dead zone and friction) with the fitted fields of ``values``."""
+    sim = _simulator_params(values, base)
     return np.array([flexjoint_tracking.tracking_mse(FlexJointParams.from_frequency(float(f), float(z)), sim,
-                                                     controller(float(c)), WINDOW_S) + float(noise)
+                                                     controller(float(c)), WINDOW_S)
                      for f, z, c in zip(data["frequency"], data["damping"], data["compensator_zero"])])
 
 
@@ -218,14 +233,18 @@ CONFIG_FILE = "calibrated_config.toml"
 
 def config_toml(estimates: dict, calibration: dict) -> str:
     """The calibrated rig as a ``hyde optimize flexjoint --config`` file (hyde calibrate writes it as
-    CONFIG_FILE): the fitted dead band becomes the band the design must tolerate, [requirements]
-    motor_dead_band_pa.  The fitted valve bandwidth and gain describe the thesis's valve, which the
-    co-design replaces by its own, and the noise floor explains the data only: they are kept as
-    comments, with where the fit came from."""
-    told = {k: v for k, v in estimates.items() if k != "motor_dead_band_pa"}
+    CONFIG_FILE): the fitted dead band and stiction become what the design must tolerate, [requirements]
+    motor_dead_band_pa, motor_friction_nm and motor_presliding_rad (the nonlinear checks simulate
+    them).  The fitted valve bandwidth and gain describe the thesis's valve, which the co-design
+    replaces by its own: they are kept as comments, with where the fit came from."""
+    told = {k: v for k, v in estimates.items() if k not in MOTOR}
     lines = ["# written by hyde calibrate flexjoint; read by hyde optimize flexjoint --config FILE",
              "# " + ", ".join(f"{k} = {v}" for k, v in calibration.items()),
-             "# fitted, not used by the co-design (it sizes its own valve; the noise floor explains the data): "
+             "# fitted, not used by the co-design (it sizes its own valve): "
              + ", ".join(f"{k} = {float(v)!r}" for k, v in told.items()),
-             "[requirements]", f"motor_dead_band_pa = {float(estimates['motor_dead_band_pa'])!r}"]
+             "[requirements]"] + [f"{k} = {float(estimates[k])!r}" for k in MOTOR if k in estimates]
     return "\n".join(lines) + "\n"
+
+
+MOTOR = ("motor_dead_band_pa", "motor_friction_nm", "motor_presliding_rad")
+"""The fitted motor's nonlinearities: Requirements of the flexible-joint System, read by its checks."""

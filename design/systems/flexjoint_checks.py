@@ -4,9 +4,9 @@ The design (simulator hardware and its
 :class:`design.control.flexjoint_controllers.LeadInverseCompensator`) is simulated with
 :func:`design.systems.flexjoint_model.closed_loop` (the same model functions as the optimiser),
 but nonlinear: the motor's dead zone ON (half-width the requirements' ``motor_dead_band_pa``,
-1.3 bar by default), the D/A and valve-pressure saturations exact, fixed-step RK4 at the duty's
-``dt_s`` (0.25 ms; the optimiser samples its linear loop at 3 ms), driven by the thesis's pulse
-pair (sec. 2.2).
+1.3 bar by default) and its stiction (``motor_friction_nm``, none by default), the D/A and
+valve-pressure saturations exact, fixed-step RK4 at the duty's ``dt_s`` (0.25 ms; the optimiser
+samples its linear loop at 3 ms), driven by the thesis's pulse pair (sec. 2.2).
 
 One Check per requirement:
 
@@ -78,10 +78,12 @@ def simulate(gen: FlexJointParams, sim: SimulatorParams, comp: LeadInverseCompen
              inverse_pa: float | None = None) -> dict:
     """Nonlinear closed loop for the pulse pair of ``req`` (or its first pulse only): numpy arrays
     keyed by MONITORED, plus "t" [s] and "error_v" (compensated accelerometer - K_con alpha_d).
-    The dead zone of ``req`` (motor_dead_band_pa) replaces the one in ``sim``, and the dead-zone
-    inverse estimates ``inverse_pa`` (default: the lower of ``req.inverse_estimates_pa()``)."""
+    The dead zone and the stiction of ``req`` (motor_dead_band_pa, motor_friction_nm,
+    motor_presliding_rad) replace those in ``sim``, and the dead-zone inverse estimates
+    ``inverse_pa`` (default: the lower of ``req.inverse_estimates_pa()``)."""
     inverse = min(req.inverse_estimates_pa()) if inverse_pa is None else inverse_pa
-    sim = sim.with_values(motor_dead_band_pa=req.motor_dead_band_pa, dead_band_inverse_pa=inverse)
+    sim = sim.with_values(motor_dead_band_pa=req.motor_dead_band_pa, dead_band_inverse_pa=inverse,
+                          motor_friction_nm=req.motor_friction_nm, motor_presliding_rad=req.motor_presliding_rad)
     n = int(round(t_end_s / dt_s))
     t = np.arange(n) * dt_s
     torque = torque_samples(req.signal(), n * dt_s, dt_s)

@@ -96,7 +96,10 @@ raw accelerometer [V], the true link acceleration, the compensator's output v_e 
 D/A limit), load pressure P_L, the valve's commanded pressure K_v i and its pressure p_v [Pa],
 link angle [rad]."""
 # state scales: generator, simulator (as flexjoint_sim), compensator
-STATE_SCALE = [1.0] * N_GEN + [1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0] + [1.0, 1.0]
+STATE_SCALE = [1.0] * N_GEN + [1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0, 1.0] + [1.0, 1.0]
+LINEAR_STATES = [k for k in range(N_X) if k != N_GEN + flexjoint_sim.STATE_NAMES.index("friction_state")]
+"""The states of the linearised loop: all but the motor friction's, which is off (and inert) there."""
+N_LIN = len(LINEAR_STATES)
 
 
 def closed_loop(gen: FlexJointParams, sim: SimulatorParams, comp: LeadInverseCompensator, x, torque_nm,
@@ -134,9 +137,10 @@ def _symbols():
 
 @lru_cache(maxsize=None)
 def closed_loop_linearization() -> ca.Function:
-    """(gen, sim, comp params) -> (A, B, C) of :func:`closed_loop` at rest, balanced by STATE_SCALE.
+    """(gen, sim, comp params) -> (A, B, C) of :func:`closed_loop` at rest on LINEAR_STATES,
+    balanced by STATE_SCALE.
 
-    Exact Jacobians; saturations inactive and the dead zone left out, as in
+    Exact Jacobians; saturations inactive and the dead zone and the friction left out, as in
     flexjoint_sim.linearization.  With x = D x_hat: A_hat = D^-1 A D, B_hat = D^-1 B, C_hat = C D.
     """
     x, u, pg, ps, pc = _symbols()
@@ -145,7 +149,10 @@ def closed_loop_linearization() -> ca.Function:
     dx, mon = closed_loop(gen, sim, comp, x, u[0], EXACT, with_dead_zone=False)
     jac = ca.Function("j", [x, u, pg, ps, pc], [ca.jacobian(dx, x), ca.jacobian(dx, u), ca.jacobian(mon, x)])
     a, b, c = jac(ca.DM.zeros(N_X), ca.DM.zeros(1), pg, ps, pc)
-    d, d_inv = ca.diag(ca.DM(STATE_SCALE)), ca.diag(1.0 / ca.DM(STATE_SCALE))
+    keep = LINEAR_STATES
+    a, b, c = a[keep, keep], b[keep, :], c[:, keep]
+    scale = ca.DM([STATE_SCALE[k] for k in keep])
+    d, d_inv = ca.diag(scale), ca.diag(1.0 / scale)
     return ca.Function("flexjoint_closed_loop_linearization", [pg, ps, pc],
                        [ca.mtimes([d_inv, a, d]), ca.mtimes(d_inv, b), ca.mtimes(c, d)],
                        ["gen", "sim", "comp"], ["A", "B", "C"])
@@ -154,14 +161,14 @@ def closed_loop_linearization() -> ca.Function:
 @lru_cache(maxsize=None)
 def linear_response_function(n_steps: int) -> ca.Function:
     """(M, N, C, torque[1 x n]) -> monitored signals [len(MONITORED) x n] from rest, sample k before step k."""
-    x = ca.SX.sym("x", N_X)
+    x = ca.SX.sym("x", N_LIN)
     u = ca.SX.sym("u", 1)
-    m, nn, c = ca.SX.sym("M", N_X, N_X), ca.SX.sym("N", N_X, 1), ca.SX.sym("C", len(MONITORED), N_X)
+    m, nn, c = ca.SX.sym("M", N_LIN, N_LIN), ca.SX.sym("N", N_LIN, 1), ca.SX.sym("C", len(MONITORED), N_LIN)
     step = ca.Function("step", [x, u, m, nn, c], [ca.mtimes(m, x) + nn * u, ca.mtimes(c, x)])
     acc = step.mapaccum("linear_response", n_steps)
-    mx, ux = ca.MX.sym("M", N_X, N_X), ca.MX.sym("u", 1, n_steps)
-    nx, cx = ca.MX.sym("N", N_X, 1), ca.MX.sym("C", len(MONITORED), N_X)
-    _, y = acc(ca.DM.zeros(N_X), ux, mx, nx, cx)
+    mx, ux = ca.MX.sym("M", N_LIN, N_LIN), ca.MX.sym("u", 1, n_steps)
+    nx, cx = ca.MX.sym("N", N_LIN, 1), ca.MX.sym("C", len(MONITORED), N_LIN)
+    _, y = acc(ca.DM.zeros(N_LIN), ux, mx, nx, cx)
     return ca.Function("flexjoint_linear_response", [mx, nx, cx, ux], [y], ["M", "N", "C", "torque"], ["y"])
 
 

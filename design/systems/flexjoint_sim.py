@@ -28,6 +28,14 @@ Modelling choices where the thesis is silent or inconsistent (all kept as parame
 * The motor dead band (default 0 = off) is for verification only; Table 4.2's stall torques
   fit T = 11.34e-6 m^3/rad * dP - 1.49 N m almost exactly, i.e. a breakaway of about 1.3 bar,
   a plausible value to try.  The linearisation always leaves it out (at rest its gain is zero).
+* The motor's stiction (sec. 6.1: "dead-zone and quite possibly, the presence of stiction,
+  hysteresis or material damping in the rotary motor"), default 0 = off: Dahl's friction, one
+  state q in (-1, 1), :func:`friction_rate`.  Below a slip of ``motor_presliding_rad`` the vane
+  sticks elastically (stiffness F_c / presliding), beyond it the friction torque saturates at the
+  Coulomb level F_c; torque against angle is a hysteresis loop of height 2 F_c.  The
+  linearisation leaves it out with the dead zone.  A friction, any friction, cannot give the rig's
+  lag of Table 5.1 (optimize/flexjoint_calibration.py): it is passive, so the link acceleration
+  leads the valve pressure by 0-180 deg, more than the frictionless model's lead, never less.
 """
 from __future__ import annotations
 
@@ -42,7 +50,7 @@ from design.systems.flexjoint import check_range, numeric_or_none
 from design.vector_form import VectorForm
 
 STATE_NAMES = ("link_angle_rad", "link_rate_rad_s", "coil_current_a", "valve_pressure_pa",
-               "valve_pressure_rate_pa_s", "accel_lowpass_v", "compensator_v")
+               "valve_pressure_rate_pa_s", "accel_lowpass_v", "compensator_v", "friction_state")
 N_STATES = len(STATE_NAMES)
 OUTPUTS = ("link", "raw", "compensated")
 """Outputs: link acceleration [rad/s^2], accelerometer signal and compensated signal [V]."""
@@ -51,7 +59,7 @@ OUTPUTS = ("link", "raw", "compensated")
 # upstream), so the transfer functions below come from a minimal realisation
 _OUTPUT_STATES = {"link": [1, 2, 3, 4], "raw": [1, 2, 3, 4, 5], "compensated": [1, 2, 3, 4, 5, 6]}
 # state scales for the Leverrier recursion (see design.linear.siso_coefficients), all states
-_SCALE = [1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0]
+_SCALE = [1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0, 1.0]
 
 
 @dataclass(frozen=True)
@@ -102,10 +110,16 @@ class SimulatorParams(VectorForm):
     dead_band_inverse_pa: float = 0.0
     """The controller's estimate of the motor's dead band, which a dead-zone inverse adds to the
     command in the command's sign (:func:`dead_band_inverse_v`); 0 = no inverse (the thesis's loop)."""
+    motor_friction_nm: float = 0.0
+    """F_c: the Coulomb level of the motor's Dahl friction [N m]; 0 = off (the thesis's model).  The
+    thesis gives no value: Table 4.2's 1.49 N m stall-torque offset is the dead band's (1.3 bar x D_m)."""
+    motor_presliding_rad: float = 1e-3
+    """The slip over which the friction builds up to F_c (Dahl's F_c / sigma_0) [rad]: below it the
+    vane sticks elastically.  Not given; 1 mrad (0.06 deg) is hyde's prior, fitted by hyde calibrate."""
 
     def __post_init__(self):
         for name in self.names():
-            if name in ("motor_damping_nms_rad", "motor_dead_band_pa", "dead_band_inverse_pa"):
+            if name in ("motor_damping_nms_rad", "motor_dead_band_pa", "dead_band_inverse_pa", "motor_friction_nm"):
                 check_range("SimulatorParams", name, getattr(self, name), low=0.0, low_inclusive=True)
             elif name == "valve_damping_ratio":
                 check_range("SimulatorParams", name, getattr(self, name), low=0.0, high=5.0)
@@ -181,14 +195,35 @@ class Smoothing:
     command_v: float = 0.0
     pressure_pa: float = 0.0
     dead_band_pa: float = 0.0
+    friction_rad_s: float = 0.0
+    """|omega| of the friction's rate (:func:`friction_rate`) smoothed over this speed."""
 
 
 EXACT = Smoothing()
-SMOOTH = Smoothing(command_v=0.05, pressure_pa=0.5e5, dead_band_pa=0.05e5)
+SMOOTH = Smoothing(command_v=0.05, pressure_pa=0.5e5, dead_band_pa=0.05e5, friction_rad_s=1e-3)
+
+
+def _friction_on(p: SimulatorParams, with_motor_nonlinearity: bool) -> bool:
+    return with_motor_nonlinearity and numeric_or_none(p.motor_friction_nm) != 0.0
+
+
+def friction_rate(p: SimulatorParams, omega, q, smoothing: Smoothing = EXACT):
+    """dq/dt of the motor's Dahl friction, torque F_c q: (omega - |omega| q) / presliding.
+
+    Rate-independent: q follows the slip angle, reaches +-1 (the Coulomb level) after a slip of a
+    few ``motor_presliding_rad`` in one direction and starts back from there when the motion
+    reverses, so that the torque against the angle traces a hysteresis loop of height 2 F_c.
+    |omega| is smoothed over ``smoothing.friction_rad_s`` (exact at 0)."""
+    speed = ca.fabs(omega) if smoothing.friction_rad_s == 0.0 else (
+        ca.sqrt(omega * omega + smoothing.friction_rad_s ** 2) - smoothing.friction_rad_s)
+    return (omega - speed * q) / p.motor_presliding_rad
 
 
 def signals(p: SimulatorParams, z, smoothing: Smoothing = EXACT, with_dead_zone: bool = True):
     """The chain's internal signals at state z (they do not depend on the command directly).
+
+    ``with_dead_zone`` switches the motor's nonlinearities, dead zone and friction, together
+    (both off in the linearisation: at rest neither has a gain worth keeping).
 
     Returns a dict: load_pressure_pa, motor_torque_nm, link_accel_rad_s2, accel_raw_v,
     accel_compensated_v.
@@ -202,7 +237,10 @@ def signals(p: SimulatorParams, z, smoothing: Smoothing = EXACT, with_dead_zone:
     else:
         effective = load_pressure
     torque = d_m * effective
-    accel = (torque - p.motor_damping_nms_rad * omega) / p.link_inertia_kg_m2
+    resisting = p.motor_damping_nms_rad * omega
+    if _friction_on(p, with_dead_zone):
+        resisting = resisting + p.motor_friction_nm * z[7]
+    accel = (torque - resisting) / p.link_inertia_kg_m2
     raw = p.conversion_gain_v_s2_rad * accel - x_acc  # K_con s/(s + a) alpha, x_acc = K_con a/(s + a) alpha
     return {
         "load_pressure_pa": load_pressure,
@@ -257,6 +295,9 @@ def dynamics(p: SimulatorParams, z, u, smoothing: Smoothing = EXACT, with_dead_z
         w_v * w_v * (command_pa - p_v) - 2.0 * p.valve_damping_ratio * w_v * dp_v,
         a_acc * (p.conversion_gain_v_s2_rad * s["link_accel_rad_s2"] - x_acc),
         (b_c - c_c) * s["accel_raw_v"] - c_c * x_comp,
+        # a symbolic F_c may be 0 at run time: the state then stays at rest
+        ca.if_else(p.motor_friction_nm > 0.0, friction_rate(p, z[1], z[7], smoothing), 0.0)
+        if _friction_on(p, with_dead_zone) else 0.0 * z[7],
     )
 
 

@@ -7,8 +7,9 @@ acceleration for a family of joints (5-15 Hz, damping 0.05-0.2).  The NLP's rows
 this module declares the inputs and joins them to the contract (design.contract.system):
 
 * Parameters: the simulator's fixed hardware (Tables 4.1-4.4, sec. 3.3.1) and the valve size rule;
-* Requirements: the band, the dampings, the tolerances, the motor's dead band and the dead-zone
-  inverse's error, and the reserves the optimiser keeps;
+* Requirements: the band, the dampings, the tolerances, the motor's dead band and stiction (the
+  nonlinear checks simulate both, the NLP's linear loop sees neither), the dead-zone inverse's
+  error, and the reserves the optimiser keeps;
 * Duty: the records are unseen joints drawn from the band (:func:`flexjoint_checks.unseen_joint`);
   the family's corners are static checks.  The optimiser designs on the corners, not on records.
 """
@@ -109,6 +110,11 @@ class Requirements(Declared):
     min_lead_filter_s: float = quantity(1e-3, "s", 1e-5, 0.1, "lead pole tau_p at least this (the rig's 1 ms, Table 4.4)")
     motor_dead_band_pa: float = quantity(1.3e5, "Pa", 0.0, 50e5, "half-width of the motor's dead zone the design must "
                                          "tolerate (Table 4.2's stall torques: 1.3 bar); the certification simulates it")
+    motor_friction_nm: float = quantity(0.0, "N m", 0.0, 200.0, "Coulomb level F_c of the motor's stiction (Dahl "
+                                        "friction, sec. 6.1) the certification simulates; 0: none (the thesis's model), "
+                                        "hyde calibrate flexjoint fits it")
+    motor_presliding_rad: float = quantity(1e-3, "rad", 1e-5, 0.1, "slip over which the motor's friction builds up "
+                                           "to F_c (below it the vane sticks elastically)")
     max_dead_band_fraction: float = quantity(0.04, DIMENSIONLESS, 0.001, 0.3, "the dead band at most this fraction of every "
                                              "joint's peak load pressure (linear loop)")
     dead_zone_inverse_error: float = quantity(1.0, DIMENSIONLESS, 0.0, 1.0, "1: no dead-zone inverse (the thesis's loop); below "
@@ -284,7 +290,9 @@ class FlexJointSystem(System):
 
     def reserved_case(self, design_case, certification):
         """The default retry (tighten what failed by 1.5x its shortfall), with each check known by its
-        :func:`_prefix`: the corners' and the records' checks name where they were measured."""
+        :func:`_prefix`: the corners' and the records' checks name where they were measured.  None
+        (no retry) when a shortfall is larger than its tolerance can be tightened by, e.g. a stuck
+        joint's amplitude error of many dB against a 1 dB tolerance: no reserve makes that up."""
         from design.contract.reserves import tightened_by_reserves
 
         cert = certification
@@ -293,7 +301,10 @@ class FlexJointSystem(System):
             worst_checks=[replace(c, requirement=_prefix(c.requirement)) for c in cert.worst_checks],
             tallies=[SimpleNamespace(requirement=_prefix(t.requirement), passed=t.passed, records=t.records)
                      for t in cert.tallies])
-        return tightened_by_reserves(self.reserves, design_case, named)
+        try:
+            return tightened_by_reserves(self.reserves, design_case, named)
+        except ValueError:  # a tightened tolerance out of its range
+            return None
 
 
 SYSTEM = FlexJointSystem()

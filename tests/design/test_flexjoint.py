@@ -223,14 +223,14 @@ def test_linearization_is_the_jacobian_of_dynamics():
     around rest (steps 1e-6 of each state's scale): relative 1e-6."""
     a, b, _, _ = (np.array(m) for m in flexjoint_sim.linearization(SIM))
     fn = flexjoint_sim.dynamics_function()
-    scale = np.array([1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0])
+    scale = np.array([1.0, 1.0, 1e-3, 1e6, 4e8, 1.0, 1.0, 1.0])
     for k in range(flexjoint_sim.N_STATES):
         dz = np.zeros(flexjoint_sim.N_STATES)
         dz[k] = 1e-6 * scale[k]
         col = (np.array(fn(dz, 0.0, SIM.to_list())[0]) - np.array(fn(-dz, 0.0, SIM.to_list())[0])).ravel() / (2 * dz[k])
         assert col == pytest.approx(a[:, k], rel=1e-6, abs=1e-9 * np.max(np.abs(a[:, k])))
     du = 1e-6
-    col = (np.array(fn(np.zeros(7), du, SIM.to_list())[0]) - np.array(fn(np.zeros(7), -du, SIM.to_list())[0])).ravel() / (2 * du)
+    col = (np.array(fn(np.zeros(flexjoint_sim.N_STATES), du, SIM.to_list())[0]) - np.array(fn(np.zeros(flexjoint_sim.N_STATES), -du, SIM.to_list())[0])).ravel() / (2 * du)
     assert col == pytest.approx(b[:, 0], rel=1e-6)
 
 
@@ -239,10 +239,10 @@ def test_supply_and_command_limits():
     At p_v = P_s with the coil at its rated 10 mA the valve has nothing left to push (zero second
     derivative); a 20 V command drives the coil like 10 V.  Exact limits: round-off."""
     fn = flexjoint_sim.dynamics_function()
-    z = np.zeros(7)
+    z = np.zeros(flexjoint_sim.N_STATES)
     z[2], z[3] = 10e-3, SIM.supply_pressure_pa
     assert float(fn(z, 0.0, SIM.to_list())[0][4]) == pytest.approx(0.0, abs=1e-6)
-    assert float(fn(np.zeros(7), 20.0, SIM.to_list())[0][2]) == pytest.approx(10.0 / 9.7, rel=1e-12)
+    assert float(fn(np.zeros(flexjoint_sim.N_STATES), 20.0, SIM.to_list())[0][2]) == pytest.approx(10.0 / 9.7, rel=1e-12)
 
 
 def test_motor_dead_zone():
@@ -250,7 +250,7 @@ def test_motor_dead_zone():
     smooth version is within its width of the exact one; the linearisation leaves it out."""
     band = 1.31e5
     p = SIM.with_values(motor_dead_band_pa=band)
-    z = np.zeros(7)
+    z = np.zeros(flexjoint_sim.N_STATES)
     for p_l, torque in ((1.0e5, 0.0), (-1.0e5, 0.0), (2.0e5, SIM.motor_displacement_m3_rad * (2.0e5 - band))):
         z[3] = p_l
         assert float(flexjoint_sim.signals(p, z)["motor_torque_nm"]) == pytest.approx(torque, abs=1e-12)

@@ -84,14 +84,16 @@ def test_a_dead_zone_inverse_reaches_15_hz_with_the_dead_zone(results):
 def test_the_study_shows_the_rig_calibrated_to_table_5_1(results):
     """seeds/001 Table 5.1: on the rig (s + 15.71)/(0.8 s) raised the MSE at 5 / 10 / 15 Hz (0.162 ->
     0.240, 0.253 -> 0.321, 0.238 -> 0.276 V^2).  The study's calibration.csv holds the 12 cases with
-    the fitted model beside them, and the fitted model still lowers the MSE with compensation: the
-    direction the calibration cannot give (docs/calibration.md names the missing lag)."""
+    the fitted model beside them, and the fitted model (with the motor's stiction) is flat at 5 Hz
+    (within the data's assumed sigma, 0.015 V^2) and still lowers the MSE with compensation at 10 and
+    15 Hz: the direction the calibration cannot give (docs/calibration.md says why)."""
     df = pd.read_csv(results / "flexjoint" / "calibration.csv")
     assert list(df.columns) == flexjoint_study.CALIBRATION_COLUMNS and len(df) == 12
     for f in (5.0, 10.0, 15.0):
         at = df[df["frequency_hz"] == f].set_index("compensator_zero_1_s")
         assert at.loc[15.71, "rig_mse_v2"] > at.loc[0.0, "rig_mse_v2"]
-        assert at.loc[15.71, "fitted_mse_v2"] < at.loc[0.0, "fitted_mse_v2"]
+        rise = at.loc[15.71, "fitted_mse_v2"] - at.loc[0.0, "fitted_mse_v2"]
+        assert abs(rise) < 0.015 if f == 5.0 else rise < 0.0
     assert (df["fitted_mse_v2"] > 0).all() and (df["simulated_mse_v2"] > 0).all()
     assert "## The rig calibrated to Table 5.1" in (results / "flexjoint" / "summary.md").read_text()
 
