@@ -99,3 +99,24 @@ def test_a_bad_friction_is_refused_in_one_line(owner, field, value, message):
     with pytest.raises(ValueError, match=message) as err:
         owner(**{field: value})
     assert "\n" not in str(err.value)
+
+
+def test_a_shortfall_no_reserve_can_make_up_ends_the_retries():
+    """The calibrated stiction stops a 5 Hz joint: 4 dB of amplitude error against a 1 dB tolerance.
+    Tightening the tolerance by 1.5x that shortfall would leave it negative (out of its range): the
+    System asks for no retry (None) rather than raising; a small shortfall is still tightened."""
+    from types import SimpleNamespace
+
+    from design.contract.checks import Check
+    from design.systems.flexjoint_system import SYSTEM
+
+    case = SYSTEM.case()
+
+    def certification(measured_db):
+        check = Check("amplitude error at the joint resonances, nonlinear loop (dead zone)", measured_db, 1.0, "dB",
+                      False, "5 Hz, zeta 0.05")
+        return SimpleNamespace(static=[check], worst_checks=[], tallies=[])
+
+    assert SYSTEM.reserved_case(case, certification(4.0)) is None
+    tightened = SYSTEM.reserved_case(case, certification(1.2))
+    assert tightened.requirements.amplitude_tolerance_db == pytest.approx(1.0 - 1.5 * 0.2)
