@@ -59,14 +59,14 @@ def test_reproduction_follows_the_thesis(results):
 def test_the_calibrated_rig_meets_the_measured_damping_within_5_points(results):
     """Sec. 5: measured 63 / 48 / 19 / -6 % at 80 ms.  The rig calibrated to them (hyde calibrate
     cabin: delay and valve gains, with the thesis's priors) meets every point within 5 points in the
-    design model, the issue's tolerance; the nonlinear simulation of the same controller on the
-    fitted rig is reported beside it and stays within 7 points (6.9 low at 1 Hz, docs/calibration.md)."""
+    design model, the issue's tolerance, and so does the nonlinear simulation of the same controller
+    on the fitted rig, reported beside it (worst 4.7 points, at 0.5 Hz, docs/calibration.md)."""
     df = pd.read_csv(results / "cabin" / "reproduction.csv")
     nominal = df[df["delay_ms"] == 80]
     assert len(nominal) == 4 and df[df["delay_ms"] == 40]["calibrated_linear"].isna().all()
     for r in nominal.itertuples():
         assert abs(r.calibrated_linear - r.thesis_measured) <= 0.05
-        assert abs(r.calibrated_simulated - r.thesis_measured) <= 0.07
+        assert abs(r.calibrated_simulated - r.thesis_measured) <= 0.05
     assert "The rig calibrated to its measured damping" in (results / "cabin" / "summary.md").read_text()
 
 
