@@ -410,8 +410,15 @@ class AxisComponents:
         chunk = max(1, 2 ** 20 // max(1, self.omega_rad_s.size))
         for start in range(0, flat.size, chunk):
             part = flat[start:start + chunk]
-            out[start:start + chunk] = np.cos(np.multiply.outer(part, self.omega_rad_s) + shift) @ weight
+            out[start:start + chunk] = _weighted_sum(_cos_sin(part, self.omega_rad_s, shift)[0], weight)
         return out.reshape(t.shape)
+
+
+def _weighted_sum(terms: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """``terms @ weight`` summed by numpy itself rather than BLAS, whose threads cost more than
+    the sum on these shapes (15,000 x 40: 0.1 ms in one thread, 11 ms with two on a busy
+    machine) and split it by the core count, so a record is the same on every machine."""
+    return np.einsum("ij,j->i", terms, weight)
 
 
 def jonswap_shape(omega, omega_peak, gamma: float = JONSWAP_GAMMA):
@@ -483,6 +490,53 @@ def _faded(components: AxisComponents, fade_s: float, t, order: int) -> np.ndarr
         if k == 0 or np.any(window):
             total = total + math.comb(order, k) * window * components.evaluate(t, order - k)
     return np.asarray(total, dtype=float)
+
+
+def _cos_sin(t: np.ndarray, omega: np.ndarray, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of ``outer(t, omega) + phase``.  On an evenly spaced ``t`` (a record's output
+    grid) by the angle-addition formulas from blocks of about sqrt(len(t)) samples: two trig
+    evaluations per block and per step within a block instead of one per sample (a record of
+    15,000 samples: 0.01 s instead of 0.04 s per axis), equal to the direct values to ~1e-14."""
+    n = t.size
+    block = int(math.ceil(math.sqrt(n)))
+    step = (t[-1] - t[0]) / (n - 1) if n > 1 else 0.0
+    uniform = n >= 256 and step > 0.0 and np.allclose(t, t[0] + step * np.arange(n), rtol=0.0,
+                                                      atol=1e-12 * max(1.0, abs(t[-1])))
+    if not uniform:
+        theta = np.multiply.outer(t, omega) + phase
+        return np.cos(theta), np.sin(theta)
+    anchors = np.multiply.outer(t[0] + step * block * np.arange(-(-n // block)), omega) + phase  # (blocks, k)
+    within = np.multiply.outer(step * np.arange(block), omega)  # (block, k)
+    ca_, sa = np.cos(anchors)[:, None, :], np.sin(anchors)[:, None, :]
+    cw, sw = np.cos(within)[None, :, :], np.sin(within)[None, :, :]
+    cos = (ca_ * cw - sa * sw).reshape(-1, omega.size)[:n]
+    sin = (sa * cw + ca_ * sw).reshape(-1, omega.size)[:n]
+    return cos, sin
+
+
+def _faded_orders(components: AxisComponents, fade_s: float, t, highest: int) -> tuple[np.ndarray, ...]:
+    """The 0th to ``highest``-th derivatives of ``w(t) x(t)`` (:func:`_faded` of each order, to
+    rounding), from one cosine and one sine of the components' phases on the whole of ``t``:
+    d^n/dt^n cos(theta) cycles through cos, -sin, -cos, sin (a sixth of :func:`_faded`'s trig)."""
+    t = np.asarray(t, dtype=float)
+    flat = t.ravel()
+    weights = [components.amplitude * components.omega_rad_s ** n for n in range(highest + 1)]
+    raw = [np.empty_like(flat) for _ in weights]
+    chunk = max(1, 2 ** 20 // max(1, components.omega_rad_s.size))  # as evaluate: bounded memory
+    for start in range(0, flat.size, chunk):
+        cos, sin = _cos_sin(flat[start:start + chunk], components.omega_rad_s, components.phase_rad)
+        for n, weight in enumerate(weights):
+            sign = 1.0 if n % 4 in (0, 3) else -1.0
+            raw[n][start:start + chunk] = _weighted_sum((cos, sin)[n % 2], sign * weight)
+    windows = [fade_window(flat, fade_s, k) for k in range(highest + 1)]
+    out = []
+    for order in range(highest + 1):
+        total = windows[0] * raw[order]
+        for k in range(1, order + 1):
+            if np.any(windows[k]):
+                total = total + math.comb(order, k) * windows[k] * raw[order - k]
+        out.append(total.reshape(t.shape))
+    return tuple(out)
 
 
 def _peak_abs(signal, order: int, duration_s: float, dt_s: float) -> float:
@@ -622,14 +676,23 @@ def _is_casadi(t) -> bool:
 def _casadi_position(components: AxisComponents, fade_s: float, t):
     import casadi
 
+    return component_position(casadi.DM(components.omega_rad_s), casadi.DM(components.amplitude),
+                              casadi.DM(components.phase_rad), fade_s, t)
+
+
+def component_position(omega, amplitude, phase, fade_s: float, t):
+    """The faded sum of ``amplitude_i cos(omega_i t + phase_i)`` as a CasADi expression of ``t``
+    (a scalar, a row or a column), the components given as CasADi columns: numbers, or symbols
+    (one closed loop then serves every record of a duty, its components its parameters)."""
+    import casadi
+
     column = t.size2() == 1
     if not (t.is_scalar() or t.is_row() or column):
         raise ValueError(f"t shape = {t.shape} must be a scalar or a vector")
     row = t.T if column and not t.is_scalar() else t
     n = row.size2()
-    arguments = casadi.mtimes(casadi.DM(components.omega_rad_s), row) \
-        + casadi.repmat(casadi.DM(components.phase_rad), 1, n)
-    x = casadi.mtimes(casadi.DM(components.amplitude).T, casadi.cos(arguments))
+    arguments = casadi.mtimes(omega, row) + casadi.repmat(phase, 1, n)
+    x = casadi.mtimes(amplitude.T, casadi.cos(arguments))
     if fade_s > 0.0:
         u = casadi.fmin(casadi.fmax(row / fade_s, 0.0), 1.0)
         x = x * (u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))
@@ -713,8 +776,7 @@ class SeaStateProfile:
         tuple of numpy.ndarray
             (x, xdot, xddot) [m, m/s, m/s^2 or rad, rad/s, rad/s^2].
         """
-        components = self.components(axis)
-        return tuple(_faded(components, self.fade_s, t, order) for order in range(3))
+        return _faded_orders(self.components(axis), self.fade_s, t, 2)
 
     def sample(self, dt_s: float) -> pd.DataFrame:
         """All axes sampled every ``dt_s`` over [0, duration_s].
@@ -830,6 +892,7 @@ def _check_duration(duration_s) -> float:
     return d
 
 
+@functools.lru_cache(maxsize=1024)  # a record is a frozen value; a study certifies every point on the same seeds
 def sea_state_profile(sea_state: int = 5, ship: str | Ship = "destroyer", time_scale: float = 1.0,
                       seed: int = 0, duration_s: float | None = None,
                       n_components: int = 40) -> SeaStateProfile:

@@ -9,7 +9,8 @@ integrates the whole record in one call.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from design.control.cartesian import (
     WITH_FEEDFORWARD, CartesianGains, feedback_velocity_command, feedforward_velocity_command, lag_state_derivative,
 )
-from design.profiles.seastate import SeaStateProfile
+from design.profiles.seastate import SeaStateProfile, component_position
 from design.systems.smsp import (
     EXACT, N_STATES, STATE_NAMES, SMSPParams, dynamics, scheduled_commands, static_state, supply_pressure,
 )
@@ -51,21 +52,52 @@ class Trace:
         return self.pitch_rad - self.pitch_ref_rad
 
 
+AXES = ("heave", "pitch")
+
+
 def _references(profile: SeaStateProfile, t):
+    """{axis: (x, v, a)}: the record's CasADi expressions of ``t``, differentiated exactly."""
     out = {}
-    for axis in ("heave", "pitch"):
+    for axis in AXES:
         x = profile.position(axis, t)
         v = ca.jacobian(x, t)
         out[axis] = (x, v, ca.jacobian(v, t))
     return out
 
 
+def sampled_references(profile: SeaStateProfile, t_s: np.ndarray) -> np.ndarray:
+    """(6, n): heave and pitch (x, v, a) of the record at the times ``t_s``, the same exact values
+    as :func:`_references` (SeaStateProfile.derivatives), evaluated by numpy on the whole grid."""
+    return np.vstack([row for axis in AXES for row in profile.derivatives(axis, t_s)])
+
+
+@lru_cache(maxsize=4)  # the record's payloads share one sampling
+def _sampled_on_grid(profile: SeaStateProfile, dt_out_s: float) -> np.ndarray:
+    return sampled_references(profile, _grid(profile, dt_out_s))
+
+
+def _grid(profile: SeaStateProfile, dt_out_s: float) -> np.ndarray:
+    return np.arange(0.0, profile.duration_s + 0.5 * dt_out_s, dt_out_s)
+
+
 def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float):
     """(t, state, rhs, outputs) of the closed loop as CasADi SX expressions."""
     t = ca.SX.sym("t")
+    state, references, rhs, outputs = loop_of_references(p, gains, structure, payload_kg)
+    refs = _references(profile, t)
+    exact = ca.vertcat(*(r for axis in AXES for r in refs[axis]))
+    rhs, outputs = ca.substitute([rhs, outputs], [references], [exact])
+    return t, state, rhs, outputs
+
+
+def loop_of_references(p: SMSPParams, gains: CartesianGains, structure: str, payload_kg: float):
+    """(state, references, rhs, outputs) of the closed loop as CasADi SX expressions of its state
+    and of ``references``, the 6 symbols of the heave and pitch (x, v, a) the controller follows
+    (the order of :func:`sampled_references`)."""
     z = ca.SX.sym("z", N_STATES)
     lag = ca.SX.sym("lag", 2)
-    refs = _references(profile, t)
+    references = ca.SX.sym("references", 2 * 3)
+    refs = {axis: (references[3 * k], references[3 * k + 1], references[3 * k + 2]) for k, axis in enumerate(AXES)}
     L, mid = p.mast_spacing_m, p.mid_position_m
     ps = supply_pressure(p, z)
 
@@ -97,7 +129,7 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     valves = pump - zdot[8]
     outputs = ca.vertcat(refs["heave"][0], measured["heave"][0], refs["pitch"][0], measured["pitch"][0],
                          z[0] - mid, z[1] - mid, z[4], z[5], ps, u, pump, z[8], valves)
-    return t, state, rhs, outputs
+    return state, references, rhs, outputs
 
 
 # the closed loop's state: the plant's (design.systems.smsp.dynamics) and the two axes' lag states
@@ -143,56 +175,125 @@ class SimulationError(RuntimeError):
 
 
 MAX_STEPS_PER_CHUNK = 20000  # CVODES steps allowed per chunk_s of record
+# CVODES's absolute tolerance on the scaled states.  1e-6 (1 um, 10 Pa) takes half the steps of
+# 1e-8 and moves every check of a record by 0.01 % of its limit (1e-5 would: 0.17 %; the demo optimum on a
+# SS5 record; tests/design/test_smsp_simulate_accuracy.py allows 0.1 %)
+ABSOLUTE_TOLERANCE = 1e-6
+
+
+def _dae_function(t, x, p, ode) -> ca.Function:
+    """The ODE as the SX Function CVODES calls (CasADi's dynamics signature), its shared
+    subexpressions merged (ca.cse: the record's sinusoids and their derivatives share their sines).
+
+    Given as a Function rather than an expression dict, CVODES calls it and its Jacobian as they
+    are: measured on a 150 s SS5 record, 0.13 s against 0.52 s, the same steps and the same
+    trajectory to the last bit (benchmarks/verification_simulation.py)."""
+    empty = ca.SX(0, 1)
+    return ca.Function("smsp_closed_loop_ode", [t, x, ca.SX.sym("z", 0), p, ca.SX.sym("u", 0)],
+                       [ca.cse(ode), empty, empty, empty], ca.dyn_in(), ca.dyn_out())
 
 
 def simulate(p: SMSPParams, gains: CartesianGains, structure: str, profile: SeaStateProfile, payload_kg: float,
-             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = 1e-8, max_wall_time_s: float | None = None,
-             chunk_s: float = 10.0) -> Trace:
+             dt_out_s: float = 0.01, rtol: float = 1e-6, atol: float = ABSOLUTE_TOLERANCE,
+             max_wall_time_s: float | None = None, chunk_s: float = 10.0) -> Trace:
     """Integrate the closed loop over the profile's record, starting at rest at mid stroke.
 
+    ``atol`` applies to the scaled states (:data:`STATE_SCALE`: 1 um, 1 um/s, 10 Pa, 0.01 L).
     The record is integrated in chunks of ``chunk_s`` (10 s: 15 % faster than 1 s chunks, each a
     restart of CVODES; the tracking errors agree to 2e-5 relative); a design the integrator cannot get
     through stops with :class:`SimulationError` at CVODES's step limit (MAX_STEPS_PER_CHUNK), a
     count, so the verdict is the same on any machine under any load.  ``max_wall_time_s`` (off
     by default) adds a clock as a safety net for interactive use.
+
+    The loop is built once per design, payload and duty (:func:`_loop`, the record's components
+    its parameters) and serves every record of a certification.
     """
     p = p.at_payload(payload_kg)  # the compensator is set for the payload before the run (sec. 4)
-    t, state, rhs, outputs = closed_loop(p, gains, structure, profile, payload_kg)
-    grid = np.arange(0.0, profile.duration_s + 0.5 * dt_out_s, dt_out_s)
-    # scale the states so that CVODES's absolute tolerance means the same thing for each
-    scale = ca.DM([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1])
-    xs = ca.SX.sym("xs", state.numel())
-    sub = lambda e: ca.substitute(e, state, xs * scale)
-    t0 = ca.SX.sym("t0")
-    tau = ca.SX.sym("tau")  # time since the chunk's start, so one integrator serves every chunk
-    ode = ca.substitute(sub(rhs) / scale, t, t0 + tau)
-    per_chunk = max(1, int(round(chunk_s / dt_out_s)))
-    local = dt_out_s * np.arange(1, per_chunk + 1)
-    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": MAX_STEPS_PER_CHUNK}
-    integrator = ca.integrator("smsp_closed_loop", "cvodes", {"x": xs, "p": t0, "t": tau, "ode": ode}, 0.0, local, opts)
-    z0 = static_state(p, payload_kg, p.mid_position_m)
-    x = ca.vertcat(z0, 0.0, 0.0) / scale
-    columns = [np.asarray(x)]
+    loop = _loop(p, gains, structure, payload_kg, profile.heave.omega_rad_s.size, profile.pitch.omega_rad_s.size,
+                 float(profile.fade_s), float(dt_out_s), float(chunk_s), float(rtol), float(atol))
+    grid = _grid(profile, dt_out_s)
+    components = _record_parameters(profile)
+    x = loop.x0
+    columns = [x.reshape(-1, 1)]
     started = time.perf_counter()
     k = 0
     while k < len(grid) - 1:
-        n = min(per_chunk, len(grid) - 1 - k)
+        n = min(loop.per_chunk, len(grid) - 1 - k)
         try:
-            xf = np.asarray(integrator(x0=x, p=grid[k])["xf"])[:, :n]
+            xf = np.asarray(loop.integrator(x0=x, p=np.append(grid[k], components))["xf"])[:, :n]
         except RuntimeError as exc:
-            rhs_fn = ca.Function("smsp_rhs", [t, state], [rhs])
-            x_phys = np.asarray(ca.DM(x) * scale, dtype=float).ravel()
+            x_phys = x * loop.scale
+            rhs_fn = lambda t_s, state: loop.rhs(state / loop.scale, np.append(t_s, components), 0.0) * loop.scale  # noqa: E731
             reason = _explain_failure(rhs_fn, float(grid[k]), x_phys, str(exc))
             raise SimulationError(f"integrator failed at t = {grid[k]:.2f} s: {reason}", grid[k]) from None
         if not np.all(np.isfinite(xf)):
             raise SimulationError(f"state became non-finite after t = {grid[k]:.2f} s", grid[k])
         columns.append(xf)
-        x = ca.DM(xf[:, -1])
+        x = xf[:, -1]
         k += n
         if max_wall_time_s is not None and time.perf_counter() - started > max_wall_time_s:
             raise SimulationError(f"time limit {max_wall_time_s:g} s reached at t = {grid[k]:.2f} s", grid[k])
     xs_traj = np.hstack(columns)
-    out_fn = ca.Function("smsp_outputs", [t, xs], [sub(outputs)])
-    out = np.asarray(out_fn.map(len(grid))(grid.reshape(1, -1), xs_traj))
+    # the outputs on the grid from the record's references sampled there (numpy, the whole grid at
+    # once) rather than from their expressions, which are most of the loop's instructions
+    out = np.asarray(loop.outputs_on(len(grid))(xs_traj, _sampled_on_grid(profile, dt_out_s)))
     return Trace(grid, out[0], out[1], out[2], out[3], out[4:6], out[6:8], out[8], out[9:11], out[11], out[12],
                  out[13])
+
+
+# scale of each closed-loop state, so that CVODES's absolute tolerance means the same thing for each
+STATE_SCALE = np.array([1, 1, 1, 1, 1e7, 1e7, 1, 1, 1e-2, 1, 1], dtype=float)
+
+
+@dataclass(frozen=True)
+class _Loop:
+    integrator: ca.Function  # (x0, p = [chunk start, record components]) -> xf on the chunk's grid
+    rhs: ca.Function  # (scaled state, p, time since the chunk's start) -> scaled derivative
+    outputs: ca.Function  # (scaled state, the 6 references) -> the Trace's rows
+    x0: np.ndarray  # scaled: at rest at mid stroke
+    scale: np.ndarray
+    per_chunk: int
+    _mapped: dict = field(default_factory=dict)
+
+    def outputs_on(self, samples: int) -> ca.Function:
+        """:attr:`outputs` mapped over ``samples`` grid points (made once per length)."""
+        if samples not in self._mapped:
+            self._mapped[samples] = self.outputs.map(samples)
+        return self._mapped[samples]
+
+
+def _record_parameters(profile: SeaStateProfile) -> np.ndarray:
+    """The components a loop of :func:`_loop` takes for a record: heave, then pitch (omega,
+    amplitude, phase)."""
+    return np.concatenate([getattr(profile.components(axis), field) for axis in AXES
+                           for field in ("omega_rad_s", "amplitude", "phase_rad")])
+
+
+@lru_cache(maxsize=8)  # a certification runs one design on its two payloads over many records
+def _loop(p: SMSPParams, gains: CartesianGains, structure: str, payload_kg: float, heave_components: int,
+          pitch_components: int, fade_s: float, dt_out_s: float, chunk_s: float, rtol: float, atol: float) -> _Loop:
+    state, references, rhs_of_references, outputs = loop_of_references(p, gains, structure, payload_kg)
+    t0 = ca.SX.sym("t0")
+    tau = ca.SX.sym("tau")  # time since the chunk's start, so one integrator serves every chunk
+    record = {axis: [ca.SX.sym(f"{axis}_{field}", n) for field in ("omega", "amplitude", "phase")]
+              for axis, n in (("heave", heave_components), ("pitch", pitch_components))}
+    t = t0 + tau
+    exact = []
+    for axis in AXES:
+        x = component_position(*record[axis], fade_s, t)
+        v = ca.jacobian(x, tau)
+        exact += [x, v, ca.jacobian(v, tau)]
+    scale = ca.DM(STATE_SCALE)
+    xs = ca.SX.sym("xs", state.numel())
+    parameters = ca.vertcat(t0, *(sym for axis in AXES for sym in record[axis]))
+    ode = ca.substitute(ca.substitute(rhs_of_references, references, ca.vertcat(*exact)), state, xs * scale) / scale
+    dae = _dae_function(tau, xs, parameters, ode)
+    per_chunk = max(1, int(round(chunk_s / dt_out_s)))
+    local = dt_out_s * np.arange(1, per_chunk + 1)
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": MAX_STEPS_PER_CHUNK}
+    integrator = ca.integrator("smsp_closed_loop", "cvodes", dae, 0.0, local, opts)
+    rhs = ca.Function("smsp_rhs", [xs, parameters, tau], [ode])
+    out_fn = ca.Function("smsp_outputs", [xs, references], [ca.cse(ca.substitute(outputs, state, xs * scale))])
+    z0 = static_state(p, payload_kg, p.mid_position_m)
+    x0 = np.asarray(ca.vertcat(z0, 0.0, 0.0), dtype=float).ravel() / STATE_SCALE
+    return _Loop(integrator, rhs, out_fn, x0, STATE_SCALE, per_chunk)
