@@ -73,6 +73,11 @@ def test_the_cabin_calibrated_to_the_thesis_measurements(tmp_path, capsys):
     assert (tmp_path / "calibration.png").is_file()
     out = capsys.readouterr().out
     assert "hyde: the model explains the data (p = 0.028 >= 0.01)" in out  # chi2 10.9 on 4 degrees of freedom
+    # four tests cannot tell three parameters apart without the thesis's identification: the report
+    # says which interval holds when, and gives the data alone's (the hull over its valleys)
+    assert "THE PRIOR DOMINATES: the interval holds if the prior does, the data alone's whether or not" in out
+    low, high = delay["interval_95_data_alone"]
+    assert low < delay["interval_95"][0] and high > delay["interval_95"][1]
     config = tomllib.loads((tmp_path / "calibrated_config.toml").read_text())  # hyde optimize cabin --config
     assert config["parameters"] == params["parameters"] and config["calibration"]["converged"] is True
     duty = config["duty"]  # the fitted distribution each certification record draws the rig from (issue 25, item 7)
