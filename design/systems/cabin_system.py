@@ -6,7 +6,10 @@ checks (design.systems.cabin_checks) are declared here once: the rig's parameter
 (:class:`design.systems.cabin.CabinParams`), the damping targets of issue 4 with the compensator
 and the objective as choices, and the duty, whose records are the thesis's four roll tests
 (sec. 4.2: 6 / 4 / 2 / 2 deg at 0.5 / 1 / 1.5 / 2 Hz) with the command delay drawn from the
-spread (sec. 3.2.3: 80 +- 10 ms, whole milliseconds) and each amplitude within +-20 %.
+spread (sec. 3.2.3: 80 +- 10 ms, whole milliseconds) and each amplitude within +-20 %; or, for a
+rig calibrated by hyde calibrate cabin, the delay and the valve gains drawn per record from the
+fit's distribution (``Duty.rig_uncertainty = "fitted"``, :func:`record_rig`), so that "certified"
+covers the rig's fitted uncertainty (:func:`certification_note` says which).
 
 When the damping targets cannot all be met, the relaxed problem gives each damping target the
 least shortfall it needs, the 0.5 and 1 Hz targets first (:meth:`CabinSystem.relaxed_groups`),
