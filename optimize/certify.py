@@ -260,6 +260,9 @@ def _evaluate_in_order(record_checks, seeds, workers: int, scheduler: str | None
         for s in seeds:
             yield [(s, record_checks(s))]
         return
+    if scheduler is None and _can_fork():
+        yield from _forked_in_order(record_checks, seeds, workers)
+        return
     client, owned = _client(workers, scheduler)
     futures = []
     try:
@@ -274,6 +277,38 @@ def _evaluate_in_order(record_checks, seeds, workers: int, scheduler: str | None
             cluster = client.cluster
             client.close()
             cluster.close()
+
+
+def _can_fork() -> bool:
+    """Whether local workers can be forked from this process: a platform with fork, and not a
+    daemonic process (a Dask worker's), which may not have children."""
+    import multiprocessing
+
+    return "fork" in multiprocessing.get_all_start_methods() and not multiprocessing.current_process().daemon
+
+
+def _forked_in_order(record_checks, seeds, workers: int):
+    """:func:`_evaluate_in_order` on ``workers`` processes forked from this one.
+
+    The first record runs here: it builds what the system caches for the design (the SMSP's
+    closed loop), which the forked workers then inherit, with every module already imported,
+    instead of each importing and building it again (a local Dask cluster takes seconds to
+    start).  Results come back in seed order; leaving early cancels the records not started."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    yield [(seeds[0], record_checks(seeds[0]))]
+    rest = list(seeds[1:])
+    if not rest:
+        return
+    pool = ProcessPoolExecutor(min(workers, len(rest)), mp_context=multiprocessing.get_context("fork"))
+    try:
+        futures = [pool.submit(record_checks, s) for s in rest]
+        step = max(1, 2 * workers)
+        for start in range(0, len(futures), step):
+            yield [(s, f.result()) for s, f in zip(rest[start:start + step], futures[start:start + step])]
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def scheduler_map(scheduler: str | None):
@@ -295,9 +330,10 @@ def scheduler_map(scheduler: str | None):
 def shared_workers(workers: int, scheduler: str | None = None):
     """The scheduler address to pass to several certifications in a row, so that they share one
     local cluster of ``workers`` processes instead of starting one each (its start and the
-    workers' imports take seconds): yields ``scheduler`` when one is given, None for one
-    worker (the certifications then run in this process)."""
-    if scheduler is not None or workers == 1:
+    workers' imports take seconds): yields ``scheduler`` when one is given; None for one worker
+    (the certifications then run in this process) and wherever local workers can be forked
+    (each certification forks its own, which costs milliseconds)."""
+    if scheduler is not None or workers == 1 or _can_fork():  # forked workers need no cluster
         yield scheduler
         return
     client, _ = _client(workers, None)

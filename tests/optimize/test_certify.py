@@ -128,8 +128,23 @@ def test_the_answer_does_not_depend_on_the_number_of_workers():
     assert math.isfinite(parallel.every.lower_bound)
 
 
-def test_certifications_can_share_one_local_cluster():
-    """studies.demo certifies three designs on one cluster (shared_workers) instead of three."""
+def test_local_workers_are_forked_without_a_cluster():
+    """Local workers are forked from this process (they inherit its imports and the design's
+    cached models), so several certifications in a row need no shared cluster."""
+    seeds = list(range(1, 31))
+    serial = certify([], _checks_of_seed, seeds, target=0.90, stop_early=False)
+    with shared_workers(2) as address:
+        assert address is None
+        forked = certify([], _checks_of_seed, seeds, target=0.90, workers=2, scheduler=address, stop_early=False)
+    assert forked.as_dict() == serial.as_dict()
+
+
+def test_certifications_can_share_one_local_cluster(monkeypatch):
+    """Where workers cannot be forked (no fork, or inside a Dask worker), studies.demo certifies
+    three designs on one local Dask cluster (shared_workers) instead of three."""
+    import optimize.certify as certify_module
+
+    monkeypatch.setattr(certify_module, "_can_fork", lambda: False)
     seeds = list(range(1, 31))
     serial = certify([], _checks_of_seed, seeds, target=0.90, stop_early=False)
     with shared_workers(1) as none:
