@@ -311,11 +311,21 @@ def _forked_in_order(record_checks, seeds, workers: int):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def scheduler_map(scheduler: str | None):
-    """A ``map(function, *iterables)`` that runs on the cluster at ``scheduler`` and returns the
-    results in order (the builtin ``map`` without one)."""
+def scheduler_map(scheduler: str | None, workers: int = 1):
+    """A ``map(function, *iterables)`` that runs on the cluster at ``scheduler``, else on
+    ``workers`` processes forked from this one (the builtin ``map`` for one), and returns the
+    results in order."""
     if scheduler is None:
-        return map
+        if workers == 1 or not _can_fork():
+            return map
+
+        def forked(function, *iterables):
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+                return list(pool.map(function, *iterables))
+        return forked
 
     def on_cluster(function, *iterables):
         client, _ = _client(1, scheduler)

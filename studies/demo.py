@@ -74,7 +74,7 @@ def main(out: Path, max_time_s: float = SAFETY_WALL_TIME_S, records: int = DEFAU
     with shared_workers(workers) as scheduler:
         say(f"  [1/2] co-designing on {case.duty.design_records} design record(s) ...")
         # the pump rows' training records, on the workers
-        prefetch_demand(case.duty.smsp(), case.parameters.mast_spacing_m, scheduler_map(scheduler))
+        prefetch_demand(case.duty.smsp(), case.parameters.mast_spacing_m, scheduler_map(scheduler, workers))
         options = SolverOptions(max_wall_time_s=max_time_s, progress_every=10)
         optimum = design_and_certify(SYSTEM, case, options, records=records, workers=workers, scheduler=scheduler,
                                      progress=lambda line: say(f"        {line}"))
