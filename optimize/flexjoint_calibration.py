@@ -28,8 +28,8 @@ half-width 1-8 bar on the load pressure or on the valve's pressure, K_v 207-400 
 -0.036 .. -0.047 V^2); a constant noise floor (it fits to 0, its bound, once the friction is in).
 
 Result (5 parameters, 12 points, sigma 0.015 V^2 assumed; 6 starts, 2 min): dead band 1.36 bar,
-omega_nv 50 Hz, K_v 182 bar (each within 1 prior sd), F_c 17.5 +- 16 N m, presliding 1.4 +- 5.5
-mrad; chi^2 110 on 12 points + 3 priors - 5 parameters = 10 degrees of freedom (p = 5.5e-19; the
+omega_nv 50 Hz, K_v 182 bar (each within 1 prior sd), F_c 17.7 +- 17 N m, presliding 1.5 +- 5.5
+mrad; chi^2 110 on 12 points + 3 priors - 5 parameters = 10 degrees of freedom (p = 5.8e-19; the
 frictionless fit: 270 on 11), residuals up to 0.093 V^2 (6.2 sigma, 10 Hz uncompensated).  The
 direction is still not the rig's: MSE(s + 15.71) - MSE(1) = -0.004 / -0.086 / -0.042 V^2.  The
 friction lowers chi^2 by stopping the 5 Hz joint: its compensated accelerometer is uncorrelated

@@ -45,7 +45,7 @@ from functools import lru_cache
 import casadi as ca
 
 from design.linear import rest_linearization, siso_coefficients
-from design.smooth import dead_zone, saturation
+from design.smooth import dead_zone, positive_part, saturation
 from design.systems.flexjoint import check_range, numeric_or_none
 from design.vector_form import VectorForm
 
@@ -213,9 +213,9 @@ def friction_rate(p: SimulatorParams, omega, q, smoothing: Smoothing = EXACT):
     Rate-independent: q follows the slip angle, reaches +-1 (the Coulomb level) after a slip of a
     few ``motor_presliding_rad`` in one direction and starts back from there when the motion
     reverses, so that the torque against the angle traces a hysteresis loop of height 2 F_c.
-    |omega| is smoothed over ``smoothing.friction_rad_s`` (exact at 0)."""
-    speed = ca.fabs(omega) if smoothing.friction_rad_s == 0.0 else (
-        ca.sqrt(omega * omega + smoothing.friction_rad_s ** 2) - smoothing.friction_rad_s)
+    |omega| is smoothed over ``smoothing.friction_rad_s`` (exact at 0, design.smooth)."""
+    w = smoothing.friction_rad_s
+    speed = positive_part(omega, w) + positive_part(-omega, w)
     return (omega - speed * q) / p.motor_presliding_rad
 
 

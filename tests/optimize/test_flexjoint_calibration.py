@@ -62,8 +62,8 @@ def test_the_rig_lags_the_model_at_low_frequency(data):
 
 
 # The fit's estimates, from `hyde calibrate flexjoint` (6 starts) of the shipped Table 5.1 (docs/calibration.md)
-FITTED = {"motor_dead_band_pa": 1.357e5, "valve_natural_frequency_hz": 50.27, "valve_rated_pressure_pa": 181.7e5,
-          "motor_friction_nm": 17.46, "motor_presliding_rad": 1.448e-3}
+FITTED = {"motor_dead_band_pa": 1.360e5, "valve_natural_frequency_hz": 49.95, "valve_rated_pressure_pa": 181.6e5,
+          "motor_friction_nm": 17.66, "motor_presliding_rad": 1.468e-3}
 
 
 def test_hyde_calibrate_flexjoint_names_the_missing_physics(tmp_path, capsys):
@@ -130,7 +130,7 @@ def test_the_calibrated_config_carries_the_motor_and_keeps_the_valve_out():
     requirements the checks simulate); the fitted valve is the thesis's, which the co-design replaces."""
     text = cal.config_toml(FITTED, {"system": "flexjoint", "data": "shipped: flexjoint_table_5_1.csv"})
     assert tomllib.loads(text) == {"requirements": {k: FITTED[k] for k in cal.MOTOR}}
-    assert "valve_rated_pressure_pa = 18170000.0" in text and "shipped: flexjoint_table_5_1.csv" in text
+    assert "valve_rated_pressure_pa = 18160000.0" in text and "shipped: flexjoint_table_5_1.csv" in text
 
 
 def test_bad_rows_are_named(tmp_path):
