@@ -112,10 +112,11 @@ class SimulatorParams(VectorForm):
     command in the command's sign (:func:`dead_band_inverse_v`); 0 = no inverse (the thesis's loop)."""
     motor_friction_nm: float = 0.0
     """F_c: the Coulomb level of the motor's Dahl friction [N m]; 0 = off (the thesis's model).  The
-    thesis gives no value: Table 4.2's 1.49 N m stall-torque offset is the dead band's (1.3 bar x D_m)."""
+    thesis gives no value: Table 4.2's 1.49 N m stall-torque offset is the dead band's (1.3 bar at
+    its 11.34 cm^3/rad)."""
     motor_presliding_rad: float = 1e-3
     """The slip over which the friction builds up to F_c (Dahl's F_c / sigma_0) [rad]: below it the
-    vane sticks elastically.  Not given; 1 mrad (0.06 deg) is hyde's prior, fitted by hyde calibrate."""
+    vane sticks elastically.  Not given; 1 mrad (0.06 deg) is hyde's default, fitted by hyde calibrate."""
 
     def __post_init__(self):
         for name in self.names():
@@ -213,7 +214,9 @@ def friction_rate(p: SimulatorParams, omega, q, smoothing: Smoothing = EXACT):
     Rate-independent: q follows the slip angle, reaches +-1 (the Coulomb level) after a slip of a
     few ``motor_presliding_rad`` in one direction and starts back from there when the motion
     reverses, so that the torque against the angle traces a hysteresis loop of height 2 F_c.
-    |omega| is smoothed over ``smoothing.friction_rad_s`` (exact at 0, design.smooth)."""
+    |omega| is smoothed over ``smoothing.friction_rad_s`` (exact at 0, design.smooth).  The rate
+    |omega| / presliding is stiff: fixed-step RK4 needs a step below about 2.8 presliding / |omega|
+    (1 ms at 1.5 mrad holds to 4 rad/s; the joints here stay below 1 rad/s)."""
     w = smoothing.friction_rad_s
     speed = positive_part(omega, w) + positive_part(-omega, w)
     return (omega - speed * q) / p.motor_presliding_rad
