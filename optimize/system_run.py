@@ -374,6 +374,9 @@ def result_data(system: System, design: Design, label: str = "co-designed optimu
                        worst_verification(cert) if cert else None, cert,
                        parameters=design.case.parameters.as_table(), requirements=design.case.requirements.as_table(),
                        duty=design.case.duty.as_table(), outputs=design.outputs, design_reserves=design.reserves)
+    note = system.certification_note(design.case)
+    if cert is not None and note:
+        data["certification"]["covers"] = note
     if design.verdict:
         data["verdict"] = {"verdict": design.verdict, "reason": design.reason,
                            "shortfalls": {k: {"value": v, "unit": u} for k, (v, u) in design.shortfalls.items()},

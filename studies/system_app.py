@@ -81,6 +81,9 @@ def report_certification(system: System, design: Design, out: Path | None):
 
     cert = design.certification
     print_certification(cert, "  ")
+    note = system.certification_note(design.case)
+    if note:
+        say(f"  {note}")
     if out is not None and cert.traces:
         figure = record_figure(cert.traces["worst record"], out / "worst_record",
                                f"{system.name}: worst of {len(cert.seeds)} records (seed {cert.worst_seed})")

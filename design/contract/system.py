@@ -244,6 +244,12 @@ class System:
         default) when the samples suffice."""
         return None
 
+    def certification_note(self, case: Case) -> str | None:
+        """What "certified" covers beyond the duty's records, in one line (e.g. a calibrated rig's
+        fitted uncertainty, which the records draw from): printed under the certification and
+        stored in result.json's certification as ``covers``; None (the default) says nothing more."""
+        return None
+
     def compromise_case(self, case: Case, shortfalls: dict) -> Case | None:
         """After "cannot be met": the case of the best compromise to solve and certify instead
         ({group: least shortfall in its unit}), e.g. each unmet target loosened by its

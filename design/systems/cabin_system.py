@@ -307,9 +307,12 @@ class CabinSystem(System):
             lines.append(f"compensator: Smith predictor, model delay {comp.model_delay_s * 1e3:.0f} ms")
         else:
             lines.append("compensator: none (the thesis's loops)")
-        return lines + [certification_note(case)]
+        return lines
 
     # --- the one path's hooks ---------------------------------------------------------------
+    def certification_note(self, case) -> str:
+        return certification_note(case)
+
     def damping_groups(self, case) -> dict:
         """{constraint group: Requirements field} of the damping targets."""
         return {cd.damping_label(f): name for f, _, name in cd.ROLL_TESTS}

@@ -202,8 +202,8 @@ def test_a_compromise_lowers_only_the_targets_the_relaxed_problem_missed():
 def test_the_design_lines_name_the_compensator(feedforward):
     solved, design, _ = feedforward
     lines = SYSTEM.design_lines(CASE, solved.values)
-    assert "disturbance feedforward" in lines[-2] and f"{design.hydraulic_power_w / 1e3:.1f} kW" in lines[0]
-    assert lines[-1].startswith("certification covers the nominal rig")  # what "certified" covers
+    assert "disturbance feedforward" in lines[-1] and f"{design.hydraulic_power_w / 1e3:.1f} kW" in lines[0]
+    assert SYSTEM.certification_note(CASE).startswith("certification covers the nominal rig")  # what "certified" covers
     assert design_values(design_of(CASE, solved.values)) == pytest.approx(solved.values)
 
 

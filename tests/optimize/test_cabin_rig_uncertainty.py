@@ -7,6 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from design.contract.checks import Check
+from optimize.certify import tally
+
 from design.contract.schema import ConfigError
 from design.systems import cabin_system
 from design.systems.cabin_design import design_values, thesis_design
@@ -83,16 +86,19 @@ def test_record_checks_see_the_rig_each_seed_draws(fitted_case, tmp_path, monkey
 
 
 def test_the_output_and_the_result_file_say_what_certified_covers(fitted_case, tmp_path):
-    line = SYSTEM.design_lines(fitted_case, THESIS)[-1]
+    line = SYSTEM.certification_note(fitted_case)
     assert line.startswith("certification covers the rig's fitted uncertainty: each record draws command_delay_s "
                            "60.5 ms (-4.4 / +14), valve_extend_gain 0.745 (-0.28 / +0.58), valve_retract_gain")
     assert "correlations -0.47, +0.66, -0.69" in line
     data = result_data(SYSTEM, Design("cabin", fitted_case, SYSTEM.initial_guess(fitted_case)))
     assert data["duty"]["rig_uncertainty"] == "fitted"
+    one_record = tally([], [(3001, [Check("x", 1.0, 2.0, "-", True)])], 0.01, 0.95, 1)
+    certified = result_data(SYSTEM, Design("cabin", fitted_case, THESIS, certification=one_record))
+    assert certified["certification"]["covers"] == line  # result.json says what "certified" covers
     again = load_design(SYSTEM, data, "result.json").case  # hyde verify draws the same records
     assert again.duty == fitted_case.duty and record_rig(again, 3005) == record_rig(fitted_case, 3005)
     nominal = case_of(tmp_path, config_text(cabin_calibration, ESTIMATES, CONVERGED), "nominal.toml")
-    assert SYSTEM.design_lines(nominal, THESIS)[-1] == (
+    assert SYSTEM.certification_note(nominal) == (
         "certification covers the nominal rig ([parameters], no fitted distribution): valve gains 0.745 / 0.735, "
         "command delay 60 +- 10 ms on every record")
     assert result_data(SYSTEM, Design("cabin", nominal, THESIS))["duty"]["rig_uncertainty"] == "nominal"
