@@ -153,7 +153,7 @@ class ElasticSLSQP:
                 status = f"SLSQP_Failed ({message})"
                 break
             if elastic <= self.feasibility_tolerance:
-                left_out = ~selected & (_row_margins(model.g(y), lbg, ubg) < -self.feasibility_tolerance)
+                left_out = ~selected & (row_margins(model.g(y), lbg, ubg) < -self.feasibility_tolerance)
                 if left_out.any():  # solve again from here with those rows and the low points here
                     exchanges += 1
                     selected = selected | left_out | near_low_points(model.g(y), lbg, ubg, self.sampled_blocks)
@@ -293,14 +293,14 @@ class _Subproblem:
         return self.model.objective(y) + self.penalty * self.violation(y)
 
 
-def _row_margins(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
+def row_margins(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
     """Each row's distance to its nearer finite bound (negative when violated; inf when free)."""
     with np.errstate(invalid="ignore"):
         return np.minimum(np.where(np.isfinite(lbg), g - lbg, np.inf), np.where(np.isfinite(ubg), ubg - g, np.inf))
 
 
 def _largest_violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
-    return max(0.0, -float(np.min(_row_margins(g, lbg, ubg), initial=0.0)))
+    return max(0.0, -float(np.min(row_margins(g, lbg, ubg), initial=0.0)))
 
 
 def near_low_points(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, blocks, width: int | None = None) -> np.ndarray:
@@ -308,7 +308,7 @@ def near_low_points(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, blocks, wid
     in each block the rows within ``width`` (:data:`EXCHANGE_WIDTH`) rows of a local minimum of
     the margin along the block (a plateau counts once, at its last row)."""
     width = EXCHANGE_WIDTH if width is None else int(width)
-    margins = _row_margins(g, lbg, ubg)
+    margins = row_margins(g, lbg, ubg)
     keep = np.ones(len(g), dtype=bool)
     for block in blocks:
         m = margins[block]

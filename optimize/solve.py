@@ -13,6 +13,7 @@ from optimize.hard_limit import call_with_hard_limit
 from optimize.limits import SAFETY_WALL_TIME_S  # noqa: F401  (re-exported)
 from design.contract.variables import VariableSet
 from optimize import slsqp
+from optimize.ipopt_exchange import RowExchangeIpopt
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level", slsqp.CONVERGED)
 METHODS = ("ipopt", "slsqp")
@@ -39,9 +40,9 @@ class SolverOptions:
     verbose : print the solver's iteration log
     progress_every : print one line (iteration, objective, largest constraint violation) every
         this many iterations; 0 prints nothing (a study's points are silent)
-    row_exchange : SLSQP's subproblem carries the rows sampled along a record only near their
-        low points, exchanging in any it left out that the answer violates (``optimize.slsqp``);
-        False carries every row
+    row_exchange : the solver's subproblem carries the rows sampled along a record only near their
+        low points, exchanging in any it left out that the answer violates (SLSQP:
+        ``optimize.slsqp``; Ipopt: ``optimize.ipopt_exchange``); False carries every row
     """
 
     max_iterations: int = 400
@@ -155,8 +156,15 @@ def _ipopt_solver(nlp, options: SolverOptions, constraints: ConstraintSet, objec
     if not options.exact_hessian:
         ipopt["hessian_approximation"] = "limited-memory"
     ipopt.update(options.ipopt_options)
+    show = options.progress_every > 0 and not options.verbose
+    blocks = constraints.record_blocks() if options.row_exchange else ()
+    if blocks:  # Ipopt on the rows near each record's low points, exchanged (optimize.ipopt_exchange)
+        n_x = nlp["x"].numel()
+        callback = (lambda lbg, ubg: IterationProgress(n_x, len(lbg), options.progress_every, (lbg, ubg),
+                                                       objective_scale)) if show else None
+        return RowExchangeIpopt(nlp, ipopt, blocks, callback=callback, callback_step=max(1, options.progress_every)), None
     opts = {"ipopt": ipopt, "print_time": False}
-    if options.progress_every > 0 and not options.verbose:
+    if show:
         progress = IterationProgress(nlp["x"].numel(), g.numel(), options.progress_every, constraints.bounds(),
                                      objective_scale)
         opts.update(iteration_callback=progress, iteration_callback_step=options.progress_every)
