@@ -25,7 +25,11 @@ Not fitted, measured the same way: the accelerometer corner (3-25 rad/s: 5 Hz si
 a transport delay on the command (10 ms: 15 Hz MSE 0.60 V^2 against the rig's 0.24; 40 ms turns
 5 Hz positive, +0.035, but 10 Hz reaches 0.62-0.73 V^2); a backlash-type hysteresis (a play of
 half-width 1-8 bar on the load pressure or on the valve's pressure, K_v 207-400 bar: 5 Hz sign
--0.036 .. -0.047 V^2); a constant noise floor (it fits to 0, its bound, once the friction is in).
+-0.036 .. -0.047 V^2); a constant noise floor (it fits to 0, its bound, once the friction is in);
+the motor's drift of sec. 5.4.3 in three forms (a servovalve null offset of -3..3 bar, the vane's
+cross-port leakage R_q C_l 0.25-3, a damping low for a held command), each negative at 5 Hz, and
+no combination with the friction, dead band and gain positive at all three frequencies
+(docs/calibration.md).
 
 Result (5 parameters, 12 points, sigma 0.015 V^2 assumed; 6 starts, 2 min): dead band 1.36 bar,
 omega_nv 50 Hz, K_v 182 bar (each within 1 prior sd), F_c 17.7 +- 17 N m, presliding 1.5 +- 5.5
@@ -54,7 +58,11 @@ above zero between the pulses (the generator's link keeps moving after the first
 compensated motor turns at up to 0.37 rad/s when the second pulse comes and the uncompensated one
 is at rest; the 5 Hz rows' rise over "1" (0.007 / 0.031 / 0.078 V^2) grows about as z^2, like an
 error in proportion to that drift (sec. 5.4.3 names "drifting in the motor due to leakage and
-open-loop control").  hyde does not model it: that is where to look next.
+open-loop control").  Measured, it is not: a damping low for a held command doubles the
+compensated motor's drift at the second pulse and moves the 5 Hz difference by less than 0.001
+V^2; an offset that drifts the uncompensated motor too moves it by 0.006 at most (the slow drift
+and the joint's response superpose); a leak only lowers the gain.  The rise is an error at the
+generator's frequency, the lag above.
 """
 from __future__ import annotations
 

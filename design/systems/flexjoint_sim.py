@@ -36,6 +36,11 @@ Modelling choices where the thesis is silent or inconsistent (all kept as parame
   linearisation leaves it out with the dead zone.  A friction, any friction, cannot give the rig's
   lag of Table 5.1 (optimize/flexjoint_calibration.py): it is passive, so the link acceleration
   leads the valve pressure by 0-180 deg, more than the frictionless model's lead, never less.
+* No leakage and no valve null offset (sec. 5.4.3's "drifting in the motor due to leakage"):
+  behind a pressure-control valve the vane's cross-port leak C_l only scales the valve gain and
+  the droop's damping by 1/(1 + R_q C_l), and an offset only adds a slow drift that the joint's
+  response superposes on.  Both were measured against Table 5.1 and did not help
+  (docs/calibration.md), so neither is here.
 """
 from __future__ import annotations
 
