@@ -21,7 +21,7 @@ from design.systems.smsp_loops import (
     numeric_coefficients,
 )
 from design.contract.checks import Check, Verification  # noqa: F401  (re-exported)
-from design.systems.smsp_simulate import SimulationError, Trace, simulate
+from design.systems.smsp_simulate import SimulationError, Trace, simulate, simulate_payloads
 
 
 def plant_loops(p: SMSPParams, gains: CartesianGains, structure: str, plant: Plant):
@@ -152,10 +152,15 @@ def record_checks(p: SMSPParams, gains: CartesianGains, structure: str, req, pro
     instead of that payload's checks.
     """
     checks, traces = [], {}
-    for payload in payloads_kg or (min(req.payloads_kg), max(req.payloads_kg)):
+    payloads = payloads_kg or (min(req.payloads_kg), max(req.payloads_kg))
+    try:  # every payload in one integration; a failure is run again payload by payload, to name it
+        together = dict(zip(payloads, simulate_payloads(p, gains, structure, profile, payloads)))
+    except SimulationError:
+        together = {}
+    for payload in payloads:
         label = payload_label(payload)
         try:
-            trace = simulate(p, gains, structure, profile, payload)
+            trace = together[payload] if payload in together else simulate(p, gains, structure, profile, payload)
         except SimulationError as exc:
             checks.append(Check(f"closed-loop simulation completes ({label})", exc.t_reached_s, profile.duration_s, "s",
                                 False, str(exc)))

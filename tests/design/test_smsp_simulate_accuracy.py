@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from design.systems import smsp_checks
-from design.systems.smsp_simulate import ABSOLUTE_TOLERANCE, simulate
+from design.systems.smsp_simulate import ABSOLUTE_TOLERANCE, simulate, simulate_payloads
 from design.systems.smsp_system import SYSTEM, design_parts, problem
 from optimize.result_file import read_result_file
 from optimize.system_run import load_design
@@ -31,11 +31,15 @@ def demo():
     return p, gains, design.case.requirements.structure, prob.requirements, prob.duty.profile("verify", 1003)
 
 
-def _checks(demo, **tolerances):
+def _checks(demo, together=False, **tolerances):
+    """Every check of the record: each payload simulated alone, or ``together`` in one integration
+    (simulate_payloads, as a certification runs them)."""
     p, gains, structure, req, profile = demo
     out = {}
-    for payload in (min(req.payloads_kg), max(req.payloads_kg)):
-        trace = simulate(p, gains, structure, profile, payload, **tolerances)
+    payloads = (min(req.payloads_kg), max(req.payloads_kg))
+    traces = simulate_payloads(p, gains, structure, profile, payloads) if together else \
+        [simulate(p, gains, structure, profile, payload, **tolerances) for payload in payloads]
+    for payload, trace in zip(payloads, traces):
         run = p.at_payload(payload)
         label = smsp_checks.payload_label(payload)
         for c in smsp_checks.simulation_checks(run, trace, req, label) + smsp_checks.supply_checks(run, trace, label):
@@ -43,8 +47,9 @@ def _checks(demo, **tolerances):
     return out
 
 
-def test_default_tolerance_moves_no_check_by_more_than_a_tenth_of_a_percent_of_its_limit(demo):
-    default = _checks(demo)
+@pytest.mark.parametrize("together", [False, True], ids=["payload by payload", "payloads together"])
+def test_default_tolerance_moves_no_check_by_more_than_a_tenth_of_a_percent_of_its_limit(demo, together):
+    default = _checks(demo, together)
     tight = _checks(demo, rtol=1e-8, atol=ABSOLUTE_TOLERANCE * 1e-4)
     assert default.keys() == tight.keys() and len(default) >= 10
     for name, c in default.items():
