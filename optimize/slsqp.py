@@ -122,7 +122,8 @@ class ElasticSLSQP:
         multipliers = np.zeros(sub.rows.n_inequality + sub.rows.n_equality)
         best = {"merit": np.inf, "y": y}  # the iterate of least exact-penalty merit in this run
         while True:
-            res, state = self._run(sub, y, iterations, best, started, lbx, ubx, lbg, ubg)
+            res, state = self._run(sub, y, iterations, best, started, lbx, ubx, lbg, ubg,
+                                   may_restart=restarts < LINE_SEARCH_RESTARTS)
             iterations = state["iterations"]
             y = np.clip(res.x[:self.n_x], lbx, ubx)
             elastic = float(res.x[self.n_x])
@@ -173,9 +174,12 @@ class ElasticSLSQP:
             best["merit"] = np.inf  # merits of another penalty do not compare
         return self._answer(sub, y, multipliers, lbx, ubx, status, iterations, message, started, penalty, exchanges)
 
-    def _run(self, sub: "_Subproblem", y, iterations: int, best: dict, started: float, lbx, ubx, lbg, ubg):
+    def _run(self, sub: "_Subproblem", y, iterations: int, best: dict, started: float, lbx, ubx, lbg, ubg,
+             may_restart: bool = True):
         """One scipy SLSQP run on ``sub`` from ``y``: (its result, a state dict with the iteration
-        count over all runs and the flags "diverged" and "clock" when the callback stopped it)."""
+        count over all runs and the flags "diverged" and "clock" when the callback stopped it).
+        Without ``may_restart`` (the restarts are used up) a diverging run goes on: it may still
+        come back, where stopping it would end the solve as failed."""
         n, state = self.n_x, {"iterations": iterations}
 
         def stop_on_limits(intermediate_result):
@@ -186,7 +190,7 @@ class ElasticSLSQP:
             value = sub.merit(here)
             if value < best["merit"]:
                 best.update(merit=value, y=here)
-            elif state["near"] and sub.violation(here) > DIVERGED_VIOLATION:
+            elif may_restart and state["near"] and sub.violation(here) > DIVERGED_VIOLATION:
                 state["diverged"] = True  # a long step off a feasible point: start again from that point
                 raise StopIteration
             if self.progress and self.progress_every and state["iterations"] % self.progress_every == 0:
