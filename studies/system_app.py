@@ -53,7 +53,9 @@ def build_parser(system: System, prog: str) -> argparse.ArgumentParser:
                                metavar=spec.kind.__name__.upper(),
                                help=f"{spec.description}{unit}; default {getattr(defaults, name)!r}, "
                                     f"{_allowed(spec)}".replace("%", "%%"))  # argparse formats help with %
-    parser.add_argument("--config", default=None, help="TOML file with [parameters], [requirements], [duty] tables")
+    parser.add_argument("--config", "--params", dest="config", default=None,
+                        help="TOML file with [parameters], [requirements], [duty] tables, e.g. the calibrated_config.toml "
+                             "of hyde calibrate (--params is the same option)")
     parser.add_argument("--out", default=f"results/{system.name}", help=f"output directory (default results/{system.name})")
     add_margin_retries_argument(parser, 2)
     add_solver_arguments(parser)
