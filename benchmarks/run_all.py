@@ -34,7 +34,10 @@ BENCHMARKS = (
     ("pareto_continuation", "pareto_continuation.py", 300, 3000, "Pareto front: warm continuation vs cold solves"),
     ("scaling", "scaling.py", 180, 1800, "solve time and memory vs record length and plant-family size"),
     ("study_throughput", "study_throughput.py", 180, 900, "study throughput: serial, Dask LocalCluster (2 workers)"),
+    ("studies_in_minutes", "studies_in_minutes.py", 900, 3600, "studies in minutes: the solve, certification, hyde verify "
+                                                               "and the SMSP studies (issue 24)"),
 )
+CURRENT = "studies_in_minutes"  # the benchmark whose figures head BENCHMARKS.md
 
 # What limits a figure when it misses its target: the mechanism, checked against the run's
 # own numbers in each benchmark's JSON (the per-figure note) before it is written down.
@@ -104,7 +107,10 @@ def run_one(script: str, quick: bool, out: Path, timeout_s: float) -> dict:
 
 
 def figures_of(result: dict) -> list[dict]:
-    """Every figure a benchmark's summary holds (a dict with 'figure' and 'target')."""
+    """Every figure a benchmark's summary holds (a dict with 'figure' and 'target'); a benchmark
+    that lists its ``figures`` (:data:`CURRENT`) gives them with their value and unit as the figure."""
+    if isinstance(result.get("figures"), list):
+        return [{**f, "figure": f"{f['value']:.3g} {f['unit']}"} for f in result["figures"]]
     return [v for v in result.get("summary", {}).values() if isinstance(v, dict) and "figure" in v]
 
 
@@ -170,6 +176,31 @@ def kept_sections(path: Path) -> str:
     return "\n" + text[text.index(KEPT_MARKER):] if KEPT_MARKER in text else ""
 
 
+def current_figures(entries: list[dict]) -> list[str]:
+    """The head of BENCHMARKS.md: the figures of :data:`CURRENT`, each with its command, commit,
+    date and the load around it."""
+    entry = next((e for e in entries if e["name"] == CURRENT), None)
+    result = entry and entry["result"]
+    if not result:
+        return ["## Current figures", "", f"No result of `benchmarks/{CURRENT}.py` yet.", ""]
+    m = result["machine"]
+    lines = ["## Current figures", "",
+             f"From `benchmarks/{CURRENT}.py` (`.venv/bin/python benchmarks/run_all.py --only {CURRENT} --write-md`), "
+             f"on {m['cores']} cores, {m['memory_gib']} GiB, {m['cpu']}; Python {m['python']}, CasADi {m['casadi']}. "
+             f"Baselines are measured in the same run: the Ipopt path before the row exchange, and the code at "
+             f"{result['baseline_commit']} (before issue 24). Load is the 1, 5 and 15 minute load average at the "
+             f"figure's start and end.", "",
+             "| figure | value | target | verdict | commit | date | load (start / end) | command |",
+             "| --- | ---: | --- | --- | --- | --- | --- | --- |"]
+    for f in result["figures"]:
+        verdict_ = "reported" if f["met"] is None else ("met" if f["met"] else "missed")
+        lines.append(f"| {f['name']} | **{f['value']:.3g} {f['unit']}** | {f['target']} | {verdict_} | {f['commit']} | "
+                     f"{f['date']} | {f['load']['start']} / {f['load']['end']} | `{f['command']}` |")
+    lines.append("")
+    lines += [f"- {f['name']}: {f['note']}." for f in result["figures"]]
+    return lines + [""]
+
+
 def markdown(entries: list[dict], meta: dict) -> str:
     m = meta["machine"]
     load = meta.get("load_during_run") or {}
@@ -178,6 +209,10 @@ def markdown(entries: list[dict], meta: dict) -> str:
              "(issue 5). Written by `benchmarks/run_all.py --write-md` from the JSON files in `results/benchmarks/`; "
              "rerun with `make bench` (then `.venv/bin/python benchmarks/run_all.py --render --write-md`), "
              "or one benchmark with `--only NAME`.", "",
+             *current_figures(entries),
+             "## Log", "",
+             "Earlier runs, newest first within each part; every section says when, on what and with which command it "
+             "was measured. None of it is a current figure unless the table above repeats it.", "",
              f"- {'Started' if meta.get('date_is_start') else 'Date (end of the run)'}: {meta['date']}; command: `{meta['command']}`{' (quick sizes: smoke figures only)' if meta['quick'] else ''}; "
              f"total {meta.get('total_s', 0) / 60:.0f} min.",
              f"- Machine: {m['cores']} cores, {m['memory_gib']} GiB, {m['cpu']}; Python {m['python']}, "
@@ -193,13 +228,16 @@ def markdown(entries: list[dict], meta: dict) -> str:
              "",
              "## Summary", "", "| benchmark | figure | target | verdict |", "| --- | --- | --- | --- |"]
     for e in entries:
+        if e["name"] == CURRENT:
+            continue
         if not e["figures"]:
             lines.append(f"| {e['name']} | no result{' (timed out)' if (e['run'] or {}).get('timed_out') else ''} | | missed |")
         for f in e["figures"]:
             lines.append(f"| {e['name']} | {f['name']}: **{f['figure']}** | {f['target']} | {verdict(f)} |")
     lines.append("")
     for e in entries:
-        lines += section(e)
+        if e["name"] != CURRENT:
+            lines += section(e)
     return "\n".join(lines) + "\n"
 
 
