@@ -201,18 +201,36 @@ def current_figures(entries: list[dict]) -> list[str]:
     return lines + [""]
 
 
+LOG_HEADING = "## Log"
+LOG_INTRO = ("Earlier runs: every section says when, on what and with which command it was measured. None of it is "
+             "a current figure unless the table above repeats it.")
+
+
+def head(entries: list[dict]) -> list[str]:
+    """The title, how the file is written, and the current figures."""
+    return ["# Benchmarks", "",
+            "hyde against a named baseline on the same problem, in the same run, from the same starting point "
+            "(issue 5). Written by `benchmarks/run_all.py --write-md` from the JSON files in `results/benchmarks/`; "
+            "rerun with `make bench` (then `.venv/bin/python benchmarks/run_all.py --render --write-md`), "
+            "or one benchmark with `--only NAME`.", "",
+            *current_figures(entries)]
+
+
+def previous_log(path: Path) -> str:
+    """The log of the BENCHMARKS.md at ``path``, kept as it is when only the current figures were
+    measured again: from its log heading on, or (a file from before the heading) everything after
+    its first paragraph."""
+    text = path.read_text() if path.exists() else ""
+    if LOG_HEADING + "\n" in text:
+        return text[text.index(LOG_HEADING + "\n"):]
+    body = text.split("\n\n", 2)[2] if text.count("\n\n") >= 2 else ""
+    return f"{LOG_HEADING}\n\n{LOG_INTRO}\n\n{body}"
+
+
 def markdown(entries: list[dict], meta: dict) -> str:
     m = meta["machine"]
     load = meta.get("load_during_run") or {}
-    lines = ["# Benchmarks", "",
-             "hyde against a named baseline on the same problem, in the same run, from the same starting point "
-             "(issue 5). Written by `benchmarks/run_all.py --write-md` from the JSON files in `results/benchmarks/`; "
-             "rerun with `make bench` (then `.venv/bin/python benchmarks/run_all.py --render --write-md`), "
-             "or one benchmark with `--only NAME`.", "",
-             *current_figures(entries),
-             "## Log", "",
-             "Earlier runs, newest first within each part; every section says when, on what and with which command it "
-             "was measured. None of it is a current figure unless the table above repeats it.", "",
+    lines = [*head(entries), LOG_HEADING, "", LOG_INTRO, "",
              f"- {'Started' if meta.get('date_is_start') else 'Date (end of the run)'}: {meta['date']}; command: `{meta['command']}`{' (quick sizes: smoke figures only)' if meta['quick'] else ''}; "
              f"total {meta.get('total_s', 0) / 60:.0f} min.",
              f"- Machine: {m['cores']} cores, {m['memory_gib']} GiB, {m['cpu']}; Python {m['python']}, "
@@ -392,7 +410,11 @@ def main(argv=None) -> int:
     print(f"wrote {summary_path}")
     if args.write_md:
         path = ROOT / "BENCHMARKS.md"
-        write_text_atomic(path, markdown(entries, meta) + kept_sections(path))
+        if any(e["result"] for e in entries if e["name"] != CURRENT):
+            text = markdown(entries, meta) + kept_sections(path)
+        else:  # only the current figures were measured: the log stays as it was
+            text = "\n".join(head(entries)) + "\n" + previous_log(path)
+        write_text_atomic(path, text)
         print(f"wrote {path}")
     failed = [n for n, r in runs.items() if r and r["returncode"] != 0 and (not args.only or n in args.only)]
     return 1 if failed else 0
