@@ -184,13 +184,19 @@ def timed(command: list[str], env=None, cwd=None) -> tuple[float, int, str]:
 
 def verifies() -> list[dict]:
     out = []
-    for label, extra, target in (("50 records", [], 20.0), ("299 records, target 0.99", ["--records", "299", "--target", "0.99"], 120.0)):
+    runs = (("50 records", [], 20.0, "certified"),
+            # the verdict at 0.99, which stops once a failed record decides it (a sequential test)
+            ("299 records, target 0.99, to its verdict", ["--records", "299", "--target", "0.99"], 120.0, "a verdict"),
+            # every one of 299 records run: at target 0.9 no few failures decide the verdict early
+            ("299 records, every record run (target 0.9)", ["--records", "299", "--target", "0.9"], 120.0, "a verdict"))
+    for label, extra, target, needs in runs:
         command = [HYDE, "verify", str(DEMO_OPTIMUM.relative_to(ROOT)), *extra]
         started = stamp()
         wall, code, last = timed(command, cwd=ROOT)
         print(f"  hyde verify, {label}: exit {code} in {wall:.1f} s: {last}", flush=True)
-        out.append(figure(f"hyde verify of the default optimum, {label}", wall, "s", f"<= {target:g} s",
-                          wall <= target and code == 0, "hyde " + " ".join(command[1:]), f"exit {code}; {last[0] if last else ''}",
+        ok = code == 0 if needs == "certified" else code in (0, 1)
+        out.append(figure(f"hyde verify of the default optimum, {label}", wall, "s", f"<= {target:g} s, {needs}",
+                          wall <= target and ok, "hyde " + " ".join(command[1:]), f"exit {code}; {last[0] if last else ''}",
                           started))
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "baseline"

@@ -9,7 +9,7 @@ samples of a low point of its margin at the start (about 8,800), with a quasi-Ne
 of :data:`HISTORY`; its answer is checked on every row, and one that violates a row left out is
 solved again, warm, with that row and the low points there added.  Measured on the default
 problem: the same optimum as SLSQP's to 5 digits in 139 iterations and about 14 s
-(BENCHMARKS.md, "Ipopt and SLSQP").
+(BENCHMARKS.md, "Current figures"); SLSQP, on the same rows, takes 58 iterations and 4 s.
 
 :class:`RowExchangeIpopt` is a callable with the interface of a ``casadi.nlpsol`` solver, so that
 ``optimize.solve`` runs it like Ipopt itself.

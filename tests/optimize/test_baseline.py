@@ -252,7 +252,7 @@ def test_tolerances_from_the_command_line_and_a_toml_file(tmp_path):
 def test_the_demos_stored_optimum_passes_and_its_edits_fail(tmp_path):
     """The issue's end, on the demo's optimum as stored (tests/data/smsp_demo_optimum.json, hyde
     demo's optimum certified 29/29): it passes; its pump power edited by 5 % fails naming the pump;
-    its heave tolerance tightened to 4.5 mm (its worst record leaves 5.39 mm of the 6.4 allowed)
+    its heave tolerance tightened to 3.5 mm (its worst record leaves 4.32 mm of the 6.4 allowed)
     fails naming the heave tracking error."""
     from pathlib import Path
 
@@ -269,7 +269,7 @@ def test_the_demos_stored_optimum_passes_and_its_edits_fail(tmp_path):
     assert [d.name for d in result.failed] == ["pump_power_w"], result.report
 
     def tighter(data):
-        data["requirements"]["heave_tolerance_m"] = 0.0045
+        data["requirements"]["heave_tolerance_m"] = 0.0035
 
     result = check(_edited(path, tmp_path, tighter), workers=2)
     failed = [d.name for d in result.failed]
