@@ -66,6 +66,26 @@ LIMITS = {
                                     "and a point below the front's end (12.7 L in the full study) has no feasible "
                                     "design, so its solve runs to its limits (at most 2 x 160 s, optimize/hard_limit.py). "
                                     "Until 2026-12-17 the benchmark's front went down to 6 L, beyond that end.",
+    "Ipopt / SLSQP wall time, default SMSP case": (
+        "the iterations and what each costs, measured with Ipopt's print_timing_statistics on the same run: 139 "
+        "interior-point iterations against SLSQP's 58, and per iteration about 54 ms of model (the Jacobian of the "
+        "8,794 rows, 34 ms, and f, g and the gradient evaluated again in the line search; SLSQP evaluates f and g "
+        "in one sweep) plus about 47 ms of Ipopt's own work, mostly back solves (4.9 s of 6.6 s): the limited-memory "
+        "Hessian is applied through 2 x 20 solves with the KKT matrix per iteration. Tried and not kept: the exact "
+        "Hessian (145 ms an evaluation; 400 iterations without converging), histories of 6 (no convergence), 10, 30 "
+        "and 40 (slower or no convergence with the narrower row set), mu_init 1e-3 (the same 139 iterations) and "
+        "1e-4 with bound_push 1e-4 (400), probing and monotone barrier strategies (more iterations), a constant "
+        "initial Hessian (400), and the row set of 1 or 0 samples each side of a low point (156 iterations, or "
+        "none converged). The row exchange itself took Ipopt from 400 iterations without converging (74 s, at "
+        "503dbb0 on this machine; 198 iterations and 31 s on today's records) to 139 and 15 s."),
+    "slowest SMSP batch case's solve (every solve, relaxed and retries included)": (
+        "the frigate at sea state 5 and time scale 0.5, which cannot be met: SLSQP runs to its 400-iteration limit "
+        "at a stationary violation (0.746 from iteration 50 on) before the relaxed problem gives the shortfalls. "
+        "Stopping such a run early as infeasible (no progress in 40 iterations, then a higher penalty) was tried "
+        "and not kept: the penalty raises and the relaxed problem's two starts made it 61 s against 57 s. Every "
+        "case that can be met solves in 4-11 s (median 6 s); the carrier at sea state 4 and time scale 0.5, 24 s "
+        "in the first run of this session (SLSQP failed, Ipopt's fallback solved it), is 11 s since SLSQP lets a "
+        "diverging run go on once its restarts are used up (23dad1d)."),
     "study throughput": "the 2 workers share the machine's 2 cores with other processes (see the "
                         "load average at the benchmark's start), so a second worker adds little CPU; the points are short "
                         "(about half a second), so starting the local Dask cluster's worker processes and importing "
@@ -197,7 +217,10 @@ def current_figures(entries: list[dict]) -> list[str]:
         lines.append(f"| {f['name']} | **{f['value']:.3g} {f['unit']}** | {f['target']} | {verdict_} | {f['commit']} | "
                      f"{f['date']} | {f['load']['start']} / {f['load']['end']} | `{f['command']}` |")
     lines.append("")
-    lines += [f"- {f['name']}: {f['note']}." for f in result["figures"]]
+    for f in result["figures"]:
+        lines.append(f"- {f['name']}: {f['note']}.")
+        if f["met"] is False and f["name"] in LIMITS:
+            lines.append(f"  What limits it: {LIMITS[f['name']]}")
     return lines + [""]
 
 
