@@ -53,21 +53,25 @@ class Trace:
 
 
 AXES = ("heave", "pitch")
+COMPONENT_FIELDS = ("omega_rad_s", "amplitude", "phase_rad")  # of seastate.AxisComponents, in component_position's order
 
 
-def _references(profile: SeaStateProfile, t):
-    """{axis: (x, v, a)}: the record's CasADi expressions of ``t``, differentiated exactly."""
-    out = {}
+def exact_references(components: dict, fade_s: float, t, wrt) -> ca.SX:
+    """The heave and pitch (x, v, a) the controller follows, stacked, as CasADi expressions of
+    ``t`` differentiated exactly with respect to ``wrt`` (``t`` itself, or the time since a chunk's
+    start); ``components`` is {axis: (omega, amplitude, phase)} as CasADi columns, the record's
+    numbers or symbols standing for any record's (seastate.component_position)."""
+    out = []
     for axis in AXES:
-        x = profile.position(axis, t)
-        v = ca.jacobian(x, t)
-        out[axis] = (x, v, ca.jacobian(v, t))
-    return out
+        x = component_position(*components[axis], fade_s, t)
+        v = ca.jacobian(x, wrt)
+        out += [x, v, ca.jacobian(v, wrt)]
+    return ca.vertcat(*out)
 
 
 def sampled_references(profile: SeaStateProfile, t_s: np.ndarray) -> np.ndarray:
     """(6, n): heave and pitch (x, v, a) of the record at the times ``t_s``, the same exact values
-    as :func:`_references` (SeaStateProfile.derivatives), evaluated by numpy on the whole grid."""
+    as :func:`exact_references` (SeaStateProfile.derivatives), evaluated by numpy on the whole grid."""
     return np.vstack([row for axis in AXES for row in profile.derivatives(axis, t_s)])
 
 
@@ -84,8 +88,8 @@ def closed_loop(p: SMSPParams, gains: CartesianGains, structure: str, profile: S
     """(t, state, rhs, outputs) of the closed loop as CasADi SX expressions."""
     t = ca.SX.sym("t")
     state, references, rhs, outputs = loop_of_references(p, gains, structure, payload_kg)
-    refs = _references(profile, t)
-    exact = ca.vertcat(*(r for axis in AXES for r in refs[axis]))
+    record = {axis: [ca.DM(getattr(profile.components(axis), field)) for field in COMPONENT_FIELDS] for axis in AXES}
+    exact = exact_references(record, profile.fade_s, t, t)
     rhs, outputs = ca.substitute([rhs, outputs], [references], [exact])
     return t, state, rhs, outputs
 
@@ -284,8 +288,7 @@ class _Loop:
 def _record_parameters(profile: SeaStateProfile) -> np.ndarray:
     """The components a loop of :func:`_loop` takes for a record: heave, then pitch (omega,
     amplitude, phase)."""
-    return np.concatenate([getattr(profile.components(axis), field) for axis in AXES
-                           for field in ("omega_rad_s", "amplitude", "phase_rad")])
+    return np.concatenate([getattr(profile.components(axis), field) for axis in AXES for field in COMPONENT_FIELDS])
 
 
 @lru_cache(maxsize=8)  # a certification runs one design on its two payloads over many records
@@ -295,14 +298,9 @@ def _loop(p: SMSPParams, gains: CartesianGains, structure: str, payloads_kg: tup
     integrator and outputs; ``p`` is the design, set for each payload here (SMSPParams.at_payload)."""
     t0 = ca.SX.sym("t0")
     tau = ca.SX.sym("tau")  # time since the chunk's start, so one integrator serves every chunk
-    record = {axis: [ca.SX.sym(f"{axis}_{field}", n) for field in ("omega", "amplitude", "phase")]
+    record = {axis: [ca.SX.sym(f"{axis}_{field}", n) for field in COMPONENT_FIELDS]
               for axis, n in (("heave", heave_components), ("pitch", pitch_components))}
-    t = t0 + tau
-    exact = []
-    for axis in AXES:
-        x = component_position(*record[axis], fade_s, t)
-        v = ca.jacobian(x, tau)
-        exact += [x, v, ca.jacobian(v, tau)]
+    exact = exact_references(record, fade_s, t0 + tau, tau)
     scale = ca.DM(STATE_SCALE)
     parameters = ca.vertcat(t0, *(sym for axis in AXES for sym in record[axis]))
     states, odes, x0s, outputs = [], [], [], []
@@ -311,7 +309,7 @@ def _loop(p: SMSPParams, gains: CartesianGains, structure: str, payloads_kg: tup
         state, references, rhs_of_references, outs = loop_of_references(run, gains, structure, payload)
         xs = ca.SX.sym("xs", state.numel())
         states.append(xs)
-        odes.append(ca.substitute(ca.substitute(rhs_of_references, references, ca.vertcat(*exact)), state, xs * scale)
+        odes.append(ca.substitute(ca.substitute(rhs_of_references, references, exact), state, xs * scale)
                     / scale)
         z0 = static_state(run, payload, run.mid_position_m)
         x0s.append(np.asarray(ca.vertcat(z0, 0.0, 0.0), dtype=float).ravel() / STATE_SCALE)
