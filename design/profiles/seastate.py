@@ -483,13 +483,8 @@ def fade_window(t, fade_s: float, order: int = 0) -> np.ndarray:
 
 
 def _faded(components: AxisComponents, fade_s: float, t, order: int) -> np.ndarray:
-    """``order``-th derivative of ``w(t) x(t)`` by the Leibniz rule."""
-    total = 0.0
-    for k in range(order + 1):
-        window = fade_window(t, fade_s, k)
-        if k == 0 or np.any(window):
-            total = total + math.comb(order, k) * window * components.evaluate(t, order - k)
-    return np.asarray(total, dtype=float)
+    """``order``-th derivative of ``w(t) x(t)`` (:func:`_faded_orders`' last)."""
+    return _faded_orders(components, fade_s, t, order)[order]
 
 
 def _cos_sin(t: np.ndarray, omega: np.ndarray, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -515,9 +510,9 @@ def _cos_sin(t: np.ndarray, omega: np.ndarray, phase: np.ndarray) -> tuple[np.nd
 
 
 def _faded_orders(components: AxisComponents, fade_s: float, t, highest: int) -> tuple[np.ndarray, ...]:
-    """The 0th to ``highest``-th derivatives of ``w(t) x(t)`` (:func:`_faded` of each order, to
-    rounding), from one cosine and one sine of the components' phases on the whole of ``t``:
-    d^n/dt^n cos(theta) cycles through cos, -sin, -cos, sin (a sixth of :func:`_faded`'s trig)."""
+    """The 0th to ``highest``-th derivatives of ``w(t) x(t)`` by the Leibniz rule, from one cosine
+    and one sine of the components' phases on the whole of ``t``: d^n/dt^n cos(theta) cycles
+    through cos, -sin, -cos, sin."""
     t = np.asarray(t, dtype=float)
     flat = t.ravel()
     weights = [components.amplitude * components.omega_rad_s ** n for n in range(highest + 1)]
