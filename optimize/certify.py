@@ -287,6 +287,14 @@ def _can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and not multiprocessing.current_process().daemon
 
 
+def _fork_pool(workers: int):
+    """A process pool of ``workers`` forked from this process (see :func:`_can_fork`)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+
+
 def _forked_in_order(record_checks, seeds, workers: int):
     """:func:`_evaluate_in_order` on ``workers`` processes forked from this one.
 
@@ -294,14 +302,11 @@ def _forked_in_order(record_checks, seeds, workers: int):
     closed loop), which the forked workers then inherit, with every module already imported,
     instead of each importing and building it again (a local Dask cluster takes seconds to
     start).  Results come back in seed order; leaving early cancels the records not started."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
     yield [(seeds[0], record_checks(seeds[0]))]
     rest = list(seeds[1:])
     if not rest:
         return
-    pool = ProcessPoolExecutor(min(workers, len(rest)), mp_context=multiprocessing.get_context("fork"))
+    pool = _fork_pool(min(workers, len(rest)))
     try:
         futures = [pool.submit(record_checks, s) for s in rest]
         step = max(1, 2 * workers)
@@ -320,10 +325,7 @@ def scheduler_map(scheduler: str | None, workers: int = 1):
             return map
 
         def forked(function, *iterables):
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
-            with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            with _fork_pool(workers) as pool:
                 return list(pool.map(function, *iterables))
         return forked
 
