@@ -52,6 +52,11 @@ LINE_SEARCH_RESTARTS = 3  # fresh-Hessian restarts of one solve, for any of the 
 NEARLY_FEASIBLE, DIVERGED_VIOLATION = 1e-3, 0.1  # scaled row violations: the second after the first marks a diverging run
 EXCHANGE_WIDTH = 2  # rows kept on each side of a record's low point (4 samples of 0.1 s: 0.4 s of the record)
 FTOL = 1e-8  # SLSQP's stopping test on the objective's change (scaled objective)
+# a run whose exact-penalty merit has not fallen by STALL_PROGRESS (relative) in STALL_ITERATIONS
+# iterations while still infeasible is crawling at a stationary violation: stop it as infeasible
+# (measured: the frigate at sea state 5, time scale 0.5, sat at a violation of 0.746 from iteration 30
+# to the 400-iteration limit)
+STALL_ITERATIONS, STALL_PROGRESS = 40, 1e-6
 
 
 class ElasticSLSQP:
@@ -133,6 +138,10 @@ class ElasticSLSQP:
             if state.get("clock"):
                 status = WALL_TIME
                 break
+            if state.get("stalled"):
+                status, message = INFEASIBLE, (f"no progress in {STALL_ITERATIONS} iterations at a violation of "
+                                               f"{sub.violation(best['y']):.3g}")
+                break
             if state.get("diverged") and restarts < LINE_SEARCH_RESTARTS:
                 restarts += 1
                 y = best["y"]
@@ -177,7 +186,7 @@ class ElasticSLSQP:
     def _run(self, sub: "_Subproblem", y, iterations: int, best: dict, started: float, lbx, ubx, lbg, ubg,
              may_restart: bool = True):
         """One scipy SLSQP run on ``sub`` from ``y``: (its result, a state dict with the iteration
-        count over all runs and the flags "diverged" and "clock" when the callback stopped it).
+        count over all runs and the flags "diverged", "stalled" and "clock" when the callback stopped it).
         Without ``may_restart`` (the restarts are used up) a diverging run goes on: it may still
         come back, where stopping it would end the solve as failed."""
         n, state = self.n_x, {"iterations": iterations}
@@ -188,6 +197,12 @@ class ElasticSLSQP:
             here = np.clip(z[:n], lbx, ubx)
             state["near"] = state.get("near") or sub.violation(here) <= NEARLY_FEASIBLE
             value = sub.merit(here)
+            if value < state.get("progress_merit", np.inf) - STALL_PROGRESS * max(1.0, abs(value)):
+                state.update(progress_merit=value, progress_at=state["iterations"])
+            elif state["iterations"] - state["progress_at"] >= STALL_ITERATIONS \
+                    and sub.violation(here) > self.feasibility_tolerance:
+                state["stalled"] = True
+                raise StopIteration
             if value < best["merit"]:
                 best.update(merit=value, y=here)
             elif may_restart and state["near"] and sub.violation(here) > DIVERGED_VIOLATION:

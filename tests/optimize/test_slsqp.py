@@ -131,3 +131,21 @@ def test_a_low_point_that_moves_is_exchanged_in_and_every_row_holds():
     row = next(c for c in out.constraints if c.name == "margin along the record")
     # raising every row's bound by e lowers a by e: d f* / d bound summed over the (two) active rows is +1
     assert row.binding and row.multiplier_sum == pytest.approx(1.0, rel=1e-3)
+
+
+def test_a_run_crawling_at_a_stationary_violation_stops_as_infeasible():
+    """The SMSP frigate at sea state 5, time scale 0.5 cannot be met: SLSQP's violation sits at
+    0.746 from iteration 30 while the merit creeps down by 1e-6 an iteration, and it ran to the
+    400-iteration limit (32 s of the batch's slowest case).  It stops once STALL_ITERATIONS pass
+    without progress, as infeasible, and says so; the one path then solves the relaxed problem."""
+    from optimize.system_run import _Problem, load_system
+
+    system = load_system("design.systems.smsp_system")
+    case = system.case(duty=system.Duty(sea_state=5, ship="frigate", time_scale=0.5))
+    variables, objective, constraints = _Problem(system, case).build()
+    out = solve(variables, objective, constraints, system.initial_guess(case),
+                SolverOptions(method="slsqp", hard_limit_grace=None), objective_scale=system.objective_scale(case))
+    stats = out.solver_stats[0]
+    assert out.status == slsqp.INFEASIBLE and not out.success
+    assert out.iterations < 200, out.iterations  # 109 here; 400, the limit, before the stall stop
+    assert stats["message"].startswith(f"no progress in {slsqp.STALL_ITERATIONS} iterations at a violation of 0.7")
