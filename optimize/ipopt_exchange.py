@@ -11,6 +11,16 @@ solved again, warm, with that row and the low points there added.  Measured on t
 problem: the same optimum as SLSQP's to 5 digits in 139 iterations and about 14 s
 (BENCHMARKS.md, "Current figures"); SLSQP, on the same rows, takes 58 iterations and 4 s.
 
+Why Ipopt stays the slower here (``benchmarks/ipopt_variants.py``): near the optimum 96 rows
+lie within 1e-3 of their bounds and their Jacobian has rank 11 in the 17 variables, most of
+them the |T| <= 1 rows of the phase margins at the grid's lowest frequencies, where |T| tends
+to 1 on every plant whatever the gains.  An active-set SQP works on a basis of them; the
+interior point drives all of them to their bounds at once.  Started at SLSQP's optimum
+perturbed by 1 %, SLSQP converges in 9 iterations and Ipopt does not in 400.  Of 20 variants
+measured (histories, SR1, the exact Hessian, barrier strategies, correctors, scalings, SPRAL,
+and a dense BFGS in the 17 variables as Ipopt's Hessian, which brings Ipopt's own work per
+iteration down to SLSQP's) none takes fewer than 138 iterations.
+
 :class:`RowExchangeIpopt` is a callable with the interface of a ``casadi.nlpsol`` solver, so that
 ``optimize.solve`` runs it like Ipopt itself.
 """
