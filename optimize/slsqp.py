@@ -138,9 +138,10 @@ class ElasticSLSQP:
             if state.get("clock"):
                 status = WALL_TIME
                 break
-            if state.get("stalled"):
+            if state.get("stalled"):  # the answer is the run's iterate of least merit
+                y = best["y"]
                 status, message = INFEASIBLE, (f"no progress in {STALL_ITERATIONS} iterations at a violation of "
-                                               f"{sub.violation(best['y']):.3g}")
+                                               f"{sub.violation(y):.3g}")
                 break
             if state.get("diverged") and restarts < LINE_SEARCH_RESTARTS:
                 restarts += 1
@@ -195,17 +196,17 @@ class ElasticSLSQP:
             state["iterations"] += 1
             z = intermediate_result.x
             here = np.clip(z[:n], lbx, ubx)
-            state["near"] = state.get("near") or sub.violation(here) <= NEARLY_FEASIBLE
+            violation = sub.violation(here)
+            state["near"] = state.get("near") or violation <= NEARLY_FEASIBLE
             value = sub.merit(here)
             if value < state.get("progress_merit", np.inf) - STALL_PROGRESS * max(1.0, abs(value)):
                 state.update(progress_merit=value, progress_at=state["iterations"])
-            elif state["iterations"] - state["progress_at"] >= STALL_ITERATIONS \
-                    and sub.violation(here) > self.feasibility_tolerance:
+            elif state["iterations"] - state["progress_at"] >= STALL_ITERATIONS and violation > self.feasibility_tolerance:
                 state["stalled"] = True
                 raise StopIteration
             if value < best["merit"]:
                 best.update(merit=value, y=here)
-            elif may_restart and state["near"] and sub.violation(here) > DIVERGED_VIOLATION:
+            elif may_restart and state["near"] and violation > DIVERGED_VIOLATION:
                 state["diverged"] = True  # a long step off a feasible point: start again from that point
                 raise StopIteration
             if self.progress and self.progress_every and state["iterations"] % self.progress_every == 0:
