@@ -192,10 +192,11 @@ def near_active_rows(setup, optimum: dict, within=(1e-4, 1e-3)) -> dict:
     g = np.asarray(ca.Function("g", [x], [constraints.vector()])(y), dtype=float).ravel()
     lbg, ubg = constraints.bounds()
     margins = row_margins(g, lbg, ubg)
+    jacobian = ca.Function("jac_g", [x], [ca.jacobian(constraints.vector(), x)])(y)
     out = {"variables": int(x.numel()), "by_group": {}}
     for tol in within:
         rows = np.flatnonzero(margins < tol)
-        jac = np.asarray(ca.Function("j", [x], [ca.jacobian(constraints.vector(), x)])(y)[rows.tolist(), :].full())
+        jac = np.asarray(jacobian[rows.tolist(), :].full())
         singular = np.linalg.svd(jac / np.linalg.norm(jac, axis=1, keepdims=True), compute_uv=False)
         out[f"{tol:g}"] = {"rows": int(len(rows)), "rank": int((singular > 1e-6 * singular[0]).sum())}
         for group, sl in constraints.slices():
