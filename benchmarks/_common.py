@@ -211,6 +211,16 @@ class OutOfTime(Exception):
 # --------------------------------------------------------------------------- results
 
 
+def default_smsp_problem():
+    """(system, case, variables, objective, constraints) of the default SMSP co-design, as the one
+    path builds it (optimize.system_run._Problem)."""
+    from optimize.system_run import _Problem, load_system
+
+    system = load_system("design.systems.smsp_system")
+    case = system.case()
+    return (system, case, *_Problem(system, case).build())
+
+
 def write_result(out_dir, name: str, data: dict) -> Path:
     """``out_dir/<name>.json``, atomically (hyde's own writer; numpy values made plain first)."""
     path = Path(out_dir) / f"{name}.json"

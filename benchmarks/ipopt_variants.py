@@ -33,10 +33,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _common import default_smsp_problem  # noqa: E402
 from optimize.result_file import write_json_atomic  # noqa: E402
 from optimize.slsqp import near_low_points, row_margins  # noqa: E402
 from optimize.solve import SolverOptions, solve  # noqa: E402
-from optimize.system_run import _Problem, load_system  # noqa: E402
 
 OUT = ROOT / "results" / "benchmarks" / "ipopt_variants.json"
 
@@ -63,13 +63,6 @@ VARIANTS = [  # (label, SolverOptions changes, Ipopt options)
     ("linear solver SPRAL", {}, {"linear_solver": "spral"}),
 ]
 STRUCTURED = "dense damped BFGS in the 17 variables as Ipopt's Hessian"
-
-
-def problem():
-    system = load_system("design.systems.smsp_system")
-    case = system.case()
-    variables, objective, constraints = _Problem(system, case).build()
-    return system, case, variables, objective, constraints
 
 
 def run_solve(label, options, setup) -> dict:
@@ -279,14 +272,14 @@ def main(argv=None) -> int:
         return 0
     if args.near_only:
         data = json.loads(OUT.read_text())
-        data.update(near_optimum=near_optimum(problem()), near_date=dt.datetime.now(dt.timezone.utc).strftime(
+        data.update(near_optimum=near_optimum(default_smsp_problem()), near_date=dt.datetime.now(dt.timezone.utc).strftime(
             "%Y-%m-%d %H:%M UTC"), near_load=[round(v, 2) for v in os.getloadavg()])
         write_json_atomic(OUT, data)
         print(tables(data))
         return 0
     started = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load_start = [round(v, 2) for v in os.getloadavg()]
-    setup = problem()
+    setup = default_smsp_problem()
     rows = [run_solve("SLSQP (baseline, hyde's default)", SolverOptions(method="slsqp"), setup)]
     print(rows[-1], flush=True)
     for label, changes, ipopt in VARIANTS:
@@ -300,7 +293,8 @@ def main(argv=None) -> int:
     data = {"date": started, "load_start": load_start, "load_end": [round(v, 2) for v in os.getloadavg()],
             "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                      cwd=ROOT).stdout.strip(), "rows": rows, "near_optimum": near}
-    write_json_atomic(OUT, data)
+    if not args.only:  # a partial run does not replace the last whole one
+        write_json_atomic(OUT, data)
     print("\n" + tables(data))
     return 0
 

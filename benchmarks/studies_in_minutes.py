@@ -32,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import DEFAULT_OUT, ROOT, machine
+from _common import DEFAULT_OUT, ROOT, default_smsp_problem, machine
 from optimize.result_file import write_json_atomic
 
 BASELINE_COMMIT = "503dbb0"  # main before issue 24's work
@@ -61,11 +61,8 @@ def figure(name, value, unit, target, met, command, note, started: dict) -> dict
 
 def solves() -> list[dict]:
     from optimize.solve import SolverOptions, solve
-    from optimize.system_run import _Problem, load_system
 
-    system = load_system("design.systems.smsp_system")
-    case = system.case()
-    variables, objective, constraints = _Problem(system, case).build()
+    system, case, variables, objective, constraints = default_smsp_problem()
     x0 = system.initial_guess(case)
     runs = {}
     for label, options in (("SLSQP (default)", SolverOptions(method="slsqp")),
